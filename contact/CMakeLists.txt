@@ -1,0 +1,1 @@
+# contact: no sources yet (see README.md)

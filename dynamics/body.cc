@@ -1,0 +1,48 @@
+#include "dynamics/body.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+namespace fetalsim::dynamics {
+
+void checkBodyDescription(const BodyDescription& body) {
+  if (body.segments.empty()) throw std::invalid_argument("body: no segments");
+  for (std::size_t i = 0; i < body.segments.size(); ++i) {
+    const Segment& s = body.segments[i];
+    const std::string where = "body segment '" + s.name + "'";
+    if (s.parent < -1 || s.parent >= static_cast<int>(i))
+      throw std::invalid_argument(where + ": parent must be an earlier segment or ground (-1)");
+    if (!(s.mass > 0) || !std::isfinite(s.mass))
+      throw std::invalid_argument(where + ": mass must be positive");
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(s.inertia);
+    if (!(es.eigenvalues().minCoeff() >= 0) || !s.inertia.isApprox(s.inertia.transpose()))
+      throw std::invalid_argument(where + ": inertia must be symmetric positive semi-definite");
+    const JointLimits& L = s.limits;
+    if (L.enabled) {
+      if (L.stiffness <= 0 || L.damping < 0)
+        throw std::invalid_argument(where + ": limit stiffness must be > 0 and damping >= 0");
+      if (s.joint == JointType::Pin || s.joint == JointType::Universal) {
+        const int n = s.joint == JointType::Pin ? 1 : 2;
+        for (int c = 0; c < n; ++c)
+          if (!(L.lower[c] < L.upper[c]))
+            throw std::invalid_argument(where + ": limit lower must be below upper");
+      } else if (s.joint == JointType::Ball) {
+        if (!(L.max_swing > 0 && L.max_swing < M_PI) || !(L.min_twist < L.max_twist))
+          throw std::invalid_argument(where + ": ball limits need 0 < max_swing < pi and "
+                                              "min_twist < max_twist");
+      } else {
+        throw std::invalid_argument(where + ": limits apply to pin, universal and ball joints");
+      }
+    }
+    for (const JointSpring& sp : s.springs) {
+      const int n = s.joint == JointType::Pin ? 1 : s.joint == JointType::Universal ? 2 : 0;
+      if (sp.coordinate < 0 || sp.coordinate >= n)
+        throw std::invalid_argument(where + ": spring coordinate out of range (pin and universal "
+                                            "joints only)");
+    }
+  }
+}
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,77 @@
+#pragma once
+// Body description: the plain-data input of the Simbody tree builder. Segments are listed
+// parents first; each hangs on its parent (or on ground) through one joint.
+//
+// Joint frames follow Simbody's convention: F is fixed on the parent (pose X_PF in the parent
+// frame), M is fixed on the segment (pose X_BM in the segment frame); the joint moves M
+// relative to F.
+//   pin:       one rotation about F's z axis (q = angle, u = rate)
+//   universal: rotation about F's x, then about the new y (q = two angles, u = their rates)
+//   ball:      any rotation; q = quaternion (w, x, y, z), u = angular velocity w_FM in F
+//   weld:      no motion
+//   free:      ball + translation (q = quaternion, position; u = w_FM, v_FM, both in F)
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace fetalsim::dynamics {
+
+enum class JointType { Weld, Pin, Universal, Ball, Free };
+
+/// Smooth stiff limits. Outside a range by δ (rad) the restoring generalized force is
+/// k·δ² + c·δ·δ̇ (zero and with zero slope at the limit: C¹, so CVODE's error control sees no
+/// kink; the damping part never pulls). Potential k·δ³/3.
+struct JointLimits {
+  bool enabled = false;
+  /// pin: [lower[0], upper[0]]; universal: both coordinates.
+  Eigen::Vector2d lower = Eigen::Vector2d::Zero();
+  Eigen::Vector2d upper = Eigen::Vector2d::Zero();
+  /// ball: swing cone (angle between F's and M's z axes) and twist about z (swing-twist
+  /// decomposition), radians.
+  double max_swing = 0;
+  double min_twist = 0, max_twist = 0;
+  double stiffness = 0;  ///< k, N·m/rad²
+  double damping = 0;    ///< c, N·m·s/rad²
+};
+
+/// A linear spring-damper on one joint coordinate (pin or universal): f = -k(q - q_rest) - c·u.
+struct JointSpring {
+  int coordinate = 0;
+  double stiffness = 0;
+  double rest = 0;
+  double damping = 0;
+};
+
+struct Segment {
+  std::string name;
+  int parent = -1;  ///< index of an earlier segment, -1 for ground
+  double mass = 1.0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();         ///< centre of mass in the segment frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Identity();  ///< about the centre of mass, segment axes
+  JointType joint = JointType::Pin;
+  Eigen::Isometry3d X_PF = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_BM = Eigen::Isometry3d::Identity();
+  JointLimits limits;
+  std::vector<JointSpring> springs;
+  /// Initial joint position: pin/universal angles; ball/free rotation as a rotation vector
+  /// (axis·angle, in F); free also a translation.
+  Eigen::Vector3d initial_rotation = Eigen::Vector3d::Zero();
+  Eigen::Vector3d initial_translation = Eigen::Vector3d::Zero();
+  Eigen::Vector2d initial_angles = Eigen::Vector2d::Zero();
+  /// Initial generalized speeds (first nu entries used).
+  Eigen::Matrix<double, 6, 1> initial_speeds = Eigen::Matrix<double, 6, 1>::Zero();
+};
+
+struct BodyDescription {
+  std::vector<Segment> segments;
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< m/s², in ground
+};
+
+/// Throws std::invalid_argument naming the segment and the field when the description is not
+/// a valid tree (parent order, positive mass, positive-definite inertia, limit ranges).
+void checkBodyDescription(const BodyDescription& body);
+
+}  // namespace fetalsim::dynamics

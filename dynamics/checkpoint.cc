@@ -1,0 +1,128 @@
+#include "dynamics/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace fetalsim::dynamics {
+
+namespace {
+constexpr char kMagic[8] = {'F', 'S', 'C', 'K', 'P', 'T', '0', '1'};
+constexpr std::uint32_t kVersion = 1;
+
+std::string fileName(std::uint64_t index) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "checkpoint_%08llu.bin", static_cast<unsigned long long>(index));
+  return buf;
+}
+
+std::vector<std::pair<std::uint64_t, std::filesystem::path>> listCheckpoints(
+    const std::filesystem::path& dir) {
+  std::vector<std::pair<std::uint64_t, std::filesystem::path>> out;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return out;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    unsigned long long idx = 0;
+    char tail[8] = {0};
+    if (std::sscanf(n.c_str(), "checkpoint_%llu.%3s", &idx, tail) == 2 && std::string(tail) == "bin")
+      out.emplace_back(idx, e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+std::uint64_t fnv1a64(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
+                                      const std::string& payload) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path final_path = dir / fileName(index);
+  const std::filesystem::path tmp = dir / (fileName(index) + ".tmp");
+  std::string bytes(kMagic, sizeof kMagic);
+  const std::uint64_t size = payload.size(), hash = fnv1a64(payload);
+  bytes.append(reinterpret_cast<const char*>(&kVersion), sizeof kVersion);
+  bytes.append(reinterpret_cast<const char*>(&size), sizeof size);
+  bytes.append(payload);
+  bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
+
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(err));
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0)
+    throw std::runtime_error("cannot flush checkpoint " + tmp.string() + ": " + std::strerror(errno));
+  std::filesystem::rename(tmp, final_path);
+  // Keep the newest two, so that a checkpoint being written never leaves none valid.
+  auto all = listCheckpoints(dir);
+  while (all.size() > 2) {
+    std::error_code ec;
+    std::filesystem::remove(all.front().second, ec);
+    all.erase(all.begin());
+  }
+  return final_path;
+}
+
+std::string readCheckpoint(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open checkpoint " + file.string());
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string bytes = ss.str();
+  const std::size_t header = sizeof kMagic + sizeof(std::uint32_t) + sizeof(std::uint64_t);
+  if (bytes.size() < header + sizeof(std::uint64_t) || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
+    throw std::runtime_error("checkpoint " + file.string() + " is not a fetalsim checkpoint");
+  std::uint32_t version;
+  std::uint64_t size, hash;
+  std::memcpy(&version, bytes.data() + sizeof kMagic, sizeof version);
+  std::memcpy(&size, bytes.data() + sizeof kMagic + sizeof version, sizeof size);
+  if (version != kVersion)
+    throw std::runtime_error("checkpoint " + file.string() + " has format version " +
+                             std::to_string(version) + ", this build reads " + std::to_string(kVersion));
+  if (bytes.size() != header + size + sizeof hash)
+    throw std::runtime_error("checkpoint " + file.string() + " is truncated");
+  std::string payload = bytes.substr(header, size);
+  std::memcpy(&hash, bytes.data() + header + size, sizeof hash);
+  if (hash != fnv1a64(payload)) throw std::runtime_error("checkpoint " + file.string() + " fails its checksum");
+  return payload;
+}
+
+std::optional<std::string> readLatestCheckpoint(const std::filesystem::path& dir,
+                                                std::filesystem::path* which) {
+  auto all = listCheckpoints(dir);
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    try {
+      std::string p = readCheckpoint(it->second);
+      if (which) *which = it->second;
+      return p;
+    } catch (const std::exception&) {
+      // a damaged newest file: fall back to the previous one
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace fetalsim::dynamics

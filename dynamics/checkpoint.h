@@ -1,0 +1,28 @@
+#pragma once
+// Checkpoint files: a run's full state as bytes, written atomically (temporary file, flush,
+// fsync, rename) with a magic header, a format version and an FNV-1a checksum, so that a file
+// is either complete and valid or not taken. The directory keeps the newest two.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace fetalsim::dynamics {
+
+/// Write `payload` as checkpoint number `index` in `dir`; removes all but the newest two.
+/// Returns the path written. Throws std::runtime_error on I/O failure (naming the path).
+std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
+                                      const std::string& payload);
+
+/// The payload of the newest valid checkpoint in `dir` (invalid or partial files are skipped),
+/// or nothing if there is none.
+std::optional<std::string> readLatestCheckpoint(const std::filesystem::path& dir,
+                                                std::filesystem::path* which = nullptr);
+
+/// Reads and verifies one file; throws std::runtime_error naming the file and the problem.
+std::string readCheckpoint(const std::filesystem::path& file);
+
+std::uint64_t fnv1a64(const std::string& bytes);
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,225 @@
+#include "dynamics/cvode_driver.h"
+
+#include <cmath>
+#include <sstream>
+
+#include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+#include <sunnonlinsol/sunnonlinsol_newton.h>
+
+namespace fetalsim::dynamics {
+
+SolverStats& SolverStats::operator+=(const SolverStats& o) {
+  steps += o.steps;
+  rhs_evals += o.rhs_evals;
+  error_test_fails += o.error_test_fails;
+  nonlin_iters += o.nonlin_iters;
+  nonlin_conv_fails += o.nonlin_conv_fails;
+  lin_iters += o.lin_iters;
+  lin_conv_fails += o.lin_conv_fails;
+  jac_evals += o.jac_evals;
+  reinits += o.reinits;
+  return *this;
+}
+
+namespace {
+std::string describe(const std::string& call, int flag, double t) {
+  std::ostringstream os;
+  os << call << " failed with " << CVodeGetReturnFlagName(flag) << " (" << flag << ") at t = " << t;
+  return os.str();
+}
+}  // namespace
+
+SolverError::SolverError(const std::string& message, int flag, double t)
+    : std::runtime_error(message), flag_(flag), t_(t) {}
+
+// RAII owner of every SUNDIALS object the driver creates, released in reverse order.
+struct CvodeDriver::Handles {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  SUNNonlinearSolver NLS = nullptr;
+  void* mem = nullptr;
+  std::string last_message;
+  ~Handles() {
+    if (mem) CVodeFree(&mem);
+    if (NLS) SUNNonlinSolFree(NLS);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+};
+
+namespace {
+// CVODE's messages go into the driver's last_message instead of stderr; the SolverError
+// that follows carries the flag, and the caller decides what to print.
+void errorHandler(int, const char*, const char*, char* msg, void* data) {
+  static_cast<std::string*>(data)->assign(msg ? msg : "");
+}
+}  // namespace
+
+void CvodeDriver::check(int flag, const char* call) const {
+  if (flag < 0) {
+    std::string what = describe(call, flag, t_);
+    if (!h_->last_message.empty()) what += ": " + h_->last_message;
+    throw SolverError(what, flag, t_);
+  }
+}
+
+CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs)
+    : n_(n), options_(options), rhs_(std::move(rhs)), h_(std::make_unique<Handles>()) {
+  if (n == 0) throw std::invalid_argument("CvodeDriver: empty state vector");
+  check(SUNContext_Create(nullptr, &h_->ctx), "SUNContext_Create");
+  h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->ctx);
+  if (!h_->y) throw SolverError("N_VNew_Serial returned NULL", -1, 0.0);
+  N_VConst(0.0, h_->y);
+  const int lmm = options.method == Method::Adams ? CV_ADAMS : CV_BDF;
+  h_->mem = CVodeCreate(lmm, h_->ctx);
+  if (!h_->mem) throw SolverError("CVodeCreate returned NULL", -1, 0.0);
+}
+
+CvodeDriver::~CvodeDriver() = default;
+
+int CvodeDriver::rhsCallback(double t, void* yv, void* ydotv, void* user) {
+  auto* self = static_cast<CvodeDriver*>(user);
+  const double* y = N_VGetArrayPointer(static_cast<N_Vector>(yv));
+  double* ydot = N_VGetArrayPointer(static_cast<N_Vector>(ydotv));
+  try {
+    const int rc = self->rhs_(t, y, ydot);
+    if (rc != 0) return rc;
+    for (std::size_t i = 0; i < self->n_; ++i)
+      if (!std::isfinite(ydot[i])) return 1;  // recoverable: CVODE retries with a smaller step
+    return 0;
+  } catch (...) {
+    self->pending_ = std::current_exception();
+    return -1;
+  }
+}
+
+void CvodeDriver::reinit(double t0, const double* y0) {
+  double* y = N_VGetArrayPointer(h_->y);
+  for (std::size_t i = 0; i < n_; ++i) y[i] = y0[i];
+  t_ = t0;
+  if (!initialised_) {
+    // CVRhsFn's signature uses N_Vector; the adapter keeps the driver free of SUNDIALS types.
+    auto f = [](sunrealtype t, N_Vector yy, N_Vector yd, void* u) -> int {
+      return rhsCallback(t, yy, yd, u);
+    };
+    check(CVodeInit(h_->mem, f, t0, h_->y), "CVodeInit");
+    check(CVodeSetUserData(h_->mem, this), "CVodeSetUserData");
+    check(CVodeSetErrHandlerFn(h_->mem, errorHandler, &h_->last_message), "CVodeSetErrHandlerFn");
+    check(CVodeSStolerances(h_->mem, options_.rtol, options_.atol), "CVodeSStolerances");
+    if (options_.method == Method::Adams) {
+      h_->NLS = SUNNonlinSol_FixedPoint(h_->y, 0, h_->ctx);
+      if (!h_->NLS) throw SolverError("SUNNonlinSol_FixedPoint returned NULL", -1, t0);
+      check(CVodeSetNonlinearSolver(h_->mem, h_->NLS), "CVodeSetNonlinearSolver");
+    } else {
+      h_->NLS = SUNNonlinSol_Newton(h_->y, h_->ctx);
+      if (!h_->NLS) throw SolverError("SUNNonlinSol_Newton returned NULL", -1, t0);
+      check(CVodeSetNonlinearSolver(h_->mem, h_->NLS), "CVodeSetNonlinearSolver");
+      if (options_.linear_solver == LinearSolver::Dense) {
+        const auto nn = static_cast<sunindextype>(n_);
+        h_->A = SUNDenseMatrix(nn, nn, h_->ctx);
+        if (!h_->A) throw SolverError("SUNDenseMatrix returned NULL", -1, t0);
+        h_->LS = SUNLinSol_Dense(h_->y, h_->A, h_->ctx);
+        if (!h_->LS) throw SolverError("SUNLinSol_Dense returned NULL", -1, t0);
+      } else {
+        h_->LS = SUNLinSol_SPGMR(h_->y, SUN_PREC_NONE, 0, h_->ctx);
+        if (!h_->LS) throw SolverError("SUNLinSol_SPGMR returned NULL", -1, t0);
+      }
+      check(CVodeSetLinearSolver(h_->mem, h_->LS, h_->A), "CVodeSetLinearSolver");
+    }
+    if (options_.max_step > 0) check(CVodeSetMaxStep(h_->mem, options_.max_step), "CVodeSetMaxStep");
+    if (options_.initial_step > 0)
+      check(CVodeSetInitStep(h_->mem, options_.initial_step), "CVodeSetInitStep");
+    check(CVodeSetMaxNumSteps(h_->mem, options_.max_num_steps), "CVodeSetMaxNumSteps");
+    if (options_.max_order > 0) check(CVodeSetMaxOrd(h_->mem, options_.max_order), "CVodeSetMaxOrd");
+    check(CVodeSetMaxHnilWarns(h_->mem, -1), "CVodeSetMaxHnilWarns");
+    initialised_ = true;
+  } else {
+    previous_ += currentSegmentStats();
+    previous_.reinits += 1;
+    check(CVodeReInit(h_->mem, t0, h_->y), "CVodeReInit");
+    if (options_.initial_step > 0)
+      check(CVodeSetInitStep(h_->mem, options_.initial_step), "CVodeSetInitStep");
+  }
+}
+
+double CvodeDriver::step(double tstop) {
+  if (!initialised_) throw std::logic_error("CvodeDriver::step before reinit");
+  check(CVodeSetStopTime(h_->mem, tstop), "CVodeSetStopTime");
+  double tret = t_;
+  h_->last_message.clear();
+  const int flag = CVode(h_->mem, tstop, h_->y, &tret, CV_ONE_STEP);
+  if (pending_) {
+    auto e = pending_;
+    pending_ = nullptr;
+    std::rethrow_exception(e);
+  }
+  if (flag < 0) {
+    t_ = tret;
+    std::string msg = describe("CVode", flag, tret);
+    if (!h_->last_message.empty()) msg += ": " + h_->last_message;
+    throw SolverError(msg, flag, tret);
+  }
+  t_ = tret;
+  reached_stop_ = (flag == CV_TSTOP_RETURN);
+  return tret;
+}
+
+void CvodeDriver::interpolate(double t, int k, double* out) const {
+  N_Vector v = N_VMake_Serial(static_cast<sunindextype>(n_), out, h_->ctx);
+  const int flag = CVodeGetDky(h_->mem, t, k, v);
+  N_VDestroy(v);
+  check(flag, "CVodeGetDky");
+}
+
+const double* CvodeDriver::y() const { return N_VGetArrayPointer(h_->y); }
+
+SolverStats CvodeDriver::currentSegmentStats() const {
+  SolverStats s;
+  if (!initialised_) return s;
+  check(CVodeGetNumSteps(h_->mem, &s.steps), "CVodeGetNumSteps");
+  check(CVodeGetNumRhsEvals(h_->mem, &s.rhs_evals), "CVodeGetNumRhsEvals");
+  check(CVodeGetNumErrTestFails(h_->mem, &s.error_test_fails), "CVodeGetNumErrTestFails");
+  check(CVodeGetNumNonlinSolvIters(h_->mem, &s.nonlin_iters), "CVodeGetNumNonlinSolvIters");
+  check(CVodeGetNumNonlinSolvConvFails(h_->mem, &s.nonlin_conv_fails),
+        "CVodeGetNumNonlinSolvConvFails");
+  if (h_->LS) {
+    long fe_ls = 0;
+    check(CVodeGetNumLinIters(h_->mem, &s.lin_iters), "CVodeGetNumLinIters");
+    check(CVodeGetNumLinConvFails(h_->mem, &s.lin_conv_fails), "CVodeGetNumLinConvFails");
+    check(CVodeGetNumJacEvals(h_->mem, &s.jac_evals), "CVodeGetNumJacEvals");
+    check(CVodeGetNumLinRhsEvals(h_->mem, &fe_ls), "CVodeGetNumLinRhsEvals");
+    s.rhs_evals += fe_ls;
+  }
+  return s;
+}
+
+SolverStats CvodeDriver::stats() const {
+  SolverStats s = previous_;
+  s += currentSegmentStats();
+  return s;
+}
+
+double CvodeDriver::lastStep() const {
+  double h = 0;
+  check(CVodeGetLastStep(h_->mem, &h), "CVodeGetLastStep");
+  return h;
+}
+
+int CvodeDriver::lastOrder() const {
+  int q = 0;
+  check(CVodeGetCurrentOrder(h_->mem, &q), "CVodeGetCurrentOrder");
+  return q;
+}
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,112 @@
+#pragma once
+// CVODE driver: one state vector, Adams (fixed-point iteration) or BDF (Newton with a dense
+// direct solver or matrix-free SPGMR), stepped one internal step at a time so that the engine
+// can record delay lines and take samples after every accepted step.
+//
+// Every CVODE call's flag is checked and turned into a SolverError naming the call. The RHS
+// callback never lets an exception escape into CVODE: an exception is stored, CVODE is told
+// the failure is unrecoverable (-1), and the exception is rethrown from the driver call. A
+// non-finite derivative is reported as recoverable (+1) so that CVODE retries with a smaller
+// step.
+
+#include <cstddef>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace fetalsim::dynamics {
+
+enum class Method { Adams, Bdf };
+enum class LinearSolver { Dense, Spgmr };
+
+struct SolverOptions {
+  Method method = Method::Adams;
+  LinearSolver linear_solver = LinearSolver::Dense;  ///< used by BDF only
+  double rtol = 1e-6;
+  double atol = 1e-8;
+  double max_step = 0.0;      ///< 0: no limit
+  double initial_step = 0.0;  ///< 0: CVODE estimates it
+  long max_num_steps = 100000;  ///< per call of step(); CVODE's mxstep
+  int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
+};
+
+/// CVODE's counters. Cumulative over re-initialisations (CVodeReInit resets CVODE's own).
+struct SolverStats {
+  long steps = 0;
+  long rhs_evals = 0;            ///< including those for difference-quotient Jacobians
+  long error_test_fails = 0;
+  long nonlin_iters = 0;
+  long nonlin_conv_fails = 0;
+  long lin_iters = 0;
+  long lin_conv_fails = 0;
+  long jac_evals = 0;
+  long reinits = 0;
+  SolverStats& operator+=(const SolverStats& o);
+};
+
+/// A CVODE failure: names the call and CVODE's flag, and the time reached.
+class SolverError : public std::runtime_error {
+ public:
+  /// `message` is the whole text (which call, CVODE's flag name and message, the time).
+  SolverError(const std::string& message, int flag, double t);
+  int flag() const { return flag_; }
+  double time() const { return t_; }
+
+ private:
+  int flag_;
+  double t_;
+};
+
+/// f(t, y, ydot) -> 0 (fine), > 0 (recoverable: retry smaller step), < 0 (unrecoverable).
+using RhsFunction = std::function<int(double t, const double* y, double* ydot)>;
+
+class CvodeDriver {
+ public:
+  CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs);
+  ~CvodeDriver();
+  CvodeDriver(const CvodeDriver&) = delete;
+  CvodeDriver& operator=(const CvodeDriver&) = delete;
+
+  /// (Re)start the integration at (t0, y0): the integrator forgets its history. Used at the
+  /// start, at checkpoints and at breakpoints, so an interrupted run restarts exactly as a
+  /// continuous one does.
+  void reinit(double t0, const double* y0);
+
+  /// Take one internal step, never past tstop. Returns the time reached; y() is the state.
+  double step(double tstop);
+  /// Whether the last step ended exactly at its tstop.
+  bool reachedStop() const { return reached_stop_; }
+
+  /// k-th derivative of CVODE's interpolating polynomial at t within the last step.
+  void interpolate(double t, int k, double* out) const;
+
+  double t() const { return t_; }
+  const double* y() const;
+  std::size_t size() const { return n_; }
+  const SolverOptions& options() const { return options_; }
+  /// Counters so far (all segments since construction).
+  SolverStats stats() const;
+  /// Last step size taken and current order.
+  double lastStep() const;
+  int lastOrder() const;
+
+ private:
+  static int rhsCallback(double t, void* y, void* ydot, void* user);
+  void check(int flag, const char* call) const;
+  SolverStats currentSegmentStats() const;
+
+  struct Handles;
+  std::size_t n_;
+  SolverOptions options_;
+  RhsFunction rhs_;
+  std::unique_ptr<Handles> h_;
+  double t_ = 0.0;
+  bool initialised_ = false;
+  bool reached_stop_ = false;
+  SolverStats previous_;  // counters of finished segments
+  std::exception_ptr pending_;
+};
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,239 @@
+#include "dynamics/engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace fetalsim::dynamics {
+
+Engine::Engine(std::unique_ptr<Multibody> body) : body_(std::move(body)) {}
+Engine::~Engine() = default;
+
+std::size_t Engine::addBlock(std::unique_ptr<OdeBlock> block) {
+  if (finalized_) throw std::logic_error("Engine::addBlock after finalize");
+  blocks_.push_back(std::move(block));
+  return blocks_.size() - 1;
+}
+
+void Engine::finalize() {
+  if (finalized_) return;
+  // State layout: q, u, then each block's slice in registration order.
+  nq_ = body_ ? body_->nq() : 0;
+  nu_ = body_ ? body_->nu() : 0;
+  n_ = nq_ + nu_;
+  for (const auto& b : blocks_) {
+    block_slices_.push_back({n_, b->stateSize()});
+    n_ += b->stateSize();
+  }
+  if (n_ == 0) throw std::invalid_argument("model has no states");
+
+  // Signals: the multibody's q and u, then each block's exports, named "owner.signal".
+  std::map<std::string, std::size_t> by_name;
+  auto add_signal = [&](const std::string& name) {
+    if (!by_name.emplace(name, signal_names_.size()).second)
+      throw std::invalid_argument("signal '" + name + "' declared twice");
+    signal_names_.push_back(name);
+  };
+  if (body_) {
+    for (const auto& c : body_->coordinateNames()) add_signal("multibody." + c);
+    for (const auto& c : body_->speedNames()) add_signal("multibody." + c);
+  }
+  mb_signals_ = signal_names_.size();
+  for (const auto& b : blocks_) {
+    block_signal_offset_.push_back(signal_names_.size());
+    for (const auto& s : b->signalNames()) add_signal(b->name() + "." + s);
+  }
+
+  // Delayed reads: resolve names, collect distinct delays, give each delayed signal a column.
+  signal_column_.assign(signal_names_.size(), -1);
+  std::vector<std::pair<std::size_t, double>> raw;
+  for (const auto& b : blocks_) {
+    block_read_offset_.push_back(raw.size());
+    for (const DelayedRead& r : b->delayedReads()) {
+      auto it = by_name.find(r.signal);
+      if (it == by_name.end())
+        throw std::invalid_argument("block '" + b->name() + "' reads unknown signal '" + r.signal + "'");
+      if (!(r.delay >= 0) || !std::isfinite(r.delay))
+        throw std::invalid_argument("block '" + b->name() + "': delay of '" + r.signal +
+                                    "' must be >= 0");
+      raw.emplace_back(it->second, r.delay);
+      if (r.delay > 0) delays_.push_back(r.delay);
+    }
+  }
+  block_read_offset_.push_back(raw.size());
+  std::sort(delays_.begin(), delays_.end());
+  delays_.erase(std::unique(delays_.begin(), delays_.end()), delays_.end());
+  for (const auto& [sig, delay] : raw) {
+    Read rd{sig, 0, 0, delay == 0};
+    if (!rd.immediate) {
+      if (signal_column_[sig] < 0) {
+        signal_column_[sig] = static_cast<long>(column_signal_.size());
+        column_signal_.push_back(sig);
+      }
+      rd.column = static_cast<std::size_t>(signal_column_[sig]);
+      rd.delay_index = static_cast<std::size_t>(
+          std::lower_bound(delays_.begin(), delays_.end(), delay) - delays_.begin());
+    }
+    reads_.push_back(rd);
+  }
+  bank_columns_ = column_signal_.size();
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    if (blocks_[i]->appliesForces()) force_block_.push_back(i);
+
+  // Output groups: q, u and energy of the multibody, then each block's states.
+  if (body_) {
+    groups_.push_back({"q", body_->coordinateNames()});
+    groups_.push_back({"u", body_->speedNames()});
+    groups_.push_back({"energy", {"kinetic", "gravity", "limits", "springs", "total"}});
+  }
+  first_block_group_ = groups_.size();
+  for (const auto& b : blocks_) groups_.push_back({b->name(), b->stateNames()});
+  finalized_ = true;
+}
+
+Workspace Engine::makeWorkspace() const {
+  Workspace ws;
+  const std::size_t nb = body_ ? body_->segments() : 0;
+  if (body_) ws.mb = body_->makeScratch();
+  ws.kinematics.resize(nb);
+  ws.signals_now.assign(signal_names_.size(), 0.0);
+  ws.signal_slopes.assign(signal_names_.size(), 0.0);
+  ws.delayed.assign(reads_.size(), 0.0);
+  ws.delay_weights.assign(delays_.size(), HermiteWeights{});
+  ws.gravity = ForceBuffer("gravity", nu_, nb);
+  ws.limits = ForceBuffer("joint limits", nu_, nb);
+  ws.springs = ForceBuffer("joint springs", nu_, nb);
+  ws.total = ForceBuffer("total", nu_, nb);
+  for (std::size_t i : force_block_) ws.block_forces.emplace_back(blocks_[i]->name(), nu_, nb);
+  ws.ydot.assign(n_, 0.0);
+  return ws;
+}
+
+DelayBank Engine::makeDelayBank(double expected_step) const {
+  // Capacity for the longest delay at the expected step, with a margin; the bank grows if
+  // steps turn out shorter.
+  std::size_t cap = 16;
+  if (!delays_.empty() && expected_step > 0)
+    cap = std::max<std::size_t>(cap, static_cast<std::size_t>(2.0 * maxDelay() / expected_step) + 8);
+  return DelayBank(bank_columns_, maxDelay(), cap);
+}
+
+void Engine::initialState(std::mt19937_64& rng, double* y0) const {
+  if (body_) body_->initialState(y0, y0 + nq_);
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    blocks_[i]->initialState(rng, y0 + block_slices_[i].offset);
+}
+
+void Engine::currentSignals(double t, const double* y, const double* ydot, double* values,
+                            double* slopes) const {
+  std::copy(y, y + nq_ + nu_, values);
+  if (slopes && ydot) std::copy(ydot, ydot + nq_ + nu_, slopes);
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    const std::size_t off = block_signal_offset_[i];
+    const Slice sl = block_slices_[i];
+    blocks_[i]->signals(t, y + sl.offset, ydot ? ydot + sl.offset : nullptr, values + off,
+                        slopes ? slopes + off : nullptr);
+  }
+}
+
+void Engine::evaluate(double t, const double* y, const DelayBank& history, Workspace& ws,
+                      double* ydot) const {
+  const double* q = y;
+  const double* u = y + nq_;
+
+  // 1. Mechanics, positions: unpack q, realize Position, segment poses.
+  if (body_) body_->setPositions(*ws.mb, t, q, ws.kinematics);
+  // 2. Skin kinematics and muscle path lengths: (the blocks that need them come with the
+  //    muscle and contact modules; they read ws.kinematics in stage 6 and 7.)
+  // 3. Mechanics, velocities: realize Velocity, segment velocities, q̇.
+  if (body_) body_->setVelocities(*ws.mb, u, ws.kinematics, ydot);
+  // 4-5. Pressure field and tactile sampling: see 2.
+  // 6. Signals now and delayed, then every block's derivatives.
+  currentSignals(t, y, nullptr, ws.signals_now.data(), nullptr);
+  for (std::size_t d = 0; d < delays_.size(); ++d) ws.delay_weights[d] = history.locate(t - delays_[d]);
+  for (std::size_t r = 0; r < reads_.size(); ++r) {
+    const Read& rd = reads_[r];
+    ws.delayed[r] = rd.immediate ? ws.signals_now[rd.signal]
+                                 : history.value(rd.column, ws.delay_weights[rd.delay_index]);
+  }
+  EvalContext ctx;
+  ctx.t = t;
+  ctx.signals_now = ws.signals_now.data();
+  ctx.kinematics = &ws.kinematics;
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    ctx.delayed = ws.delayed.data() + block_read_offset_[i];
+    const Slice sl = block_slices_[i];
+    blocks_[i]->derivatives(ctx, y + sl.offset, ydot + sl.offset);
+  }
+  if (!body_) return;
+  // 7. Forces: each source into its own buffer, then the sum.
+  ws.gravity.clear();
+  ws.limits.clear();
+  ws.springs.clear();
+  body_->gravityForces(ws.kinematics, ws.gravity);
+  body_->limitForces(q, u, ws.limits);
+  body_->springForces(q, u, ws.springs);
+  for (std::size_t k = 0; k < force_block_.size(); ++k) {
+    const std::size_t i = force_block_[k];
+    ctx.delayed = ws.delayed.data() + block_read_offset_[i];
+    ws.block_forces[k].clear();
+    blocks_[i]->forces(ctx, y + block_slices_[i].offset, ws.block_forces[k]);
+  }
+  ForceBuffer& tot = ws.total;
+  for (std::size_t j = 0; j < tot.mobility.size(); ++j)
+    tot.mobility[j] = ws.gravity.mobility[j] + ws.limits.mobility[j] + ws.springs.mobility[j];
+  for (std::size_t j = 0; j < tot.body.size(); ++j)
+    tot.body[j] = ws.gravity.body[j] + ws.limits.body[j] + ws.springs.body[j];
+  for (const ForceBuffer& fb : ws.block_forces) {
+    for (std::size_t j = 0; j < tot.mobility.size(); ++j) tot.mobility[j] += fb.mobility[j];
+    for (std::size_t j = 0; j < tot.body.size(); ++j) tot.body[j] += fb.body[j];
+  }
+  // 8. Mechanics, accelerations: u̇ from the applied forces.
+  body_->accelerations(*ws.mb, tot, ydot + nq_);
+}
+
+void Engine::delayedSignals(double t, const double* y, const double* ydot, Workspace& ws,
+                            double* values, double* slopes) const {
+  currentSignals(t, y, ydot, ws.signals_now.data(), ws.signal_slopes.data());
+  for (std::size_t c = 0; c < bank_columns_; ++c) {
+    values[c] = ws.signals_now[column_signal_[c]];
+    slopes[c] = ws.signal_slopes[column_signal_[c]];
+  }
+}
+
+double Engine::mechanicalEnergy(double t, const double* y, Workspace& ws) const {
+  if (!body_) return 0.0;
+  body_->setPositions(*ws.mb, t, y, ws.kinematics);
+  body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
+  return body_->kineticEnergy(*ws.mb) + body_->gravityPotential(ws.kinematics) +
+         body_->limitPotential(y) + body_->springPotential(y);
+}
+
+void Engine::sample(std::size_t g, double t, const double* y, Workspace& ws, double* row) const {
+  if (body_ && g < first_block_group_) {
+    if (g == 0) {
+      std::copy(y, y + nq_, row);
+    } else if (g == 1) {
+      std::copy(y + nq_, y + nq_ + nu_, row);
+    } else {
+      body_->setPositions(*ws.mb, t, y, ws.kinematics);
+      body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
+      row[0] = body_->kineticEnergy(*ws.mb);
+      row[1] = body_->gravityPotential(ws.kinematics);
+      row[2] = body_->limitPotential(y);
+      row[3] = body_->springPotential(y);
+      row[4] = row[0] + row[1] + row[2] + row[3];
+    }
+    return;
+  }
+  const std::size_t b = g - first_block_group_;
+  const Slice sl = block_slices_[b];
+  std::copy(y + sl.offset, y + sl.offset + sl.size, row);
+}
+
+void Engine::normalize(double* y) const {
+  if (body_) body_->normalizeQuaternions(y);
+}
+
+}  // namespace fetalsim::dynamics

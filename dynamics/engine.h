@@ -1,0 +1,130 @@
+#pragma once
+// The compiled model: the multibody tree and the ODE blocks laid out in one state vector
+// y = [q, u, z_block0, z_block1, ...], every signal and delayed read resolved to an index,
+// and the RHS pipeline. After finalize() the engine is const: a run's mutable data lives in a
+// Workspace (scratch) and in the simulation's state (t, y, delay lines).
+
+#include <cstddef>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dynamics/delay_bank.h"
+#include "dynamics/forces.h"
+#include "dynamics/kinematics.h"
+#include "dynamics/multibody.h"
+#include "dynamics/ode_block.h"
+
+namespace fetalsim::dynamics {
+
+/// A fixed range [offset, offset + size) of y.
+struct Slice {
+  std::size_t offset = 0;
+  std::size_t size = 0;
+};
+
+/// A time series the engine can sample: q, u, energy, or one block's states.
+struct OutputGroupSpec {
+  std::string name;
+  std::vector<std::string> columns;
+};
+
+/// Scratch buffers of one RHS evaluation, sized at build time; nothing in the RHS allocates.
+struct Workspace {
+  std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> mb{nullptr, nullptr};
+  BodyKinematics kinematics;
+  std::vector<double> signals_now;
+  std::vector<double> signal_slopes;
+  std::vector<double> delayed;  // all blocks' reads, block after block
+  std::vector<HermiteWeights> delay_weights;  // one per distinct non-zero delay
+  ForceBuffer gravity, limits, springs, total;
+  std::vector<ForceBuffer> block_forces;  // one per block that applies forces
+  std::vector<double> ydot;  // for sampling and slopes
+};
+
+class Engine {
+ public:
+  /// `body` may be null for models without mechanics (pure delay equations).
+  explicit Engine(std::unique_ptr<Multibody> body);
+  ~Engine();
+
+  /// Register a block (before finalize()); returns its index.
+  std::size_t addBlock(std::unique_ptr<OdeBlock> block);
+  /// Lay out y, resolve signals and delayed reads. Throws std::invalid_argument naming an
+  /// unknown signal or a negative delay.
+  void finalize();
+
+  // --- layout --------------------------------------------------------------------------------
+  std::size_t stateSize() const { return n_; }
+  bool hasMultibody() const { return body_ != nullptr; }
+  const Multibody& multibody() const { return *body_; }
+  Slice qSlice() const { return {0, nq_}; }
+  Slice uSlice() const { return {nq_, nu_}; }
+  std::size_t numBlocks() const { return blocks_.size(); }
+  const OdeBlock& block(std::size_t i) const { return *blocks_[i]; }
+  Slice blockSlice(std::size_t i) const { return block_slices_[i]; }
+  std::size_t numSignals() const { return signal_names_.size(); }
+  const std::vector<std::string>& signalNames() const { return signal_names_; }
+  std::size_t numDelayedSignals() const { return bank_columns_; }
+  /// Distinct non-zero delays read, ascending.
+  const std::vector<double>& delays() const { return delays_; }
+  double minDelay() const { return delays_.empty() ? 0.0 : delays_.front(); }
+  double maxDelay() const { return delays_.empty() ? 0.0 : delays_.back(); }
+
+  // --- run data --------------------------------------------------------------------------------
+  Workspace makeWorkspace() const;
+  DelayBank makeDelayBank(double expected_step) const;
+  void initialState(std::mt19937_64& rng, double* y0) const;
+
+  /// The right-hand side ẏ = f(t, y) with delayed signals from `history`. Pure: reads the
+  /// engine and the history, writes only `ws` and `ydot`. Stages in fixed order (DESIGN.md).
+  void evaluate(double t, const double* y, const DelayBank& history, Workspace& ws,
+                double* ydot) const;
+
+  /// The delayed signals' values and slopes at (t, y, ydot), in delay-bank column order: what
+  /// the delay lines record after an accepted step.
+  void delayedSignals(double t, const double* y, const double* ydot, Workspace& ws,
+                      double* values, double* slopes) const;
+
+  /// Total mechanical energy (kinetic + gravity + limits + springs) at (t, y).
+  double mechanicalEnergy(double t, const double* y, Workspace& ws) const;
+
+  // --- outputs ---------------------------------------------------------------------------------
+  const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
+  /// One row of output group g at (t, y).
+  void sample(std::size_t g, double t, const double* y, Workspace& ws, double* row) const;
+
+  /// Renormalise quaternions in y (at checkpoints and restarts).
+  void normalize(double* y) const;
+
+ private:
+  struct Read {
+    std::size_t signal;      // index into signals_now
+    std::size_t column;      // delay-bank column (if delay > 0)
+    std::size_t delay_index; // into delays_ (if delay > 0)
+    bool immediate;          // delay == 0
+  };
+  void currentSignals(double t, const double* y, const double* ydot, double* values,
+                      double* slopes) const;
+
+  std::unique_ptr<Multibody> body_;
+  std::vector<std::unique_ptr<OdeBlock>> blocks_;
+  bool finalized_ = false;
+  std::size_t nq_ = 0, nu_ = 0, n_ = 0;
+  std::vector<Slice> block_slices_;
+  std::vector<std::string> signal_names_;
+  std::vector<std::size_t> block_signal_offset_;  // first signal of each block
+  std::size_t mb_signals_ = 0;                    // q and u signals of the multibody
+  std::vector<long> signal_column_;               // signal -> bank column, -1 if not delayed
+  std::vector<std::size_t> column_signal_;        // bank column -> signal
+  std::size_t bank_columns_ = 0;
+  std::vector<double> delays_;
+  std::vector<Read> reads_;                 // all blocks, block after block
+  std::vector<std::size_t> block_read_offset_;
+  std::vector<std::size_t> force_block_;    // blocks that apply forces
+  std::vector<OutputGroupSpec> groups_;
+  std::size_t first_block_group_ = 0;
+};
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,487 @@
+// Simbody side of the engine. This translation unit is the only one in dynamics/ that includes
+// Simbody.h (it costs about 5 s to compile, and SimTK's catch-all operators must not meet
+// Eigen's at namespace scope: DESIGN.md pitfall 4, so every SimTK name is qualified).
+#include "dynamics/multibody.h"
+
+#include <Simbody.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace fetalsim::dynamics {
+
+namespace {
+
+SimTK::Vec3 toSimTK(const Eigen::Vector3d& v) { return SimTK::Vec3(v.x(), v.y(), v.z()); }
+
+SimTK::Transform toSimTK(const Eigen::Isometry3d& X) {
+  const Eigen::Matrix3d& R = X.linear();
+  SimTK::Mat33 M;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) M(i, j) = R(i, j);
+  return SimTK::Transform(SimTK::Rotation(M, true), toSimTK(X.translation()));
+}
+
+// Smooth one-sided restoring magnitude for a limit violated by delta >= 0 with rate ddelta:
+// max(0, k·δ² + c·δ·δ̇) (C¹ at δ = 0; the damping part never pulls).
+double limitMagnitude(double k, double c, double delta, double ddelta) {
+  return std::max(0.0, k * delta * delta + c * delta * ddelta);
+}
+
+// Swing angle φ (between F's and M's z axes) of the unit quaternion (w, x, y, z) and its
+// gradient with respect to a rotation increment of M in F (expressed in F): dφ = g·dθ.
+double swingAngle(const double* q, double* g) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double zx = 2 * (x * z + w * y), zy = 2 * (y * z - w * x), zz = 1 - 2 * (x * x + y * y);
+  const double phi = std::acos(std::clamp(zz, -1.0, 1.0));
+  const double s = std::sin(phi);
+  // z_F × z_M = (-zy, zx, 0); |z_F × z_M| = sin φ.
+  if (s > 1e-12) {
+    g[0] = -zy / s;
+    g[1] = zx / s;
+  } else {
+    g[0] = g[1] = 0;
+  }
+  g[2] = 0;
+  return phi;
+}
+
+// Twist angle ψ about z in the swing-twist decomposition of the unit quaternion, wrapped to
+// (-π, π], and its gradient (dψ = g·dθ, dθ in F). Returns false where the twist is undefined
+// (swing of π).
+bool twistAngle(const double* q, double* psi, double* g) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double n2 = w * w + z * z;
+  if (n2 < 1e-12) return false;
+  double a = 2 * std::atan2(z, w);
+  if (a > M_PI) a -= 2 * M_PI;
+  if (a <= -M_PI) a += 2 * M_PI;
+  *psi = a;
+  g[0] = (w * y + z * x) / n2;
+  g[1] = (z * y - w * x) / n2;
+  g[2] = 1.0;
+  return true;
+}
+
+struct Coordinates {
+  std::size_t q0 = 0, nq = 0, u0 = 0, nu = 0;
+};
+
+}  // namespace
+
+// The intrinsic forces of the tree as a Simbody force element, used only when a Simbody
+// integrator (CPodes) advances the system itself. The engine's RHS keeps it disabled and
+// applies the same forces through its own buffers.
+class IntrinsicForceImpl : public SimTK::Force::Custom::Implementation {
+ public:
+  IntrinsicForceImpl(const Multibody& mb, const std::vector<SimTK::MobilizedBody>& mobods)
+      : mb_(mb), mobods_(mobods) {}
+  void calcForce(const SimTK::State& state, SimTK::Vector_<SimTK::SpatialVec>& bodyForces,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector& mobilityForces) const override;
+  SimTK::Real calcPotentialEnergy(const SimTK::State& state) const override;
+
+ private:
+  const Multibody& mb_;
+  const std::vector<SimTK::MobilizedBody>& mobods_;
+};
+
+struct Multibody::Impl {
+  BodyDescription body;
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  std::vector<SimTK::MobilizedBody> mobods;  // segment i -> mobilized body index i + 1
+  std::vector<Coordinates> coords;
+  SimTK::Force::Custom intrinsic;
+  SimTK::State default_state;
+  std::size_t nq = 0, nu = 0;
+};
+
+struct Multibody::Scratch {
+  SimTK::State state;
+  SimTK::Vector mobility;
+  SimTK::Vector_<SimTK::SpatialVec> body_forces;
+  SimTK::Vector udot;
+  SimTK::Vector_<SimTK::SpatialVec> A_GB;
+};
+
+Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>()) {
+  checkBodyDescription(body);
+  Impl& m = *impl_;
+  m.body = body;
+  for (const Segment& s : body.segments) {
+    SimTK::Mat33 I;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) I(i, j) = s.inertia(i, j);
+    const SimTK::Vec3 com = toSimTK(s.com);
+    const SimTK::Inertia I_com(I);
+    const SimTK::MassProperties mp(s.mass, com, I_com.shiftFromMassCenter(com, s.mass));
+    const SimTK::Body::Rigid info(mp);
+    SimTK::MobilizedBody& parent =
+        s.parent < 0 ? m.matter.updGround() : m.mobods[static_cast<std::size_t>(s.parent)];
+    const SimTK::Transform X_PF = toSimTK(s.X_PF), X_BM = toSimTK(s.X_BM);
+    switch (s.joint) {
+      case JointType::Weld: m.mobods.push_back(SimTK::MobilizedBody::Weld(parent, X_PF, info, X_BM)); break;
+      case JointType::Pin: m.mobods.push_back(SimTK::MobilizedBody::Pin(parent, X_PF, info, X_BM)); break;
+      case JointType::Universal:
+        m.mobods.push_back(SimTK::MobilizedBody::Universal(parent, X_PF, info, X_BM));
+        break;
+      case JointType::Ball: m.mobods.push_back(SimTK::MobilizedBody::Ball(parent, X_PF, info, X_BM)); break;
+      case JointType::Free: m.mobods.push_back(SimTK::MobilizedBody::Free(parent, X_PF, info, X_BM)); break;
+    }
+  }
+  m.intrinsic = SimTK::Force::Custom(m.forces, new IntrinsicForceImpl(*this, m.mobods));
+  m.system.realizeTopology();
+  m.default_state = m.system.getDefaultState();
+  m.intrinsic.disable(m.default_state);
+  m.system.realizeModel(m.default_state);
+  for (const SimTK::MobilizedBody& mb : m.mobods) {
+    Coordinates c;
+    c.q0 = mb.getFirstQIndex(m.default_state);
+    c.nq = static_cast<std::size_t>(mb.getNumQ(m.default_state));
+    c.u0 = mb.getFirstUIndex(m.default_state);
+    c.nu = static_cast<std::size_t>(mb.getNumU(m.default_state));
+    m.coords.push_back(c);
+  }
+  m.nq = static_cast<std::size_t>(m.default_state.getNQ());
+  m.nu = static_cast<std::size_t>(m.default_state.getNU());
+}
+
+Multibody::~Multibody() = default;
+
+std::size_t Multibody::nq() const { return impl_->nq; }
+std::size_t Multibody::nu() const { return impl_->nu; }
+std::size_t Multibody::segments() const { return impl_->body.segments.size(); }
+const BodyDescription& Multibody::description() const { return impl_->body; }
+
+std::vector<std::string> Multibody::coordinateNames() const {
+  std::vector<std::string> names(impl_->nq);
+  for (std::size_t i = 0; i < impl_->mobods.size(); ++i) {
+    const Segment& s = impl_->body.segments[i];
+    const Coordinates& c = impl_->coords[i];
+    static const char* pin[] = {"angle"};
+    static const char* uni[] = {"angle_x", "angle_y"};
+    static const char* ball[] = {"qw", "qx", "qy", "qz"};
+    static const char* fre[] = {"qw", "qx", "qy", "qz", "px", "py", "pz"};
+    const char** table = s.joint == JointType::Pin ? pin
+                         : s.joint == JointType::Universal ? uni
+                         : s.joint == JointType::Ball ? ball : fre;
+    for (std::size_t k = 0; k < c.nq; ++k) names[c.q0 + k] = s.name + "." + table[k];
+  }
+  return names;
+}
+
+std::vector<std::string> Multibody::speedNames() const {
+  std::vector<std::string> names(impl_->nu);
+  for (std::size_t i = 0; i < impl_->mobods.size(); ++i) {
+    const Segment& s = impl_->body.segments[i];
+    const Coordinates& c = impl_->coords[i];
+    static const char* pin[] = {"rate"};
+    static const char* uni[] = {"rate_x", "rate_y"};
+    static const char* ang[] = {"wx", "wy", "wz", "vx", "vy", "vz"};
+    const char** table = s.joint == JointType::Pin ? pin : s.joint == JointType::Universal ? uni : ang;
+    for (std::size_t k = 0; k < c.nu; ++k) names[c.u0 + k] = s.name + "." + table[k];
+  }
+  return names;
+}
+
+std::string Multibody::summary() const {
+  int n[5] = {0, 0, 0, 0, 0};
+  for (const Segment& s : impl_->body.segments) ++n[static_cast<int>(s.joint)];
+  std::ostringstream os;
+  os << segments() << " segments, " << nu() << " DOF (nq " << nq() << "); joints: " << n[1]
+     << " pin, " << n[2] << " universal, " << n[3] << " ball, " << n[4] << " free, " << n[0]
+     << " weld";
+  return os.str();
+}
+
+std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> Multibody::makeScratch() const {
+  auto* s = new Scratch;
+  s->state = impl_->default_state;
+  const int nb = impl_->matter.getNumBodies();
+  s->mobility.resize(static_cast<int>(impl_->nu));
+  s->body_forces.resize(nb);
+  s->udot.resize(static_cast<int>(impl_->nu));
+  s->A_GB.resize(nb);
+  return {s, [](Scratch* p) { delete p; }};
+}
+
+void Multibody::initialState(double* q, double* u) const {
+  const Impl& m = *impl_;
+  SimTK::State st = m.default_state;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Segment& s = m.body.segments[i];
+    const SimTK::MobilizedBody& mb = m.mobods[i];
+    switch (s.joint) {
+      case JointType::Weld: break;
+      case JointType::Pin: mb.setOneQ(st, 0, s.initial_angles[0]); break;
+      case JointType::Universal:
+        mb.setOneQ(st, 0, s.initial_angles[0]);
+        mb.setOneQ(st, 1, s.initial_angles[1]);
+        break;
+      case JointType::Ball:
+      case JointType::Free: {
+        const double angle = s.initial_rotation.norm();
+        SimTK::Rotation R;  // identity
+        if (angle > 0)
+          R.setRotationFromAngleAboutUnitVector(angle, SimTK::UnitVec3(toSimTK(s.initial_rotation)));
+        if (s.joint == JointType::Ball)
+          mb.setQToFitRotation(st, R);
+        else
+          mb.setQToFitTransform(st, SimTK::Transform(R, toSimTK(s.initial_translation)));
+        break;
+      }
+    }
+    for (std::size_t k = 0; k < m.coords[i].nu; ++k)
+      mb.setOneU(st, static_cast<int>(k), s.initial_speeds[static_cast<int>(k)]);
+  }
+  for (std::size_t i = 0; i < m.nq; ++i) q[i] = st.getQ()[static_cast<int>(i)];
+  for (std::size_t i = 0; i < m.nu; ++i) u[i] = st.getU()[static_cast<int>(i)];
+}
+
+namespace {
+// Segment poses of a state realized to Position.
+void readPoses(const std::vector<SimTK::MobilizedBody>& mobods, const SimTK::State& state,
+               BodyKinematics& kin) {
+  for (std::size_t i = 0; i < mobods.size(); ++i) {
+    const SimTK::Transform& X = mobods[i].getBodyTransform(state);
+    double* R = &kin.R[9 * i];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R[3 * r + c] = X.R().asMat33()(r, c);
+    for (int k = 0; k < 3; ++k) kin.p[3 * i + k] = X.p()[k];
+  }
+}
+}  // namespace
+
+void Multibody::setPositions(Scratch& s, double t, const double* q, BodyKinematics& kin) const {
+  const Impl& m = *impl_;
+  s.state.setTime(t);
+  SimTK::Vector& Q = s.state.updQ();
+  for (std::size_t i = 0; i < m.nq; ++i) Q[static_cast<int>(i)] = q[i];
+  m.system.realize(s.state, SimTK::Stage::Position);
+  readPoses(m.mobods, s.state, kin);
+}
+
+void Multibody::setVelocities(Scratch& s, const double* u, BodyKinematics& kin, double* qdot) const {
+  const Impl& m = *impl_;
+  SimTK::Vector& U = s.state.updU();
+  for (std::size_t i = 0; i < m.nu; ++i) U[static_cast<int>(i)] = u[i];
+  m.system.realize(s.state, SimTK::Stage::Velocity);
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const SimTK::SpatialVec& V = m.mobods[i].getBodyVelocity(s.state);
+    for (int k = 0; k < 3; ++k) {
+      kin.w[3 * i + k] = V[0][k];
+      kin.v[3 * i + k] = V[1][k];
+    }
+  }
+  const SimTK::Vector& QD = s.state.getQDot();
+  for (std::size_t i = 0; i < m.nq; ++i) qdot[i] = QD[static_cast<int>(i)];
+}
+
+void Multibody::gravityForces(const BodyKinematics& kin, ForceBuffer& out) const {
+  const Impl& m = *impl_;
+  const Eigen::Vector3d& g = m.body.gravity;
+  if (g.squaredNorm() == 0) return;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Segment& seg = m.body.segments[i];
+    const Eigen::Vector3d r = kin.R_WB(i) * seg.com;  // origin -> centre of mass, in ground
+    const Eigen::Vector3d f = seg.mass * g;
+    const Eigen::Vector3d t = r.cross(f);
+    double* b = &out.body[6 * i];
+    for (int k = 0; k < 3; ++k) {
+      b[k] += t[k];
+      b[3 + k] += f[k];
+    }
+  }
+}
+
+double Multibody::gravityPotential(const BodyKinematics& kin) const {
+  const Impl& m = *impl_;
+  double pe = 0;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Segment& seg = m.body.segments[i];
+    const Eigen::Vector3d p = kin.p_WB(i) + kin.R_WB(i) * seg.com;
+    pe -= seg.mass * m.body.gravity.dot(p);
+  }
+  return pe;
+}
+
+// Joint limits as generalized forces. For pin and universal joints the coordinates are the
+// angles; for a ball joint the generalized force conjugate to u = w_FM (in F) is a torque in
+// F, and each limit pushes along the gradient of its angle, so the elastic part is exactly
+// the gradient of the potential k·δ³/3.
+void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Segment& seg = m.body.segments[i];
+    const JointLimits& L = seg.limits;
+    if (!L.enabled) continue;
+    const Coordinates& c = m.coords[i];
+    if (seg.joint == JointType::Pin || seg.joint == JointType::Universal) {
+      for (std::size_t k = 0; k < c.nq; ++k) {
+        const double a = q[c.q0 + k], rate = u[c.u0 + k];
+        if (a > L.upper[static_cast<int>(k)])
+          out.mobility[c.u0 + k] -= limitMagnitude(L.stiffness, L.damping, a - L.upper[static_cast<int>(k)], rate);
+        else if (a < L.lower[static_cast<int>(k)])
+          out.mobility[c.u0 + k] += limitMagnitude(L.stiffness, L.damping, L.lower[static_cast<int>(k)] - a, -rate);
+      }
+    } else if (seg.joint == JointType::Ball) {
+      double qn[4];
+      const double* qq = q + c.q0;
+      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
+      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      const double* w = u + c.u0;
+      double g[3];
+      const double phi = swingAngle(qn, g);
+      if (phi > L.max_swing) {
+        const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
+        const double f = limitMagnitude(L.stiffness, L.damping, phi - L.max_swing, rate);
+        for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] -= f * g[k];
+      }
+      double psi;
+      if (twistAngle(qn, &psi, g)) {
+        const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
+        double f = 0;
+        if (psi > L.max_twist) f = -limitMagnitude(L.stiffness, L.damping, psi - L.max_twist, rate);
+        else if (psi < L.min_twist) f = limitMagnitude(L.stiffness, L.damping, L.min_twist - psi, -rate);
+        for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * g[k];
+      }
+    }
+  }
+}
+
+double Multibody::limitPotential(const double* q) const {
+  const Impl& m = *impl_;
+  auto cube = [](double d, double k) { return k * d * d * d / 3.0; };
+  double pe = 0;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Segment& seg = m.body.segments[i];
+    const JointLimits& L = seg.limits;
+    if (!L.enabled) continue;
+    const Coordinates& c = m.coords[i];
+    if (seg.joint == JointType::Pin || seg.joint == JointType::Universal) {
+      for (std::size_t k = 0; k < c.nq; ++k) {
+        const double a = q[c.q0 + k];
+        if (a > L.upper[static_cast<int>(k)]) pe += cube(a - L.upper[static_cast<int>(k)], L.stiffness);
+        if (a < L.lower[static_cast<int>(k)]) pe += cube(L.lower[static_cast<int>(k)] - a, L.stiffness);
+      }
+    } else if (seg.joint == JointType::Ball) {
+      double qn[4], g[3], psi;
+      const double* qq = q + c.q0;
+      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
+      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      const double phi = swingAngle(qn, g);
+      if (phi > L.max_swing) pe += cube(phi - L.max_swing, L.stiffness);
+      if (twistAngle(qn, &psi, g)) {
+        if (psi > L.max_twist) pe += cube(psi - L.max_twist, L.stiffness);
+        if (psi < L.min_twist) pe += cube(L.min_twist - psi, L.stiffness);
+      }
+    }
+  }
+  return pe;
+}
+
+void Multibody::springForces(const double* q, const double* u, ForceBuffer& out) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Coordinates& c = m.coords[i];
+    for (const JointSpring& sp : m.body.segments[i].springs) {
+      const std::size_t k = static_cast<std::size_t>(sp.coordinate);
+      out.mobility[c.u0 + k] -= sp.stiffness * (q[c.q0 + k] - sp.rest) + sp.damping * u[c.u0 + k];
+    }
+  }
+}
+
+double Multibody::springPotential(const double* q) const {
+  const Impl& m = *impl_;
+  double pe = 0;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i)
+    for (const JointSpring& sp : m.body.segments[i].springs) {
+      const double d = q[m.coords[i].q0 + static_cast<std::size_t>(sp.coordinate)] - sp.rest;
+      pe += 0.5 * sp.stiffness * d * d;
+    }
+  return pe;
+}
+
+void Multibody::accelerations(Scratch& s, const ForceBuffer& total, double* udot) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.nu; ++i) s.mobility[static_cast<int>(i)] = total.mobility[i];
+  s.body_forces[0] = SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0));  // ground
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const double* b = &total.body[6 * i];
+    s.body_forces[static_cast<int>(i + 1)] =
+        SimTK::SpatialVec(SimTK::Vec3(b[0], b[1], b[2]), SimTK::Vec3(b[3], b[4], b[5]));
+  }
+  m.system.realize(s.state, SimTK::Stage::Dynamics);
+  m.matter.calcAccelerationIgnoringConstraints(s.state, s.mobility, s.body_forces, s.udot, s.A_GB);
+  for (std::size_t i = 0; i < m.nu; ++i) udot[i] = s.udot[static_cast<int>(i)];
+}
+
+double Multibody::kineticEnergy(const Scratch& s) const {
+  return impl_->matter.calcKineticEnergy(s.state);
+}
+
+void Multibody::normalizeQuaternions(double* q) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const JointType j = m.body.segments[i].joint;
+    if (j != JointType::Ball && j != JointType::Free) continue;
+    double* qq = q + m.coords[i].q0;
+    const double n = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
+    for (int k = 0; k < 4; ++k) qq[k] /= n;
+  }
+}
+
+void IntrinsicForceImpl::calcForce(const SimTK::State& state,
+                                   SimTK::Vector_<SimTK::SpatialVec>& bodyForces,
+                                   SimTK::Vector_<SimTK::Vec3>&,
+                                   SimTK::Vector& mobilityForces) const {
+  const std::size_t nu = mb_.nu(), nb = mb_.segments();
+  ForceBuffer buf("intrinsic", nu, nb);
+  BodyKinematics kin;
+  kin.resize(nb);
+  readPoses(mobods_, state, kin);
+  mb_.gravityForces(kin, buf);
+  mb_.limitForces(&state.getQ()[0], &state.getU()[0], buf);
+  mb_.springForces(&state.getQ()[0], &state.getU()[0], buf);
+  for (std::size_t i = 0; i < nu; ++i) mobilityForces[static_cast<int>(i)] += buf.mobility[i];
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double* b = &buf.body[6 * i];
+    bodyForces[static_cast<int>(i + 1)] +=
+        SimTK::SpatialVec(SimTK::Vec3(b[0], b[1], b[2]), SimTK::Vec3(b[3], b[4], b[5]));
+  }
+}
+
+SimTK::Real IntrinsicForceImpl::calcPotentialEnergy(const SimTK::State& state) const {
+  BodyKinematics kin;
+  kin.resize(mb_.segments());
+  readPoses(mobods_, state, kin);
+  return mb_.gravityPotential(kin) + mb_.limitPotential(&state.getQ()[0]) +
+         mb_.springPotential(&state.getQ()[0]);
+}
+
+std::vector<double> Multibody::integrateWithCPodes(double t_end, double rtol) const {
+  const Impl& m = *impl_;
+  std::vector<double> q(m.nq), u(m.nu);
+  initialState(q.data(), u.data());
+  SimTK::State st = m.default_state;
+  m.intrinsic.enable(st);
+  m.system.realizeModel(st);
+  for (std::size_t i = 0; i < m.nq; ++i) st.updQ()[static_cast<int>(i)] = q[i];
+  for (std::size_t i = 0; i < m.nu; ++i) st.updU()[static_cast<int>(i)] = u[i];
+  SimTK::CPodesIntegrator integ(m.system, SimTK::CPodes::BDF);
+  integ.setAccuracy(rtol);
+  integ.setProjectEveryStep(false);
+  integ.setInternalStepLimit(1000000);
+  SimTK::TimeStepper ts(m.system, integ);
+  ts.initialize(st);
+  ts.stepTo(t_end);
+  const SimTK::State& out = integ.getState();
+  std::vector<double> result(m.nq);
+  for (std::size_t i = 0; i < m.nq; ++i) result[i] = out.getQ()[static_cast<int>(i)];
+  return result;
+}
+
+}  // namespace fetalsim::dynamics

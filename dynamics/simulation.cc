@@ -1,0 +1,243 @@
+#include "dynamics/simulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "dynamics/binary_io.h"
+#include "dynamics/checkpoint.h"
+
+namespace fetalsim::dynamics {
+
+namespace {
+SolverOptions withDelayStepLimit(const Engine& engine, SolverOptions o) {
+  // Keep every step below the smallest non-zero delay, so that no delayed read falls inside
+  // the step being taken (DESIGN.md). max_step 0 means "half the smallest delay".
+  const double dmin = engine.minDelay();
+  if (dmin > 0) {
+    if (o.max_step <= 0) o.max_step = 0.5 * dmin;
+    if (o.max_step >= dmin)
+      throw std::invalid_argument("solver.max_step = " + std::to_string(o.max_step) +
+                                  " must be below the smallest delay " + std::to_string(dmin));
+  }
+  return o;
+}
+}  // namespace
+
+Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::uint64_t seed)
+    : engine_(engine),
+      settings_(settings),
+      rng_(seed),
+      y_(engine.stateSize(), 0.0),
+      bank_(engine.makeDelayBank(settings.solver.max_step > 0 ? settings.solver.max_step
+                                                               : 0.5 * engine.minDelay())),
+      ws_(engine.makeWorkspace()),
+      sample_ws_(engine.makeWorkspace()),
+      driver_(engine.stateSize(), withDelayStepLimit(engine, settings.solver),
+              [this](double t, const double* y, double* ydot) { return rhs(t, y, ydot); }) {
+  if (settings_.sampling.size() != engine.outputGroups().size())
+    throw std::invalid_argument("Simulation: one sampling setting per output group expected");
+  samplers_.resize(settings_.sampling.size());
+  for (std::size_t g = 0; g < samplers_.size(); ++g)
+    samplers_[g].sum.assign(engine.outputGroups()[g].columns.size(), 0.0);
+  std::size_t width = 0;
+  for (const auto& g : engine.outputGroups()) width = std::max(width, g.columns.size());
+  row_.assign(width, 0.0);
+  yi_.assign(engine.stateSize(), 0.0);
+  ydot_.assign(engine.stateSize(), 0.0);
+  hist_values_.assign(engine.numDelayedSignals(), 0.0);
+  hist_slopes_.assign(engine.numDelayedSignals(), 0.0);
+  breakpoints_ = breakpoints();
+}
+
+std::vector<double> Simulation::breakpoints() const {
+  std::vector<double> b;
+  for (double d : engine_.delays())
+    for (int k = 1; k <= settings_.breakpoint_order; ++k) b.push_back(k * d);
+  std::sort(b.begin(), b.end());
+  b.erase(std::unique(b.begin(), b.end()), b.end());
+  return b;
+}
+
+int Simulation::rhs(double t, const double* y, double* ydot) {
+  engine_.evaluate(t, y, bank_, ws_, ydot);
+  return 0;
+}
+
+// Record the delayed signals at the current (t_, y_). Slopes come from CVODE's interpolant
+// (k = 1) after a step, and from one RHS evaluation at the start, where the right-sided
+// derivative is wanted.
+void Simulation::recordHistory(bool first) {
+  if (engine_.numDelayedSignals() == 0) return;
+  if (first) {
+    engine_.delayedSignals(t_, y_.data(), nullptr, ws_, hist_values_.data(), hist_slopes_.data());
+    std::fill(hist_slopes_.begin(), hist_slopes_.end(), 0.0);
+    bank_.reset(t_, hist_values_.data(), hist_slopes_.data());  // history for the first RHS
+    engine_.evaluate(t_, y_.data(), bank_, ws_, ydot_.data());
+    engine_.delayedSignals(t_, y_.data(), ydot_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+    bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
+    return;
+  }
+  driver_.interpolate(t_, 1, ydot_.data());
+  engine_.delayedSignals(t_, y_.data(), ydot_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+  bank_.push(t_, hist_values_.data(), hist_slopes_.data());
+}
+
+void Simulation::start() {
+  t_ = 0;
+  engine_.initialState(rng_, y_.data());
+  engine_.normalize(y_.data());
+  driver_.reinit(t_, y_.data());
+  recordHistory(true);
+}
+
+// Every sample due up to t_to (the end of the last step, or the start), taken from CVODE's
+// interpolant over the last step; a sample at the step's end is the state itself.
+void Simulation::takeSamples(OutputSink& sink, double t_to) {
+  const auto& groups = engine_.outputGroups();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const GroupSampling& gs = settings_.sampling[g];
+    if (gs.rate <= 0) continue;
+    Sampler& s = samplers_[g];
+    const std::size_t width = groups[g].columns.size();
+    for (double ts = static_cast<double>(s.next) / gs.rate; ts <= t_to;
+         ts = static_cast<double>(s.next) / gs.rate) {
+      if (ts == t_)
+        std::copy(y_.begin(), y_.end(), yi_.begin());
+      else
+        driver_.interpolate(ts, 0, yi_.data());
+      engine_.sample(g, ts, yi_.data(), sample_ws_, row_.data());
+      ++s.next;
+      if (gs.window <= 0) {
+        sink.append(g, ts, row_.data());
+        continue;
+      }
+      // Window reducer: the samples with ts in [w·window, (w+1)·window) averaged into one
+      // row, stamped with the window's end and emitted when the next window begins.
+      const auto w = static_cast<std::uint64_t>(std::floor(ts / gs.window));
+      if (w != s.window && s.count > 0) {
+        for (std::size_t c = 0; c < width; ++c) s.sum[c] /= static_cast<double>(s.count);
+        sink.append(g, static_cast<double>(s.window + 1) * gs.window, s.sum.data());
+        std::fill(s.sum.begin(), s.sum.end(), 0.0);
+        s.count = 0;
+      }
+      s.window = w;
+      for (std::size_t c = 0; c < width; ++c) s.sum[c] += row_[c];
+      ++s.count;
+    }
+  }
+}
+
+double Simulation::nextStop() const {
+  double stop = settings_.duration;
+  if (settings_.checkpoint_interval > 0) {
+    const double next_ck = static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval;
+    stop = std::min(stop, next_ck);
+  }
+  auto it = std::upper_bound(breakpoints_.begin(), breakpoints_.end(), t_);
+  if (it != breakpoints_.end()) stop = std::min(stop, *it);
+  return stop;
+}
+
+void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
+                     const ProgressFn& progress, const CheckpointFn& on_checkpoint) {
+  takeSamples(sink, t_);  // samples due at the start (none after a restore)
+  double abort_at = std::numeric_limits<double>::infinity();
+  while (t_ < settings_.duration) {
+    if (t_ >= abort_at) std::_Exit(137);  // testing aid: a kill after a checkpoint
+    const double stop = nextStop();
+    t_ = driver_.step(stop);
+    std::copy(driver_.y(), driver_.y() + y_.size(), y_.begin());
+    recordHistory(false);
+    takeSamples(sink, t_);
+    if (progress) progress(t_, settings_.duration);
+    if (!driver_.reachedStop()) continue;
+    // A stop: restart the integrator from the state reached (after renormalising the
+    // quaternions), then write a checkpoint if one is due.
+    t_ = stop;
+    engine_.normalize(y_.data());
+    driver_.reinit(t_, y_.data());
+    const bool at_end = t_ >= settings_.duration;
+    const bool ck_due = settings_.checkpoint_interval > 0 &&
+                        t_ >= static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval;
+    if (ck_due || at_end) {
+      sink.flush(t_, stats());
+      if (ck_due) ++checkpoints_written_;
+      if (!checkpoint_dir.empty()) {
+        ++checkpoint_files_;
+        const auto path = writeCheckpoint(checkpoint_dir, checkpoint_files_, checkpoint(sink));
+        if (on_checkpoint) on_checkpoint(path.string());
+      }
+      if (ck_due && settings_.abort_after_checkpoint > 0 &&
+          static_cast<long>(checkpoints_written_) == settings_.abort_after_checkpoint)
+        abort_at = t_ + 0.5 * settings_.checkpoint_interval;
+    }
+  }
+}
+
+std::string Simulation::checkpoint(const OutputSink& sink) const {
+  std::ostringstream os(std::ios::binary);
+  io::write(os, static_cast<std::uint64_t>(y_.size()));
+  io::write(os, t_);
+  io::writeArray(os, y_.data(), y_.size());
+  bank_.save(os);
+  std::ostringstream rng_text;
+  rng_text << rng_;
+  io::writeString(os, rng_text.str());
+  io::write(os, checkpoints_written_);
+  io::write(os, checkpoint_files_);
+  const SolverStats s = stats();
+  const long counters[] = {s.steps, s.rhs_evals, s.error_test_fails, s.nonlin_iters,
+                           s.nonlin_conv_fails, s.lin_iters, s.lin_conv_fails, s.jac_evals, s.reinits};
+  for (long c : counters) io::write(os, c);
+  io::write(os, static_cast<std::uint64_t>(samplers_.size()));
+  for (const Sampler& sm : samplers_) {
+    io::write(os, sm.next);
+    io::write(os, sm.window);
+    io::write(os, sm.count);
+    io::writeVector(os, sm.sum);
+  }
+  const auto rows = sink.rows();
+  io::write(os, static_cast<std::uint64_t>(rows.size()));
+  for (auto r : rows) io::write(os, r);
+  return os.str();
+}
+
+void Simulation::restore(const std::string& payload, OutputSink& sink) {
+  std::istringstream is(payload, std::ios::binary);
+  const auto n = io::read<std::uint64_t>(is);
+  if (n != y_.size())
+    throw std::runtime_error("checkpoint has " + std::to_string(n) + " states, the model " +
+                             std::to_string(y_.size()));
+  t_ = io::read<double>(is);
+  io::readArray(is, y_.data(), y_.size());
+  bank_.load(is);
+  std::istringstream rng_text(io::readString(is));
+  rng_text >> rng_;
+  checkpoints_written_ = io::read<std::uint64_t>(is);
+  checkpoint_files_ = io::read<std::uint64_t>(is);
+  SolverStats s;
+  long* fields[] = {&s.steps, &s.rhs_evals, &s.error_test_fails, &s.nonlin_iters,
+                    &s.nonlin_conv_fails, &s.lin_iters, &s.lin_conv_fails, &s.jac_evals, &s.reinits};
+  for (long* f : fields) *f = io::read<long>(is);
+  if (io::read<std::uint64_t>(is) != samplers_.size())
+    throw std::runtime_error("checkpoint has another set of output groups than the model");
+  for (Sampler& sm : samplers_) {
+    sm.next = io::read<std::uint64_t>(is);
+    sm.window = io::read<std::uint64_t>(is);
+    sm.count = io::read<std::uint64_t>(is);
+    sm.sum = io::readVector(is);
+  }
+  std::vector<std::uint64_t> rows(io::read<std::uint64_t>(is));
+  for (auto& r : rows) r = io::read<std::uint64_t>(is);
+  sink.truncate(rows);
+  driver_.reinit(t_, y_.data());
+  // The checkpoint's counters already include the restart made at that point, and the
+  // driver's own counters start from zero again.
+  previous_stats_ = s;
+}
+
+}  // namespace fetalsim::dynamics

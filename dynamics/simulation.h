@@ -1,0 +1,119 @@
+#pragma once
+// A run of a compiled model: its mutable state (t, y, delay lines, the random generator, the
+// output samplers) and the loop that advances it with CVODE.
+//
+// The loop takes one CVODE step at a time, never past the next stop (the end, a checkpoint, a
+// delay breakpoint). After every accepted step it records the delayed signals (value and
+// slope) and takes the output samples that fall in the step from CVODE's interpolant. At a
+// stop it restarts the integrator (CVodeReInit) from the state reached: this is what makes a
+// run resumed from a checkpoint identical, bit for bit, to one that never stopped.
+//
+// Breakpoints: where a delayed signal's history joins the solution (t0) its derivative jumps,
+// and the jump reappears at t0 + k·D, one derivative higher each time. The loop stops and
+// restarts at t0 + k·D for k = 1..breakpoint_order and every delay D, so no step straddles a
+// low-order discontinuity.
+
+#include <cstdint>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dynamics/cvode_driver.h"
+#include "dynamics/delay_bank.h"
+#include "dynamics/engine.h"
+
+namespace fetalsim::dynamics {
+
+/// How often a group is sampled. rate = 0 turns the group off. window > 0 replaces the raw
+/// samples by per-window means of the samples (a reducer: one row per window).
+inline SolverStats operator+(SolverStats a, const SolverStats& b) { return a += b; }
+
+struct GroupSampling {
+  double rate = 0;    ///< Hz
+  double window = 0;  ///< s
+};
+
+struct RunSettings {
+  double duration = 1.0;
+  SolverOptions solver;
+  double checkpoint_interval = 0;  ///< s; 0: only at the end
+  int breakpoint_order = 3;
+  std::vector<GroupSampling> sampling;  ///< one per engine output group
+  /// Testing aid: after writing this checkpoint (1-based), run on for half an interval and
+  /// end the process at once, without flushing, as a kill would.
+  long abort_after_checkpoint = 0;
+};
+
+/// Where samples go (the HDF5 writer in scenarios/ implements it).
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void append(std::size_t group, double t, const double* row) = 0;
+  /// Make everything appended so far durable, with the solver statistics at time t.
+  virtual void flush(double t, const SolverStats& stats) = 0;
+  /// Rows durable per group (after the last flush).
+  virtual std::vector<std::uint64_t> rows() const = 0;
+  /// Cut every group back to `rows` (resuming from a checkpoint).
+  virtual void truncate(const std::vector<std::uint64_t>& rows) = 0;
+};
+
+/// Progress after a step: simulated time reached, end time.
+using ProgressFn = std::function<void(double t, double t_end)>;
+/// Called with a checkpoint's path after it is written.
+using CheckpointFn = std::function<void(const std::string& path)>;
+
+class Simulation {
+ public:
+  Simulation(const Engine& engine, const RunSettings& settings, std::uint64_t seed);
+
+  /// Fresh start at t = 0 from the model's initial state.
+  void start();
+  /// Continue from a checkpoint payload (see checkpoint()). Settings may extend the duration.
+  void restore(const std::string& payload, OutputSink& sink);
+  /// The run's full state as bytes.
+  std::string checkpoint(const OutputSink& sink) const;
+
+  /// Advance to settings.duration, writing checkpoints into `checkpoint_dir` (if not empty).
+  void run(OutputSink& sink, const std::string& checkpoint_dir, const ProgressFn& progress = {},
+           const CheckpointFn& on_checkpoint = {});
+
+  double t() const { return t_; }
+  const std::vector<double>& y() const { return y_; }
+  const DelayBank& history() const { return bank_; }
+  SolverStats stats() const { return previous_stats_ + driver_.stats(); }
+  const Engine& engine() const { return engine_; }
+  const RunSettings& settings() const { return settings_; }
+  /// Breakpoint times of this model from t0 = 0.
+  std::vector<double> breakpoints() const;
+
+ private:
+  struct Sampler {
+    std::uint64_t next = 0;          // index of the next sample (time = next / rate)
+    std::uint64_t window = 0;        // current window index (reducers)
+    std::uint64_t count = 0;         // samples in the current window
+    std::vector<double> sum;         // sums in the current window
+  };
+  void recordHistory(bool first);
+  void takeSamples(OutputSink& sink, double t_to);
+  double nextStop() const;
+  int rhs(double t, const double* y, double* ydot);
+
+  const Engine& engine_;
+  RunSettings settings_;
+  std::mt19937_64 rng_;
+  double t_ = 0;
+  std::vector<double> y_;
+  DelayBank bank_;
+  Workspace ws_;
+  Workspace sample_ws_;
+  CvodeDriver driver_;
+  SolverStats previous_stats_;  // from before a restore
+  std::vector<Sampler> samplers_;
+  std::vector<double> breakpoints_;
+  std::uint64_t checkpoints_written_ = 0;  // periodic checkpoints passed
+  std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
+  std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
+};
+
+}  // namespace fetalsim::dynamics

@@ -1,0 +1,1 @@
+# muscles: no sources yet (see README.md)

@@ -1,0 +1,1 @@
+# neuro: no sources yet (see README.md)
