@@ -80,6 +80,9 @@ class Simulation {
 
   double t() const { return t_; }
   const std::vector<double>& y() const { return y_; }
+  /// CVODE's interpolant (k-th derivative) within the last step; for step observers (the
+  /// progress callback runs after every step) that locate events precisely.
+  void interpolate(double t, int k, double* out) const { driver_.interpolate(t, k, out); }
   const DelayBank& history() const { return bank_; }
   SolverStats stats() const { return previous_stats_ + driver_.stats(); }
   const Engine& engine() const { return engine_; }

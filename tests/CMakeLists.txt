@@ -4,7 +4,19 @@ add_executable(fetalsim_tests
   main.cc
   dynamics/test_cvode_cpodes.cc
   dynamics/test_delay_bank.cc
+  dynamics/test_multibody.cc
+  dynamics/test_simulation.cc
+  scenarios/test_scenario.cc
 )
-target_link_libraries(fetalsim_tests PRIVATE fetalsim_dynamics doctest::doctest)
+target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics doctest::doctest)
 fetalsim_link_engine(fetalsim_tests)
 doctest_discover_tests(fetalsim_tests)
+
+# Command-line tests: exit codes, determinism, kill and resume, the validation cases.
+set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
+add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
+add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)

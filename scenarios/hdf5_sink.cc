@@ -1,0 +1,213 @@
+#include "scenarios/hdf5_sink.h"
+
+#include <hdf5.h>
+
+#include <stdexcept>
+
+namespace fetalsim::scenarios {
+
+namespace {
+
+// RAII for HDF5 identifiers.
+struct Hid {
+  hid_t id = -1;
+  herr_t (*close)(hid_t) = nullptr;
+  Hid(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  ~Hid() {
+    if (id >= 0 && close) close(id);
+  }
+  Hid(const Hid&) = delete;
+  Hid& operator=(const Hid&) = delete;
+  operator hid_t() const { return id; }
+};
+
+void ok(herr_t rc, const std::string& what, const std::string& path) {
+  if (rc < 0) throw std::runtime_error(path + ": HDF5 " + what + " failed");
+}
+hid_t okid(hid_t id, const std::string& what, const std::string& path) {
+  if (id < 0) throw std::runtime_error(path + ": HDF5 " + what + " failed");
+  return id;
+}
+
+void writeStringsAttr(hid_t obj, const char* name, const std::vector<std::string>& values,
+                      const std::string& path) {
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  Hid type(H5Tcopy(H5T_C_S1), H5Tclose);
+  ok(H5Tset_size(type, H5T_VARIABLE), "H5Tset_size", path);
+  hsize_t n = values.size();
+  Hid space(okid(H5Screate_simple(1, &n, nullptr), "H5Screate_simple", path), H5Sclose);
+  Hid attr(okid(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2", path), H5Aclose);
+  ok(H5Awrite(attr, type, ptrs.data()), "H5Awrite", path);
+}
+
+void writeDoubleAttr(hid_t obj, const char* name, double v, const std::string& path) {
+  Hid space(H5Screate(H5S_SCALAR), H5Sclose);
+  Hid attr(okid(H5Acreate2(obj, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2", path), H5Aclose);
+  ok(H5Awrite(attr, H5T_NATIVE_DOUBLE, &v), "H5Awrite", path);
+}
+
+// An extendible chunked dataset of rank 1 (width 0) or 2.
+void createDataset(hid_t parent, const char* name, std::size_t width, const std::string& path) {
+  const int rank = width == 0 ? 1 : 2;
+  hsize_t dims[2] = {0, width}, maxdims[2] = {H5S_UNLIMITED, width};
+  const hsize_t rows_per_chunk = width == 0 ? 4096 : std::max<hsize_t>(64, 32768 / width);
+  hsize_t chunk[2] = {rows_per_chunk, width};
+  Hid space(okid(H5Screate_simple(rank, dims, maxdims), "H5Screate_simple", path), H5Sclose);
+  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  ok(H5Pset_chunk(dcpl, rank, chunk), "H5Pset_chunk", path);
+  ok(H5Pset_shuffle(dcpl), "H5Pset_shuffle", path);
+  ok(H5Pset_deflate(dcpl, 4), "H5Pset_deflate", path);
+  ok(H5Pset_obj_track_times(dcpl, 0), "H5Pset_obj_track_times", path);
+  Hid ds(okid(H5Dcreate2(parent, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+              "H5Dcreate2", path), H5Dclose);
+}
+
+// Append `rows` rows (rank 1 when width == 0) at row `at`.
+void appendRows(hid_t parent, const char* name, std::size_t width, std::uint64_t at,
+                const double* data, std::size_t rows, const std::string& path) {
+  if (rows == 0) return;
+  Hid ds(okid(H5Dopen2(parent, name, H5P_DEFAULT), "H5Dopen2", path), H5Dclose);
+  const int rank = width == 0 ? 1 : 2;
+  hsize_t newdims[2] = {at + rows, width};
+  ok(H5Dset_extent(ds, newdims), "H5Dset_extent", path);
+  Hid fspace(H5Dget_space(ds), H5Sclose);
+  hsize_t start[2] = {at, 0}, count[2] = {rows, width};
+  ok(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr), "H5Sselect_hyperslab", path);
+  Hid mspace(okid(H5Screate_simple(rank, count, nullptr), "H5Screate_simple", path), H5Sclose);
+  ok(H5Dwrite(ds, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, data), "H5Dwrite", path);
+}
+
+void cutRows(hid_t parent, const char* name, std::size_t width, std::uint64_t rows, const std::string& path) {
+  Hid ds(okid(H5Dopen2(parent, name, H5P_DEFAULT), "H5Dopen2", path), H5Dclose);
+  hsize_t dims[2] = {rows, width};
+  ok(H5Dset_extent(ds, dims), "H5Dset_extent", path);
+}
+
+std::uint64_t datasetRows(hid_t parent, const char* name, const std::string& path) {
+  Hid ds(okid(H5Dopen2(parent, name, H5P_DEFAULT), "H5Dopen2", path), H5Dclose);
+  Hid space(H5Dget_space(ds), H5Sclose);
+  hsize_t dims[2] = {0, 0};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  return dims[0];
+}
+
+hid_t openFile(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
+  return okid(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open " + path, path);
+}
+
+}  // namespace
+
+const std::vector<std::string>& solverStatColumns() {
+  static const std::vector<std::string> c = {"t", "steps", "rhs_evals", "error_test_fails",
+                                             "nonlin_iters", "nonlin_conv_fails", "lin_iters",
+                                             "lin_conv_fails", "jac_evals", "reinits"};
+  return c;
+}
+
+Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGroupSpec>& groups,
+                   const std::vector<dynamics::GroupSampling>& sampling, bool create)
+    : path_(path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    Group gr;
+    gr.name = groups[g].name;
+    gr.width = groups[g].columns.size();
+    gr.enabled = sampling[g].rate > 0;
+    groups_.push_back(gr);
+  }
+  if (create) {
+    Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+    Hid file(okid(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT), "create " + path, path), H5Fclose);
+    Hid gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+    ok(H5Pset_obj_track_times(gcpl, 0), "H5Pset_obj_track_times", path);
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      if (!groups_[g].enabled) continue;
+      Hid grp(okid(H5Gcreate2(file, groups[g].name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), "H5Gcreate2", path), H5Gclose);
+      createDataset(grp, "time", 0, path);
+      createDataset(grp, "data", groups_[g].width, path);
+      writeStringsAttr(grp, "columns", groups[g].columns, path);
+      writeDoubleAttr(grp, "rate_hz", sampling[g].rate, path);
+      writeDoubleAttr(grp, "window_s", sampling[g].window, path);
+    }
+    Hid solver(okid(H5Gcreate2(file, "solver", H5P_DEFAULT, gcpl, H5P_DEFAULT), "H5Gcreate2", path), H5Gclose);
+    createDataset(solver, "stats", solverStatColumns().size(), path);
+    writeStringsAttr(solver, "columns", solverStatColumns(), path);
+    ok(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush", path);
+  } else {
+    Hid file(openFile(path), H5Fclose);
+    for (auto& gr : groups_) {
+      if (!gr.enabled) continue;
+      Hid grp(okid(H5Gopen2(file, gr.name.c_str(), H5P_DEFAULT), "open group " + gr.name, path), H5Gclose);
+      gr.rows_on_disk = datasetRows(grp, "time", path);
+    }
+    Hid solver(okid(H5Gopen2(file, "solver", H5P_DEFAULT), "open group solver", path), H5Gclose);
+    stats_rows_ = datasetRows(solver, "stats", path);
+  }
+}
+
+void Hdf5Sink::append(std::size_t group, double t, const double* row) {
+  Group& g = groups_[group];
+  if (!g.enabled) return;
+  g.times.push_back(t);
+  g.data.insert(g.data.end(), row, row + g.width);
+}
+
+void Hdf5Sink::flush(double t, const dynamics::SolverStats& s) {
+  Hid file(openFile(path_), H5Fclose);
+  for (auto& g : groups_) {
+    if (!g.enabled || g.times.empty()) continue;
+    Hid grp(okid(H5Gopen2(file, g.name.c_str(), H5P_DEFAULT), "open group " + g.name, path_), H5Gclose);
+    appendRows(grp, "time", 0, g.rows_on_disk, g.times.data(), g.times.size(), path_);
+    appendRows(grp, "data", g.width, g.rows_on_disk, g.data.data(), g.times.size(), path_);
+    g.rows_on_disk += g.times.size();
+    g.times.clear();
+    g.data.clear();
+  }
+  const double row[] = {t,
+                        static_cast<double>(s.steps),
+                        static_cast<double>(s.rhs_evals),
+                        static_cast<double>(s.error_test_fails),
+                        static_cast<double>(s.nonlin_iters),
+                        static_cast<double>(s.nonlin_conv_fails),
+                        static_cast<double>(s.lin_iters),
+                        static_cast<double>(s.lin_conv_fails),
+                        static_cast<double>(s.jac_evals),
+                        static_cast<double>(s.reinits)};
+  Hid solver(okid(H5Gopen2(file, "solver", H5P_DEFAULT), "open group solver", path_), H5Gclose);
+  appendRows(solver, "stats", solverStatColumns().size(), stats_rows_, row, 1, path_);
+  ++stats_rows_;
+  ok(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush", path_);
+}
+
+std::vector<std::uint64_t> Hdf5Sink::rows() const {
+  std::vector<std::uint64_t> r;
+  for (const auto& g : groups_) r.push_back(g.rows_on_disk);
+  r.push_back(stats_rows_);
+  return r;
+}
+
+void Hdf5Sink::truncate(const std::vector<std::uint64_t>& rows) {
+  if (rows.size() != groups_.size() + 1)
+    throw std::runtime_error(path_ + ": checkpoint lists another set of groups than the file");
+  Hid file(openFile(path_), H5Fclose);
+  for (std::size_t i = 0; i < groups_.size(); ++i) {
+    Group& g = groups_[i];
+    g.times.clear();
+    g.data.clear();
+    if (!g.enabled) continue;
+    if (rows[i] > g.rows_on_disk)
+      throw std::runtime_error(path_ + ": group '" + g.name + "' has fewer rows than the checkpoint expects");
+    Hid grp(okid(H5Gopen2(file, g.name.c_str(), H5P_DEFAULT), "open group " + g.name, path_), H5Gclose);
+    cutRows(grp, "time", 0, rows[i], path_);
+    cutRows(grp, "data", g.width, rows[i], path_);
+    g.rows_on_disk = rows[i];
+  }
+  Hid solver(okid(H5Gopen2(file, "solver", H5P_DEFAULT), "open group solver", path_), H5Gclose);
+  cutRows(solver, "stats", solverStatColumns().size(), rows.back(), path_);
+  stats_rows_ = rows.back();
+  ok(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush", path_);
+}
+
+}  // namespace fetalsim::scenarios

@@ -1,0 +1,50 @@
+#pragma once
+// results.h5: one HDF5 group per output group, each with `time` (N) and `data` (N × columns)
+// datasets (chunked, shuffle + deflate, extendible), attributes `columns`, `rate_hz` and
+// `window_s`; and /solver/stats, one row per flush (t and CVODE's cumulative counters).
+//
+// Rows are buffered in memory and appended at each flush (at every checkpoint and at the end);
+// the file is open only during a flush, so a run killed between checkpoints leaves a complete,
+// readable file holding everything up to its last checkpoint. Object timestamps are off, so
+// two runs with the same scenario and seed write identical datasets.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dynamics/engine.h"
+#include "dynamics/simulation.h"
+
+namespace fetalsim::scenarios {
+
+class Hdf5Sink : public dynamics::OutputSink {
+ public:
+  /// Create a new file (fails if the directory is not writable), or open an existing one to
+  /// continue (resume) when `create` is false.
+  Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGroupSpec>& groups,
+           const std::vector<dynamics::GroupSampling>& sampling, bool create);
+
+  void append(std::size_t group, double t, const double* row) override;
+  void flush(double t, const dynamics::SolverStats& stats) override;
+  std::vector<std::uint64_t> rows() const override;
+  void truncate(const std::vector<std::uint64_t>& rows) override;
+
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Group {
+    std::string name;
+    std::size_t width = 0;
+    bool enabled = false;
+    std::uint64_t rows_on_disk = 0;
+    std::vector<double> times, data;  // buffered rows
+  };
+  std::string path_;
+  std::vector<Group> groups_;
+  std::uint64_t stats_rows_ = 0;
+};
+
+/// Column names of /solver/stats.
+const std::vector<std::string>& solverStatColumns();
+
+}  // namespace fetalsim::scenarios

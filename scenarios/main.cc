@@ -1,0 +1,176 @@
+// fetalsim: the command line. Exit codes: 0 success, 1 a run failed (solver or I/O), 2 bad
+// input (scenario file, key, value, folder), 3 a validation case failed.
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "scenarios/models.h"
+#include "scenarios/run_folder.h"
+#include "scenarios/scenario.h"
+#include "validation/cases.h"
+
+using namespace fetalsim;
+using scenarios::InputError;
+using scenarios::Scenario;
+
+namespace {
+
+std::string joinArgs(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);
+  return s;
+}
+
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& sets, long long seed,
+                      double duration) {
+  Scenario sc = Scenario::fromFile(file);
+  for (const auto& s : sets) sc.set(s);
+  if (seed >= 0) sc.setValue("run.seed", static_cast<std::int64_t>(seed), "--seed");
+  if (duration > 0) sc.setValue("run.duration", duration, "--duration");
+  return sc;
+}
+
+void printInfo(const Scenario& sc) {
+  scenarios::CompiledModel cm = scenarios::compile(sc);
+  const dynamics::Engine& e = *cm.engine;
+  std::printf("scenario: %s\nmodel: %s\n", sc.origin().c_str(), cm.description.c_str());
+  if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
+  std::printf("state: %zu values\n", e.stateSize());
+  if (e.hasMultibody())
+    std::printf("  %-24s offset %6zu  size %6zu\n  %-24s offset %6zu  size %6zu\n", "multibody q",
+                e.qSlice().offset, e.qSlice().size, "multibody u", e.uSlice().offset, e.uSlice().size);
+  for (std::size_t b = 0; b < e.numBlocks(); ++b)
+    std::printf("  %-24s offset %6zu  size %6zu\n", e.block(b).name().c_str(), e.blockSlice(b).offset,
+                e.blockSlice(b).size);
+  std::printf("signals: %zu (%zu read with a delay)\n", e.numSignals(), e.numDelayedSignals());
+  std::printf("delays:");
+  if (e.delays().empty()) std::printf(" none");
+  for (double d : e.delays()) std::printf(" %g s", d);
+  std::printf("\n");
+  const auto& s = cm.settings;
+  double max_step = s.solver.max_step > 0 ? s.solver.max_step : 0.5 * e.minDelay();
+  std::printf("solver: %s%s, rtol %g, atol %g, max step %s\n",
+              s.solver.method == dynamics::Method::Adams ? "Adams (fixed point)" : "BDF (Newton, ",
+              s.solver.method == dynamics::Method::Adams
+                  ? ""
+                  : (s.solver.linear_solver == dynamics::LinearSolver::Dense ? "dense)" : "SPGMR)"),
+              s.solver.rtol, s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+  std::printf("output groups (uncompressed bytes per simulated second):\n");
+  double total = 0;
+  const auto& groups = e.outputGroups();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const double rate = s.sampling[g].rate, window = s.sampling[g].window;
+    const double rows_per_s = rate <= 0 ? 0 : (window > 0 ? 1.0 / window : rate);
+    const double bytes = rows_per_s * 8.0 * static_cast<double>(groups[g].columns.size() + 1);
+    total += bytes;
+    std::printf("  %-10s %4zu columns  %8g Hz%s  %10.0f B/s\n", groups[g].name.c_str(), groups[g].columns.size(),
+                rate, window > 0 ? (" (means over " + std::to_string(window) + " s)").c_str() : "", bytes);
+  }
+  std::printf("  total %.0f B per simulated second, %.3g MB for this run's %g s (before compression)\n", total,
+              total * s.duration / 1e6, s.duration);
+}
+
+void printKeys() {
+  for (const auto& k : scenarios::keySchema()) {
+    std::string range;
+    if (!k.choices.empty()) {
+      for (const auto& c : k.choices) range += (range.empty() ? "" : "|") + c;
+    } else if (std::holds_alternative<double>(k.default_value) || std::holds_alternative<std::int64_t>(k.default_value)) {
+      range = std::string(k.min_open ? "(" : "[") + scenarios::formatValue(k.min) + ", " +
+              scenarios::formatValue(k.max) + "]";
+    } else {
+      range = "true|false";
+    }
+    std::printf("%-28s = %-10s %-22s %s%s\n", k.key.c_str(), scenarios::formatValue(k.default_value).c_str(),
+                range.c_str(), k.doc.c_str(), k.unit.empty() ? "" : (" [" + k.unit + "]").c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fetalsim: fetal neuro-musculo-skeletal simulation (Mori & Kuniyoshi 2010)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("fetalsim ") + FETALSIM_VERSION + " (" + FETALSIM_GIT_REVISION + ")");
+
+  std::string scenario_file, out_dir, run_dir;
+  std::vector<std::string> sets;
+  long long seed = -1;
+  double duration = 0;
+  bool quiet = false;
+  long abort_after = 0;
+  std::vector<std::string> case_names;
+  bool list_cases = false;
+
+  CLI::App* run = app.add_subcommand("run", "run a scenario into an output folder");
+  run->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
+  run->add_option("--out", out_dir, "output folder (default: runs/<scenario name>-seed<N>)");
+  run->add_option("--set", sets, "override a key: --set solver.rtol=1e-9 (repeatable)");
+  run->add_option("--seed", seed, "seed of the run (run.seed)");
+  run->add_option("--duration", duration, "simulated seconds (run.duration)");
+  run->add_flag("--quiet", quiet, "no progress line");
+  run->add_option("--abort-after-checkpoint", abort_after,
+                  "testing aid: end the process abruptly half an interval after checkpoint N")
+      ->group("");
+
+  CLI::App* resume = app.add_subcommand("resume", "continue a run from its newest checkpoint");
+  resume->add_option("dir", run_dir, "the run's output folder")->required();
+  resume->add_option("--duration", duration, "new end time (extends the run)");
+  resume->add_flag("--quiet", quiet, "no progress line");
+  resume->add_option("--abort-after-checkpoint", abort_after, "testing aid")->group("");
+
+  CLI::App* info = app.add_subcommand("info", "describe the model a scenario builds");
+  info->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
+  info->add_option("--set", sets, "override a key (repeatable)");
+
+  CLI::App* validate = app.add_subcommand("validate", "run the validation cases");
+  validate->add_option("cases", case_names, "case names (default: all)");
+  validate->add_flag("--list", list_cases, "list the cases");
+
+  app.add_subcommand("keys", "list every scenario key with its default and range");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  try {
+    scenarios::RunOptions opt;
+    opt.command_line = joinArgs(argc, argv);
+    opt.progress = !quiet;
+    opt.abort_after_checkpoint = abort_after;
+    if (*run) {
+      Scenario sc = loadScenario(scenario_file, sets, seed, duration);
+      if (out_dir.empty()) {
+        std::string stem = std::filesystem::path(scenario_file).stem().string();
+        out_dir = "runs/" + stem + "-seed" + std::to_string(sc.integer("run.seed"));
+      }
+      return scenarios::runInto(sc, out_dir, opt);
+    }
+    if (*resume) return scenarios::resumeIn(run_dir, duration, opt);
+    if (*info) {
+      printInfo(loadScenario(scenario_file, sets, -1, 0));
+      return 0;
+    }
+    if (*validate) {
+      if (list_cases) {
+        for (const auto& c : validation::cases()) std::printf("%-22s %s\n", c.name.c_str(), c.summary.c_str());
+        return 0;
+      }
+      return validation::runCases(case_names, stdout) ? 0 : 3;
+    }
+    printKeys();
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "fetalsim: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fetalsim: error: %s\n", e.what());
+    return 1;
+  }
+}

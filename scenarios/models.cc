@@ -1,0 +1,161 @@
+#include "scenarios/models.h"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "dynamics/linear_delay_block.h"
+
+namespace fetalsim::scenarios {
+
+using namespace fetalsim::dynamics;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A point mass on a massless rod of length L, hanging from a pin (axis z) under gravity -y,
+// released at rest from the amplitude.
+BodyDescription pendulum(const Scenario& sc) {
+  BodyDescription b;
+  b.gravity = {0, -sc.number("pendulum.gravity"), 0};
+  Segment s;
+  s.name = "pendulum";
+  s.mass = sc.number("pendulum.mass");
+  s.com = {0, -sc.number("pendulum.length"), 0};
+  s.inertia.setZero();
+  s.joint = JointType::Pin;
+  s.initial_angles[0] = sc.number("pendulum.amplitude") * kDeg;
+  b.segments.push_back(s);
+  return b;
+}
+
+// A chain of uniform solid cylinders along -z, each on a ball joint at its parent's end,
+// under gravity -z; initial tilts and spins drawn from the run's seed.
+BodyDescription chain(const Scenario& sc, std::mt19937_64& rng) {
+  BodyDescription b;
+  b.gravity = {0, 0, -sc.number("chain.gravity")};
+  const int n = static_cast<int>(sc.integer("chain.segments"));
+  const double l = sc.number("chain.segment_length"), m = sc.number("chain.segment_mass"),
+               r = sc.number("chain.segment_radius");
+  const double tilt = sc.number("chain.initial_tilt") * kDeg, spin = sc.number("chain.initial_spin");
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    Segment s;
+    s.name = "seg" + std::to_string(i);
+    s.parent = i - 1;
+    s.mass = m;
+    s.com = {0, 0, -l / 2};
+    const double ixx = m * (3 * r * r + l * l) / 12.0;
+    s.inertia = Eigen::Vector3d(ixx, ixx, m * r * r / 2).asDiagonal();
+    s.joint = JointType::Ball;
+    if (i > 0) s.X_PF.translation() = Eigen::Vector3d(0, 0, -l);
+    const double az = 2 * M_PI * unit(rng), a = tilt * unit(rng);
+    s.initial_rotation = a * Eigen::Vector3d(std::cos(az), std::sin(az), 0);
+    for (int k = 0; k < 3; ++k) s.initial_speeds[k] = spin * (2 * unit(rng) - 1);
+    if (sc.flag("chain.limits")) {
+      s.limits.enabled = true;
+      s.limits.max_swing = sc.number("chain.limit_swing") * kDeg;
+      s.limits.max_twist = sc.number("chain.limit_twist") * kDeg;
+      s.limits.min_twist = -s.limits.max_twist;
+      s.limits.stiffness = sc.number("chain.limit_stiffness");
+      s.limits.damping = sc.number("chain.limit_damping");
+    }
+    b.segments.push_back(s);
+  }
+  return b;
+}
+
+// A harmonic oscillator: a point mass m at radius r on a pin with a joint spring k, no
+// gravity: angle(t) = A·sin(ωt), ω = sqrt(k / (m r²)).
+BodyDescription oscillator(const Scenario& sc) {
+  BodyDescription b;
+  Segment s;
+  s.name = "oscillator";
+  s.mass = sc.number("feedback.mass");
+  const double r = sc.number("feedback.radius");
+  s.com = {r, 0, 0};
+  s.inertia.setZero();
+  s.joint = JointType::Pin;
+  const double omega = std::sqrt(sc.number("feedback.stiffness") / (s.mass * r * r));
+  s.initial_speeds[0] = sc.number("feedback.amplitude") * omega;
+  s.springs.push_back({0, sc.number("feedback.stiffness"), 0.0, 0.0});
+  b.segments.push_back(s);
+  return b;
+}
+
+SolverOptions solverOptions(const Scenario& sc) {
+  SolverOptions o;
+  o.method = sc.text("solver.method") == "bdf" ? Method::Bdf : Method::Adams;
+  o.linear_solver = sc.text("solver.linear_solver") == "spgmr" ? LinearSolver::Spgmr : LinearSolver::Dense;
+  o.rtol = sc.number("solver.rtol");
+  o.atol = sc.number("solver.atol");
+  o.max_step = sc.number("solver.max_step");
+  o.initial_step = sc.number("solver.initial_step");
+  o.max_num_steps = static_cast<long>(sc.integer("solver.max_steps"));
+  o.max_order = static_cast<int>(sc.integer("solver.max_order"));
+  if (o.max_order > 5 && o.method == Method::Bdf)
+    throw InputError(sc.origin() + ": key 'solver.max_order' = " + std::to_string(o.max_order) +
+                     " is out of range for BDF: must be 0..5");
+  return o;
+}
+
+}  // namespace
+
+CompiledModel compile(const Scenario& sc) {
+  CompiledModel cm;
+  cm.seed = static_cast<std::uint64_t>(sc.integer("run.seed"));
+  std::mt19937_64 rng(cm.seed);  // the body's random draws (a separate stream from the run's)
+  const std::string& kind = sc.text("model.kind");
+  std::ostringstream desc;
+  try {
+    if (kind == "pendulum") {
+      cm.engine = std::make_unique<Engine>(std::make_unique<Multibody>(pendulum(sc)));
+      desc << "pendulum: point mass on a rod, pin joint, released from "
+           << sc.number("pendulum.amplitude") << " deg";
+    } else if (kind == "chain") {
+      cm.engine = std::make_unique<Engine>(std::make_unique<Multibody>(chain(sc, rng)));
+      desc << "chain: " << sc.integer("chain.segments") << " cylinders on ball joints under gravity";
+    } else if (kind == "delay_equation") {
+      cm.engine = std::make_unique<Engine>(nullptr);
+      LinearDelayParams p;
+      p.name = "dde";
+      p.a = sc.number("delay.a");
+      p.z0 = sc.number("delay.z0");
+      p.terms.push_back({"dde.z", sc.number("delay.delay"), sc.number("delay.gain")});
+      cm.engine->addBlock(std::make_unique<LinearDelayBlock>(p));
+      desc << "delay equation: dz/dt = " << p.a << "·z(t) + " << p.terms[0].gain << "·z(t - "
+           << p.terms[0].delay << "), z = " << p.z0 << " for t <= 0";
+    } else {  // delayed_feedback
+      cm.engine = std::make_unique<Engine>(std::make_unique<Multibody>(oscillator(sc)));
+      LinearDelayParams p;
+      p.name = "dde";
+      p.terms.push_back({"multibody.oscillator.angle", sc.number("feedback.delay"), sc.number("feedback.gain")});
+      cm.engine->addBlock(std::make_unique<LinearDelayBlock>(p));
+      desc << "delayed feedback: harmonic pin oscillator; dz/dt = " << p.terms[0].gain
+           << "·angle(t - " << p.terms[0].delay << ")";
+    }
+    cm.engine->finalize();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(sc.origin() + ": model '" + kind + "': " + e.what());
+  }
+  cm.description = desc.str();
+
+  RunSettings& rs = cm.settings;
+  rs.duration = sc.number("run.duration");
+  rs.solver = solverOptions(sc);
+  const double dmin = cm.engine->minDelay();
+  if (dmin > 0 && rs.solver.max_step >= dmin)
+    throw InputError(sc.origin() + ": key 'solver.max_step' = " + formatValue(rs.solver.max_step) +
+                     " must be below the smallest delay of the model, " + formatValue(dmin) + " s");
+  rs.checkpoint_interval = sc.number("output.checkpoint_interval");
+  rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));
+  for (const auto& g : cm.engine->outputGroups()) {
+    const KeySpec* k = findKey("output." + g.name + ".rate");
+    if (!k) throw std::logic_error("output group '" + g.name + "' has no sampling keys");
+    rs.sampling.push_back({sc.number("output." + g.name + ".rate"), sc.number("output." + g.name + ".window")});
+  }
+  return cm;
+}
+
+}  // namespace fetalsim::scenarios

@@ -1,0 +1,304 @@
+#include "scenarios/scenario.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace fetalsim::scenarios {
+
+namespace {
+
+KeySpec num(std::string key, double def, double lo, double hi, std::string unit, std::string doc,
+            bool open_low = false) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.default_value = def;
+  k.min = lo;
+  k.max = hi;
+  k.min_open = open_low;
+  k.unit = std::move(unit);
+  k.doc = std::move(doc);
+  return k;
+}
+KeySpec integer(std::string key, std::int64_t def, double lo, double hi, std::string doc) {
+  KeySpec k = num(std::move(key), 0, lo, hi, "", std::move(doc));
+  k.default_value = def;
+  return k;
+}
+KeySpec choice(std::string key, std::string def, std::vector<std::string> choices, std::string doc) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.default_value = std::move(def);
+  k.choices = std::move(choices);
+  k.doc = std::move(doc);
+  return k;
+}
+KeySpec boolean(std::string key, bool def, std::string doc) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.default_value = def;
+  k.doc = std::move(doc);
+  return k;
+}
+
+std::vector<KeySpec> buildSchema() {
+  std::vector<KeySpec> s;
+  // --- run
+  s.push_back(choice("model.kind", "chain", {"pendulum", "chain", "delay_equation", "delayed_feedback"},
+                     "which model the scenario builds (validation models for now)"));
+  s.push_back(num("run.duration", 10.0, 0, 1e7, "s", "simulated time to run", true));
+  s.push_back(integer("run.seed", 1, 0, 9.0e15, "seed of the run's random generator (never the clock)"));
+  // --- solver
+  s.push_back(choice("solver.method", "adams", {"adams", "bdf"},
+                     "CVODE's method: Adams-Moulton with fixed-point iteration, or BDF with Newton"));
+  s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr"},
+                     "BDF's linear solver: dense direct (small models) or matrix-free SPGMR"));
+  s.push_back(num("solver.rtol", 1e-8, 1e-14, 0.1, "", "relative tolerance"));
+  s.push_back(num("solver.atol", 1e-10, 1e-16, 1.0, "", "absolute tolerance"));
+  s.push_back(num("solver.max_step", 0.0, 0.0, 1e3, "s",
+                  "largest step; 0 = half the smallest delay (no limit without delays); must be "
+                  "below the smallest delay"));
+  s.push_back(num("solver.initial_step", 0.0, 0.0, 1e3, "s", "first step; 0 = CVODE's estimate"));
+  s.push_back(integer("solver.max_steps", 100000, 10, 1e9, "CVODE's mxstep: most internal steps per stop"));
+  s.push_back(integer("solver.max_order", 0, 0, 12, "largest method order; 0 = method default (Adams 12, BDF 5)"));
+  s.push_back(integer("solver.breakpoint_order", 3, 0, 20,
+                      "restart the integrator at t = k·D for k = 1..this and every delay D"));
+  // --- output
+  s.push_back(num("output.checkpoint_interval", 1.0, 0, 1e7, "s",
+                  "simulated time between checkpoints (results are flushed at each); 0 = at the end only"));
+  const char* groups[] = {"q", "u", "energy", "dde"};
+  for (const char* g : groups) {
+    const std::string G = g;
+    s.push_back(num("output." + G + ".rate", 100.0, 0, 1e6, "Hz",
+                    "sampling rate of the '" + G + "' group (0 = not stored)"));
+    s.push_back(num("output." + G + ".window", 0.0, 0, 1e7, "s",
+                    "if > 0, store per-window means of the samples instead of the samples"));
+  }
+  // --- pendulum
+  s.push_back(num("pendulum.length", 1.0, 0, 100, "m", "distance from the pin to the point mass", true));
+  s.push_back(num("pendulum.mass", 1.0, 0, 1e6, "kg", "point mass", true));
+  s.push_back(num("pendulum.amplitude", 150.0, 0, 179.9, "deg", "initial angle from the bottom, at rest", true));
+  s.push_back(num("pendulum.gravity", 9.81, 0, 1e3, "m/s^2", "gravitational acceleration", true));
+  // --- chain
+  s.push_back(integer("chain.segments", 5, 1, 50, "number of segments, each on a ball joint"));
+  s.push_back(num("chain.segment_length", 0.1, 0, 10, "m", "length of each segment (a uniform rod)", true));
+  s.push_back(num("chain.segment_mass", 0.1, 0, 1e3, "kg", "mass of each segment", true));
+  s.push_back(num("chain.segment_radius", 0.01, 0, 1, "m", "radius of each segment (a solid cylinder)", true));
+  s.push_back(num("chain.initial_tilt", 40.0, 0, 90, "deg",
+                  "largest initial tilt of each joint; each joint's axis is drawn from the seed"));
+  s.push_back(num("chain.initial_spin", 2.0, 0, 100, "rad/s", "largest initial joint angular speed per axis (drawn from the seed)"));
+  s.push_back(num("chain.gravity", 9.81, 0, 1e3, "m/s^2", "gravitational acceleration (downwards, -z)"));
+  s.push_back(boolean("chain.limits", false, "smooth stiff cone and twist limits on every joint"));
+  s.push_back(num("chain.limit_swing", 60.0, 0, 179, "deg", "cone half-angle of the limits", true));
+  s.push_back(num("chain.limit_twist", 45.0, 0, 179, "deg", "twist limit, either way", true));
+  s.push_back(num("chain.limit_stiffness", 50.0, 0, 1e9, "N·m/rad^2", "k in k·δ²", true));
+  s.push_back(num("chain.limit_damping", 1.0, 0, 1e9, "N·m·s/rad^2", "c in c·δ·δ̇"));
+  // --- delay equation dz/dt = a·z(t) + gain·z(t − delay), z = z0 for t <= 0
+  s.push_back(num("delay.delay", 1.0, 0, 1e4, "s", "delay D", true));
+  s.push_back(num("delay.gain", -1.0, -1e6, 1e6, "1/s", "gain on z(t − D)"));
+  s.push_back(num("delay.a", 0.0, -1e6, 1e6, "1/s", "gain on z(t)"));
+  s.push_back(num("delay.z0", 1.0, -1e12, 1e12, "", "initial value and constant history"));
+  // --- delayed feedback: a harmonic pin oscillator; dz/dt = gain·angle(t − delay)
+  s.push_back(num("feedback.stiffness", 1.0, 0, 1e9, "N·m/rad", "joint spring of the oscillator", true));
+  s.push_back(num("feedback.mass", 1.0, 0, 1e6, "kg", "point mass of the oscillator", true));
+  s.push_back(num("feedback.radius", 0.5, 0, 100, "m", "distance of the mass from the pin", true));
+  s.push_back(num("feedback.amplitude", 0.1, 0, 3, "rad", "oscillation amplitude (starts at angle 0)", true));
+  s.push_back(num("feedback.delay", 0.05, 0, 1e4, "s", "delay of the fed-back angle", true));
+  s.push_back(num("feedback.gain", 1.0, -1e6, 1e6, "1/s", "gain on the delayed angle"));
+  return s;
+}
+
+std::string where(const std::string& origin, const std::string& key) {
+  return origin + ": key '" + key + "'";
+}
+
+std::string allowed(const KeySpec& k) {
+  std::ostringstream os;
+  if (!k.choices.empty()) {
+    os << "one of";
+    for (std::size_t i = 0; i < k.choices.size(); ++i) os << (i ? ", " : " ") << '"' << k.choices[i] << '"';
+  } else if (std::holds_alternative<bool>(k.default_value)) {
+    os << "true or false";
+  } else {
+    os << (std::holds_alternative<std::int64_t>(k.default_value) ? "an integer in " : "a number in ")
+       << (k.min_open ? "(" : "[") << k.min << ", " << k.max << "]";
+    if (!k.unit.empty()) os << " " << k.unit;
+  }
+  return os.str();
+}
+
+// Checks and converts a value for key k (integers are accepted for numbers).
+Value checked(const KeySpec& k, const Value& v, const std::string& origin) {
+  const std::string w = where(origin, k.key);
+  if (std::holds_alternative<bool>(k.default_value)) {
+    if (!std::holds_alternative<bool>(v)) throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+    return v;
+  }
+  if (std::holds_alternative<std::string>(k.default_value)) {
+    if (!std::holds_alternative<std::string>(v))
+      throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+    const auto& s = std::get<std::string>(v);
+    for (const auto& c : k.choices)
+      if (c == s) return v;
+    throw InputError(w + " must be " + allowed(k) + ", got \"" + s + "\"");
+  }
+  double x;
+  if (std::holds_alternative<std::int64_t>(v))
+    x = static_cast<double>(std::get<std::int64_t>(v));
+  else if (std::holds_alternative<double>(v))
+    x = std::get<double>(v);
+  else
+    throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+  const bool is_int = std::holds_alternative<std::int64_t>(k.default_value);
+  if (is_int && !std::holds_alternative<std::int64_t>(v))
+    throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+  const bool low_ok = k.min_open ? x > k.min : x >= k.min;
+  if (!std::isfinite(x) || !low_ok || x > k.max)
+    throw InputError(w + " = " + formatValue(v) + " is out of range: must be " + allowed(k));
+  if (is_int) return std::get<std::int64_t>(v);
+  return x;
+}
+
+Value fromNode(const toml::node& n, const std::string& origin, const std::string& key) {
+  if (auto b = n.as_boolean()) return b->get();
+  if (auto i = n.as_integer()) return static_cast<std::int64_t>(i->get());
+  if (auto f = n.as_floating_point()) return f->get();
+  if (auto s = n.as_string()) return s->get();
+  throw InputError(where(origin, key) + " has an unsupported type (arrays, dates and inline "
+                                        "tables are not scenario values)");
+}
+
+void collect(const toml::table& t, const std::string& prefix, const std::string& origin,
+             std::vector<std::pair<std::string, Value>>& out) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = node.as_table())
+      collect(*sub, key, origin, out);
+    else
+      out.emplace_back(key, fromNode(node, origin, key));
+  }
+}
+
+}  // namespace
+
+const std::vector<KeySpec>& keySchema() {
+  static const std::vector<KeySpec> schema = buildSchema();
+  return schema;
+}
+
+const KeySpec* findKey(const std::string& key) {
+  for (const auto& k : keySchema())
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+std::string formatValue(const Value& v) {
+  std::ostringstream os;
+  if (std::holds_alternative<bool>(v)) {
+    os << (std::get<bool>(v) ? "true" : "false");
+  } else if (std::holds_alternative<std::int64_t>(v)) {
+    os << std::get<std::int64_t>(v);
+  } else if (std::holds_alternative<double>(v)) {
+    // Shortest text that reads back to the same double, always with a '.' or exponent so
+    // that TOML reads it as a float.
+    char buf[40];
+    for (int prec = 1; prec <= 17; ++prec) {
+      std::snprintf(buf, sizeof buf, "%.*g", prec, std::get<double>(v));
+      if (std::strtod(buf, nullptr) == std::get<double>(v)) break;
+    }
+    std::string s = buf;
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    os << s;
+  } else {
+    os << '"' << std::get<std::string>(v) << '"';
+  }
+  return os.str();
+}
+
+Scenario::Scenario() {
+  for (const auto& k : keySchema()) {
+    values_[k.key] = k.default_value;
+    explicit_[k.key] = false;
+  }
+}
+
+Scenario Scenario::fromString(const std::string& text, const std::string& origin) {
+  Scenario sc;
+  sc.origin_ = origin;
+  toml::table tbl;
+  try {
+    tbl = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": malformed TOML: " << e.description();
+    throw InputError(os.str());
+  }
+  std::vector<std::pair<std::string, Value>> entries;
+  collect(tbl, "", origin, entries);
+  for (const auto& [key, v] : entries) sc.setValue(key, v, origin);
+  return sc;
+}
+
+Scenario Scenario::fromFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the scenario file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return fromString(ss.str(), path);
+}
+
+void Scenario::setValue(const std::string& key, const Value& v, const std::string& origin) {
+  const KeySpec* k = findKey(key);
+  if (!k) throw InputError(where(origin, key) + " is unknown (`fetalsim keys` lists the keys)");
+  values_[key] = checked(*k, v, origin);
+  explicit_[key] = true;
+}
+
+void Scenario::set(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set '" + assignment + "': expected key=value");
+  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const std::string origin = "--set " + key;
+  Value v;
+  try {
+    auto t = toml::parse("v = " + text);
+    v = fromNode(*t.get("v"), origin, key);
+  } catch (const toml::parse_error&) {
+    v = text;  // a bare word: a string
+  }
+  setValue(key, v, "--set");
+}
+
+double Scenario::number(const std::string& key) const {
+  const Value& v = values_.at(key);
+  if (std::holds_alternative<std::int64_t>(v)) return static_cast<double>(std::get<std::int64_t>(v));
+  return std::get<double>(v);
+}
+std::int64_t Scenario::integer(const std::string& key) const { return std::get<std::int64_t>(values_.at(key)); }
+bool Scenario::flag(const std::string& key) const { return std::get<bool>(values_.at(key)); }
+const std::string& Scenario::text(const std::string& key) const { return std::get<std::string>(values_.at(key)); }
+bool Scenario::isDefault(const std::string& key) const { return !explicit_.at(key); }
+
+std::string Scenario::toToml() const {
+  std::ostringstream os;
+  os << "# fetalsim resolved scenario: every key, defaults filled in. Source: " << origin_ << "\n";
+  std::string table;
+  for (const auto& k : keySchema()) {
+    const auto dot = k.key.rfind('.');
+    const std::string t = k.key.substr(0, dot), leaf = k.key.substr(dot + 1);
+    if (t != table) {
+      os << "\n[" << t << "]\n";
+      table = t;
+    }
+    os << leaf << " = " << formatValue(values_.at(k.key)) << "  # " << k.doc;
+    if (!k.unit.empty()) os << " [" << k.unit << "]";
+    os << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace fetalsim::scenarios

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The same scenario and seed give identical results.h5 datasets (h5diff finds nothing);
+# another seed gives different ones.
+set -eu
+FETALSIM="$1"; SCEN="$2"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$FETALSIM" run "$SCEN" --out "$tmp/a" --duration 3 --quiet > /dev/null
+"$FETALSIM" run "$SCEN" --out "$tmp/b" --duration 3 --quiet > /dev/null
+"$FETALSIM" run "$SCEN" --out "$tmp/c" --duration 3 --seed 2 --quiet > /dev/null
+h5diff "$tmp/a/results.h5" "$tmp/b/results.h5"
+echo "same seed: h5diff finds no difference"
+if h5diff -q "$tmp/a/results.h5" "$tmp/c/results.h5" > /dev/null; then
+  echo "FAIL: seeds 1 and 2 gave identical results"; exit 1
+fi
+echo "another seed: results differ"

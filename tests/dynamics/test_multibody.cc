@@ -1,0 +1,174 @@
+// The Simbody tree and its intrinsic forces: joint limits are the exact gradient of their
+// potential (so a limited passive tree conserves energy without damping) and vanish inside
+// their range; a hanging body at rest stays at rest (force balance); small oscillations of a
+// pendulum have the period 2π·sqrt(L/g).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dynamics/cvode_driver.h"
+#include "dynamics/engine.h"
+#include "dynamics/multibody.h"
+
+using namespace fetalsim::dynamics;
+
+namespace {
+
+Segment ballSegment(double swing, double twist) {
+  Segment s;
+  s.name = "ball";
+  s.mass = 1;
+  s.com = {0, 0, -0.1};
+  s.inertia = Eigen::Vector3d(0.01, 0.01, 0.002).asDiagonal();
+  s.joint = JointType::Ball;
+  s.limits.enabled = true;
+  s.limits.max_swing = swing;
+  s.limits.min_twist = -twist;
+  s.limits.max_twist = twist;
+  s.limits.stiffness = 3.0;
+  s.limits.damping = 0.0;
+  return s;
+}
+
+// Generalized force conjugate to u for a ball joint: the torque in F. Its work on a small
+// rotation dθ (in F) must equal -dV.
+void checkBallGradient(const Multibody& mb, const double* q) {
+  std::vector<double> u(3, 0.0);
+  ForceBuffer f("limits", 3, 1);
+  mb.limitForces(q, u.data(), f);
+  const double h = 1e-6;
+  for (int axis = 0; axis < 3; ++axis) {
+    // q' = (1, dθ/2) ⊗ q for dθ = ±h along the axis (rotation of M in F, expressed in F).
+    double dq[2][4];
+    for (int sgn = 0; sgn < 2; ++sgn) {
+      double a[3] = {0, 0, 0};
+      a[axis] = (sgn ? -h : h) / 2;
+      const double w = q[0], x = q[1], y = q[2], z = q[3];
+      dq[sgn][0] = w - (a[0] * x + a[1] * y + a[2] * z);
+      dq[sgn][1] = x + w * a[0] + (a[1] * z - a[2] * y);
+      dq[sgn][2] = y + w * a[1] + (a[2] * x - a[0] * z);
+      dq[sgn][3] = z + w * a[2] + (a[0] * y - a[1] * x);
+    }
+    const double dV = (mb.limitPotential(dq[0]) - mb.limitPotential(dq[1])) / (2 * h);
+    // Central difference with h = 1e-6: truncation ~h², rounding ~1e-16·V/h, both < 1e-10.
+    CHECK(std::abs(f.mobility[axis] + dV) <= 1e-8 + 1e-6 * std::abs(dV));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("ball-joint limits: zero inside, the gradient of k·δ³/3 outside") {
+  BodyDescription b;
+  b.segments.push_back(ballSegment(0.5, 0.4));
+  Multibody mb(b);
+  std::vector<double> u(3, 0.0);
+  // Inside the cone and the twist range: no force.
+  {
+    Eigen::Quaterniond qe(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()));
+    double q[4] = {qe.w(), qe.x(), qe.y(), qe.z()};
+    ForceBuffer f("limits", 3, 1);
+    mb.limitForces(q, u.data(), f);
+    CHECK(f.mobility[0] == 0.0);
+    CHECK(f.mobility[1] == 0.0);
+    CHECK(f.mobility[2] == 0.0);
+    CHECK(mb.limitPotential(q) == 0.0);
+  }
+  // Beyond the swing limit, beyond the twist limit, and beyond both.
+  const Eigen::Quaterniond cases[] = {
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.3, 1, 0).normalized())),
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ())),
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Eigen::Vector3d::UnitZ())) *
+          Eigen::Quaterniond(Eigen::AngleAxisd(0.75, Eigen::Vector3d(1, -0.2, 0).normalized())),
+  };
+  for (const auto& qe : cases) {
+    double q[4] = {qe.w(), qe.x(), qe.y(), qe.z()};
+    CHECK(mb.limitPotential(q) > 0.0);
+    checkBallGradient(mb, q);
+  }
+}
+
+TEST_CASE("pin limit force is C1 at the limit and pushes back") {
+  BodyDescription b;
+  Segment s;
+  s.name = "pin";
+  s.com = {0, -0.1, 0};
+  s.inertia = Eigen::Matrix3d::Identity() * 1e-3;
+  s.limits.enabled = true;
+  s.limits.lower[0] = -0.5;
+  s.limits.upper[0] = 0.5;
+  s.limits.stiffness = 10;
+  s.limits.damping = 1;
+  b.segments.push_back(s);
+  Multibody mb(b);
+  auto force = [&](double angle, double rate) {
+    ForceBuffer f("l", 1, 1);
+    mb.limitForces(&angle, &rate, f);
+    return f.mobility[0];
+  };
+  CHECK(force(0.5, 0.0) == 0.0);
+  CHECK(force(0.5 + 1e-4, 0.0) == doctest::Approx(-10 * 1e-8));  // k·δ²: no kink at onset
+  CHECK(force(0.6, 0.0) == doctest::Approx(-10 * 0.01));
+  CHECK(force(-0.6, 0.0) == doctest::Approx(10 * 0.01));
+  CHECK(force(0.6, 2.0) == doctest::Approx(-(10 * 0.01 + 1 * 0.1 * 2.0)));
+  CHECK(force(0.6, -50.0) == 0.0);  // leaving fast: the damping never pulls
+}
+
+TEST_CASE("a body hanging straight down at rest stays at rest (force balance)") {
+  BodyDescription b;
+  b.gravity = {0, 0, -9.81};
+  for (int i = 0; i < 3; ++i) {
+    Segment s;
+    s.name = "s" + std::to_string(i);
+    s.parent = i - 1;
+    s.mass = 0.2;
+    s.com = {0, 0, -0.05};
+    s.inertia = Eigen::Vector3d(1e-4, 1e-4, 2e-5).asDiagonal();
+    s.joint = JointType::Ball;
+    if (i > 0) s.X_PF.translation() = Eigen::Vector3d(0, 0, -0.1);
+    b.segments.push_back(s);
+  }
+  Engine e(std::make_unique<Multibody>(b));
+  e.finalize();
+  std::mt19937_64 rng(3);
+  std::vector<double> y(e.stateSize()), yd(e.stateSize());
+  e.initialState(rng, y.data());
+  Workspace ws = e.makeWorkspace();
+  DelayBank none = e.makeDelayBank(0.01);
+  e.evaluate(0.0, y.data(), none, ws, yd.data());
+  for (double v : yd) CHECK(std::abs(v) < 1e-12);
+  // The gravity buffer holds the weight of every segment.
+  double fz = 0;
+  for (std::size_t i = 0; i < 3; ++i) fz += ws.gravity.body[6 * i + 5];
+  CHECK(fz == doctest::Approx(-3 * 0.2 * 9.81));
+}
+
+TEST_CASE("small oscillations of a pendulum have the period 2π·sqrt(L/g)") {
+  BodyDescription b;
+  b.gravity = {0, -9.81, 0};
+  Segment s;
+  s.name = "p";
+  s.com = {0, -0.7, 0};
+  s.inertia.setZero();
+  s.initial_angles[0] = 1e-4;
+  b.segments.push_back(s);
+  Engine e(std::make_unique<Multibody>(b));
+  e.finalize();
+  std::mt19937_64 rng(1);
+  std::vector<double> y(2);
+  e.initialState(rng, y.data());
+  Workspace ws = e.makeWorkspace();
+  DelayBank none = e.makeDelayBank(0.01);
+  SolverOptions opt;
+  opt.rtol = 1e-11;
+  opt.atol = 1e-16;
+  CvodeDriver d(2, opt, [&](double t, const double* yy, double* yd) {
+    e.evaluate(t, yy, none, ws, yd);
+    return 0;
+  });
+  d.reinit(0, y.data());
+  const double T = 2 * M_PI * std::sqrt(0.7 / 9.81);
+  while (!d.reachedStop()) d.step(T);
+  // After one small-angle period the angle is back to 1e-4 (amplitude error O(θ0²) ≈ 1e-9).
+  CHECK(d.y()[0] == doctest::Approx(1e-4).epsilon(1e-6));
+}

@@ -1,0 +1,84 @@
+// The run loop: the same seed gives identical samples; a run restored from a checkpoint
+// continues bit for bit like one that never stopped (delay lines included); the delay step
+// limit and breakpoints are as documented.
+#include <doctest/doctest.h>
+
+#include <cstring>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/simulation.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+using dynamics::MemorySink;
+using dynamics::Simulation;
+
+namespace {
+scenarios::CompiledModel model(const std::string& kind, const std::vector<std::string>& sets) {
+  auto sc = scenarios::Scenario::fromString("[model]\nkind = \"" + kind + "\"\n", "test");
+  for (const auto& s : sets) sc.set(s);
+  return scenarios::compile(sc);
+}
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+}  // namespace
+
+TEST_CASE("same scenario and seed: identical samples, bit for bit; another seed differs") {
+  auto run = [](int seed) {
+    auto cm = model("chain", {"run.duration=1", "output.checkpoint_interval=0.25", "run.seed=" + std::to_string(seed)});
+    Simulation sim(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink(cm.engine->outputGroups());
+    sim.start();
+    sim.run(sink, "");
+    std::vector<double> all;
+    for (std::size_t r = 0; r < sink.times(0).size(); ++r)
+      for (std::size_t c = 0; c < 20; ++c) all.push_back(sink.at(0, r, c));
+    return all;
+  };
+  const auto a = run(1), b = run(1), c = run(2);
+  CHECK(a.size() == 101 * 20);
+  CHECK(sameBits(a, b));
+  CHECK_FALSE(sameBits(a, c));
+}
+
+TEST_CASE("restoring a checkpoint continues exactly as the uninterrupted run") {
+  for (const std::string kind : {"chain", "delayed_feedback", "delay_equation"}) {
+    INFO(kind);
+    const std::vector<std::string> sets = {"run.duration=3", "output.checkpoint_interval=1"};
+    auto cm = model(kind, sets);
+    // Uninterrupted.
+    Simulation full(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink_full(cm.engine->outputGroups());
+    full.start();
+    full.run(sink_full, "");
+    // Stopped at t = 1 (checkpoint payload taken there), restored into a new simulation.
+    auto cm1 = model(kind, {"run.duration=1", "output.checkpoint_interval=1"});
+    Simulation first(*cm1.engine, cm1.settings, cm1.seed);
+    MemorySink sink_part(cm1.engine->outputGroups());
+    first.start();
+    first.run(sink_part, "");
+    const std::string payload = first.checkpoint(sink_part);
+    Simulation second(*cm.engine, cm.settings, cm.seed);
+    second.restore(payload, sink_part);
+    CHECK(second.t() == 1.0);
+    second.run(sink_part, "");
+    CHECK(sameBits(full.y(), second.y()));
+    CHECK(full.stats().steps == second.stats().steps);
+    CHECK(full.stats().rhs_evals == second.stats().rhs_evals);
+    for (std::size_t g = 0; g < cm.engine->outputGroups().size(); ++g)
+      CHECK(sameBits(sink_full.times(g), sink_part.times(g)));
+  }
+}
+
+TEST_CASE("a step limit at or above the smallest delay is refused; the default is half of it") {
+  CHECK_THROWS(model("delayed_feedback", {"solver.max_step=0.05"}));
+  auto cm = model("delayed_feedback", {});
+  CHECK(cm.engine->minDelay() == 0.05);
+  Simulation sim(*cm.engine, cm.settings, cm.seed);
+  const auto bp = sim.breakpoints();
+  REQUIRE(bp.size() == 3);  // breakpoint_order 3 by default
+  CHECK(bp[0] == 0.05);
+  CHECK(bp[2] == doctest::Approx(0.15));
+}

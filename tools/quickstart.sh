@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Quick start, command 1: install the dependencies, build, run the default scenario into
+# runs/default (results, checkpoints, provenance) and draw its figures (runs/default/figures).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/install_deps.sh
+bash tools/build.sh
+rm -rf runs/default
+build/fetalsim run scenarios/default.toml --out runs/default
+# Debian's interpreter: the numpy, matplotlib and h5py installed above are its packages.
+/usr/bin/python3 tools/plot_run.py runs/default
