@@ -1,1 +1,4 @@
-
+# Benchmarks: executables that print figures (never timed tests).
+add_executable(bench_engine bench_engine.cc)
+target_link_libraries(bench_engine PRIVATE fetalsim_scenarios)
+fetalsim_link_engine(bench_engine)

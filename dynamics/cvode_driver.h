@@ -28,7 +28,7 @@ struct SolverOptions {
   double atol = 1e-8;
   double max_step = 0.0;      ///< 0: no limit
   double initial_step = 0.0;  ///< 0: CVODE estimates it
-  long max_num_steps = 100000;  ///< per call of step(); CVODE's mxstep
+  long max_num_steps = 10000000;  ///< most steps between two stops (enforced by Simulation)
   int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
@@ -13,6 +14,12 @@
 namespace fetalsim::dynamics {
 
 namespace {
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
 SolverOptions withDelayStepLimit(const Engine& engine, SolverOptions o) {
   // Keep every step below the smallest non-zero delay, so that no delayed read falls inside
   // the step being taken (DESIGN.md). max_step 0 means "half the smallest delay".
@@ -146,10 +153,24 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
                      const ProgressFn& progress, const CheckpointFn& on_checkpoint) {
   takeSamples(sink, t_);  // samples due at the start (none after a restore)
   double abort_at = std::numeric_limits<double>::infinity();
+  long steps_since_stop = 0;
+  double last_stop = t_;
   while (t_ < settings_.duration) {
     if (t_ >= abort_at) std::_Exit(137);  // testing aid: a kill after a checkpoint
     const double stop = nextStop();
+    // CVODE's mxstep counts steps per CVode call, and this loop calls it once per step: the
+    // limit is enforced here, as the most steps between two stops.
+    if (++steps_since_stop > settings_.solver.max_num_steps)
+      throw SolverError("more than solver.max_steps = " + std::to_string(settings_.solver.max_num_steps) +
+                            " steps between t = " + num(last_stop) + " and t = " + num(t_) +
+                            " s (the step size collapsed; last step " + num(driver_.lastStep()) + " s)",
+                        -1, t_);
+    const double t_before = t_;
     t_ = driver_.step(stop);
+    if (!(t_ > t_before))  // CVODE goes on when t + h == t; a step without progress is a failure
+      throw SolverError("the step size fell below the floating-point resolution of t = " + num(t_) +
+                            " s (last step " + num(driver_.lastStep()) + " s)",
+                        -1, t_);
     std::copy(driver_.y(), driver_.y() + y_.size(), y_.begin());
     recordHistory(false);
     takeSamples(sink, t_);
@@ -158,6 +179,8 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     // A stop: restart the integrator from the state reached (after renormalising the
     // quaternions), then write a checkpoint if one is due.
     t_ = stop;
+    steps_since_stop = 0;
+    last_stop = t_;
     engine_.normalize(y_.data());
     driver_.reinit(t_, y_.data());
     const bool at_end = t_ >= settings_.duration;

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "run a scenario into an output folder");
   run->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   run->add_option("--out", out_dir, "output folder (default: runs/<scenario name>-seed<N>)");
-  run->add_option("--set", sets, "override a key: --set solver.rtol=1e-9 (repeatable)");
+  run->add_option("--set", sets, "override a key: --set solver.rtol=1e-9 (repeatable)")->allow_extra_args(false);
   run->add_option("--seed", seed, "seed of the run (run.seed)");
   run->add_option("--duration", duration, "simulated seconds (run.duration)");
   run->add_flag("--quiet", quiet, "no progress line");
@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
 
   CLI::App* info = app.add_subcommand("info", "describe the model a scenario builds");
   info->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
-  info->add_option("--set", sets, "override a key (repeatable)");
+  info->add_option("--set", sets, "override a key (repeatable)")->allow_extra_args(false);
 
   CLI::App* validate = app.add_subcommand("validate", "run the validation cases");
   validate->add_option("cases", case_names, "case names (default: all)");

@@ -129,17 +129,19 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
   try {
     sim.run(sink, (dir / "checkpoints").string(),
             [&](double t, double t_end) { progress(t, t_end); });
-  } catch (const dynamics::SolverError& e) {
+  } catch (const std::exception& e) {
     // Keep what was computed: flush the buffered rows (past the last checkpoint, which stays
     // the restart point) and record the failure.
+    const bool solver = dynamic_cast<const dynamics::SolverError*>(&e) != nullptr;
     try {
       sink.flush(sim.t(), sim.stats());
     } catch (const std::exception&) {
     }
-    appendStatus(dir, "solver failure", e.what(), sim.t());
-    std::fprintf(stderr, "fetalsim: solver failure at t = %.9g s: %s\n(results up to this point are in %s; "
+    appendStatus(dir, solver ? "solver failure" : "error", e.what(), sim.t());
+    std::fprintf(stderr, "fetalsim: %s at t = %.9g s: %s\n(results up to this point are in %s; "
                  "the last checkpoint in %s is valid)\n",
-                 sim.t(), e.what(), sink.path().c_str(), (dir / "checkpoints").c_str());
+                 solver ? "solver failure" : "error", sim.t(), e.what(), sink.path().c_str(),
+                 (dir / "checkpoints").c_str());
     return 1;
   }
   appendStatus(dir, "complete", "", sim.t());

@@ -61,7 +61,7 @@ std::vector<KeySpec> buildSchema() {
                   "largest step; 0 = half the smallest delay (no limit without delays); must be "
                   "below the smallest delay"));
   s.push_back(num("solver.initial_step", 0.0, 0.0, 1e3, "s", "first step; 0 = CVODE's estimate"));
-  s.push_back(integer("solver.max_steps", 100000, 10, 1e9, "CVODE's mxstep: most internal steps per stop"));
+  s.push_back(integer("solver.max_steps", 10000000, 10, 1e12, "most integrator steps between two stops (checkpoints, breakpoints, the end) before the run fails"));
   s.push_back(integer("solver.max_order", 0, 0, 12, "largest method order; 0 = method default (Adams 12, BDF 5)"));
   s.push_back(integer("solver.breakpoint_order", 3, 0, 20,
                       "restart the integrator at t = k·D for k = 1..this and every delay D"));

@@ -82,3 +82,44 @@ TEST_CASE("a step limit at or above the smallest delay is refused; the default i
   CHECK(bp[0] == 0.05);
   CHECK(bp[2] == doctest::Approx(0.15));
 }
+
+TEST_CASE("window reducer: one row per window holding the mean of that window's samples") {
+  auto raw_cm = model("delay_equation", {"run.duration=3", "output.dde.rate=100"});
+  auto red_cm = model("delay_equation", {"run.duration=3", "output.dde.rate=100", "output.dde.window=0.5"});
+  Simulation raw(*raw_cm.engine, raw_cm.settings, 1), red(*red_cm.engine, red_cm.settings, 1);
+  MemorySink rs(raw_cm.engine->outputGroups()), ws(red_cm.engine->outputGroups());
+  raw.start();
+  raw.run(rs, "");
+  red.start();
+  red.run(ws, "");
+  // Windows [0, 0.5), ..., [2.5, 3): six complete windows of 50 samples each; the sample at
+  // t = 3 opens a seventh, incomplete window, which is not written.
+  REQUIRE(ws.times(0).size() == 6);
+  for (std::size_t w = 0; w < 6; ++w) {
+    double sum = 0;
+    for (std::size_t r = 50 * w; r < 50 * (w + 1); ++r) sum += rs.at(0, r, 0);
+    CHECK(ws.times(0)[w] == doctest::Approx(0.5 * (w + 1)));
+    CHECK(ws.at(0, w, 0) == doctest::Approx(sum / 50).epsilon(1e-14));
+  }
+}
+
+TEST_CASE("Adams, BDF dense and BDF SPGMR agree on the chain within their tolerance") {
+  std::vector<std::vector<double>> finals;
+  for (const char* m : {"solver.method=adams", "solver.method=bdf", "solver.linear_solver=spgmr"}) {
+    std::vector<std::string> sets = {"run.duration=2", "solver.rtol=1e-10", "solver.atol=1e-12", m};
+    if (std::string(m).find("spgmr") != std::string::npos) sets.push_back("solver.method=bdf");
+    auto cm = model("chain", sets);
+    Simulation sim(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink(cm.engine->outputGroups());
+    sim.start();
+    sim.run(sink, "");
+    finals.push_back(sim.y());
+    if (std::string(m).find("spgmr") != std::string::npos) CHECK(sim.stats().lin_iters > 0);
+    if (std::string(m) == "solver.method=bdf") CHECK(sim.stats().jac_evals > 0);
+  }
+  // The chain is chaotic: 2 s keeps the three within ~1e-6 of each other at rtol 1e-10.
+  for (std::size_t i = 0; i < finals[0].size(); ++i) {
+    CHECK(finals[1][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
+    CHECK(finals[2][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
+  }
+}

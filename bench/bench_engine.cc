@@ -1,0 +1,95 @@
+// Engine benchmark (prints figures; not a test): cost of one RHS evaluation, split by stage,
+// and of one accepted step, for the 5-segment ball-joint chain of the validation case, plus
+// steps and RHS evaluations per simulated second at the default scenario's tolerance.
+//
+// usage: bench_engine [scenario.toml] [repetitions]
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/simulation.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  scenarios::Scenario sc = argc > 1 ? scenarios::Scenario::fromFile(argv[1])
+                                    : scenarios::Scenario::fromString("[model]\nkind = \"chain\"\n", "bench");
+  const int reps = argc > 2 ? std::stoi(argv[2]) : 20000;
+  scenarios::CompiledModel cm = scenarios::compile(sc);
+  const dynamics::Engine& e = *cm.engine;
+  std::printf("model: %s\n", cm.description.c_str());
+  if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
+
+  // States along a short trajectory, so the evaluations are at realistic configurations.
+  dynamics::Simulation warm(e, cm.settings, cm.seed);
+  dynamics::MemorySink sink(e.outputGroups());
+  warm.start();
+  std::vector<double> y = warm.y(), ydot(e.stateSize());
+  dynamics::Workspace ws = e.makeWorkspace();
+  const dynamics::DelayBank& hist = warm.history();
+
+  // Whole RHS.
+  auto t0 = Clock::now();
+  for (int i = 0; i < reps; ++i) {
+    y[0] += 1e-12;  // defeat any caching
+    e.evaluate(0.0, y.data(), hist, ws, ydot.data());
+  }
+  const double rhs_us = 1e6 * seconds(t0, Clock::now()) / reps;
+  std::printf("one RHS evaluation: %.2f us (%d repetitions)\n", rhs_us, reps);
+
+  if (e.hasMultibody()) {
+    const dynamics::Multibody& mb = e.multibody();
+    const double* q = y.data();
+    const double* u = y.data() + e.qSlice().size;
+    double* qd = ydot.data();
+    double t_pos = 0, t_vel = 0, t_force = 0, t_acc = 0;
+    for (int i = 0; i < reps; ++i) {
+      y[0] += 1e-12;
+      auto a = Clock::now();
+      mb.setPositions(*ws.mb, 0.0, q, ws.kinematics);
+      auto b = Clock::now();
+      mb.setVelocities(*ws.mb, u, ws.kinematics, qd);
+      auto c = Clock::now();
+      ws.gravity.clear();
+      ws.limits.clear();
+      mb.gravityForces(ws.kinematics, ws.gravity);
+      mb.limitForces(q, u, ws.limits);
+      auto d = Clock::now();
+      mb.accelerations(*ws.mb, ws.gravity, ydot.data() + e.qSlice().size);
+      auto f = Clock::now();
+      t_pos += seconds(a, b);
+      t_vel += seconds(b, c);
+      t_force += seconds(c, d);
+      t_acc += seconds(d, f);
+    }
+    const double k = 1e6 / reps;
+    std::printf("  stage 1 positions (realize Position, poses):      %.2f us\n", k * t_pos);
+    std::printf("  stage 3 velocities (realize Velocity, q-dot):     %.2f us\n", k * t_vel);
+    std::printf("  stage 7 intrinsic forces (gravity, limits):       %.2f us\n", k * t_force);
+    std::printf("  stage 8 accelerations (realize Dynamics, ABA):    %.2f us\n", k * t_acc);
+  }
+
+  // A whole run: cost per accepted step and per simulated second.
+  dynamics::Simulation sim(e, cm.settings, cm.seed);
+  dynamics::MemorySink sink2(e.outputGroups());
+  sim.start();
+  t0 = Clock::now();
+  sim.run(sink2, "");
+  const double wall = seconds(t0, Clock::now());
+  const auto s = sim.stats();
+  std::printf("run of %.3g simulated s: %.3f s wall, %.4g simulated s per wall s\n", sim.t(), wall, sim.t() / wall);
+  std::printf("  %ld steps (%.1f per simulated s), %ld RHS evaluations (%.1f per simulated s, %.2f per step)\n",
+              s.steps, s.steps / sim.t(), s.rhs_evals, s.rhs_evals / sim.t(),
+              static_cast<double>(s.rhs_evals) / s.steps);
+  std::printf("  one accepted step: %.2f us (RHS evaluations, delay recording, sampling, CVODE)\n",
+              1e6 * wall / s.steps);
+  return 0;
+}
