@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   auto t0 = Clock::now();
   for (int i = 0; i < reps; ++i) {
     y[0] += 1e-12;  // defeat any caching
-    e.evaluate(0.0, y.data(), hist, ws, ydot.data());
+    e.evaluate(0.0, y.data(), hist, warm.discrete().data(), ws, ydot.data());
   }
   const double rhs_us = 1e6 * seconds(t0, Clock::now()) / reps;
   std::printf("one RHS evaluation: %.2f us (%d repetitions)\n", rhs_us, reps);

@@ -1,6 +1,7 @@
 #include "dynamics/delay_bank.h"
 
 #include <algorithm>
+#include <cmath>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -26,7 +27,19 @@ void DelayBank::reset(double t0, const double* values, const double* slopes) {
   count_ = 1;
   times_[0] = t0;
   std::copy(values, values + n_, values_.begin());
-  std::copy(slopes, slopes + n_, slopes_.begin());
+  for (std::size_t i = 0; i < n_; ++i) slopes_[i] = std::isnan(slopes[i]) ? 0.0 : slopes[i];
+}
+
+// A slope the producer could not give (NaN): the derivative at t of the quadratic through the
+// last two samples and (t, v), or the secant with one sample (second- or first-order accurate).
+double DelayBank::estimateSlope(std::size_t i, double t, double v) const {
+  const std::size_t k1 = ring(count_ - 1);
+  const double t1 = times_[k1], v1 = values_[k1 * n_ + i];
+  if (count_ < 2) return (v - v1) / (t - t1);
+  const std::size_t k0 = ring(count_ - 2);
+  const double t0 = times_[k0], v0 = values_[k0 * n_ + i];
+  return v0 * (t - t1) / ((t0 - t1) * (t0 - t)) + v1 * (t - t0) / ((t1 - t0) * (t1 - t)) +
+         v * (2 * t - t0 - t1) / ((t - t0) * (t - t1));
 }
 
 void DelayBank::grow() {
@@ -62,9 +75,10 @@ void DelayBank::push(double t, const double* values, const double* slopes) {
   }
   if (count_ == times_.size()) grow();
   const std::size_t k = ring(count_);
+  for (std::size_t i = 0; i < n_; ++i)
+    slopes_[k * n_ + i] = std::isnan(slopes[i]) ? estimateSlope(i, t, values[i]) : slopes[i];
   times_[k] = t;
   std::copy(values, values + n_, values_.begin() + k * n_);
-  std::copy(slopes, slopes + n_, slopes_.begin() + k * n_);
   ++count_;
 }
 

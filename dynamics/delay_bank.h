@@ -41,7 +41,8 @@ class DelayBank {
   /// Forget everything and record the first sample.
   void reset(double t0, const double* values, const double* slopes);
   /// Record a sample at t > lastTime(); drops samples older than t - horizon that are no
-  /// longer needed for interpolation.
+  /// longer needed for interpolation. A NaN slope is estimated from the previous two samples
+  /// (the derivative of the interpolating quadratic: second-order accurate).
   void push(double t, const double* values, const double* slopes);
 
   /// Weights for reading every signal at time t. Requires t <= lastTime(). No allocation.
@@ -60,6 +61,7 @@ class DelayBank {
  private:
   std::size_t ring(std::size_t logical) const { return (head_ + logical) % times_.size(); }
   void grow();
+  double estimateSlope(std::size_t i, double t, double v) const;
 
   std::size_t n_ = 0;
   double horizon_ = 0;

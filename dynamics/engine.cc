@@ -80,6 +80,22 @@ void Engine::finalize() {
   bank_columns_ = column_signal_.size();
   for (std::size_t i = 0; i < blocks_.size(); ++i)
     if (blocks_[i]->appliesForces()) force_block_.push_back(i);
+  // Scratch and discrete data (parameters, then update states), block after block.
+  for (const auto& b : blocks_) {
+    block_scratch_.push_back({scratch_size_, b->scratchSize()});
+    scratch_size_ += b->scratchSize();
+  }
+  for (const auto& b : blocks_) {
+    block_params_.push_back({discrete_size_, b->paramSize()});
+    discrete_size_ += b->paramSize();
+  }
+  for (const auto& b : blocks_) {
+    block_update_state_.push_back({discrete_size_, b->updateStateSize()});
+    discrete_size_ += b->updateStateSize();
+    const double iv = b->updateInterval();
+    if (iv < 0) throw std::invalid_argument("block '" + b->name() + "': negative update interval");
+    update_intervals_.push_back(iv);
+  }
 
   // Output groups: q, u and energy of the multibody, then each block's states.
   if (body_) {
@@ -107,6 +123,7 @@ Workspace Engine::makeWorkspace() const {
   ws.total = ForceBuffer("total", nu_, nb);
   for (std::size_t i : force_block_) ws.block_forces.emplace_back(blocks_[i]->name(), nu_, nb);
   ws.ydot.assign(n_, 0.0);
+  ws.scratch.assign(scratch_size_, 0.0);
   return ws;
 }
 
@@ -125,46 +142,67 @@ void Engine::initialState(std::mt19937_64& rng, double* y0) const {
     blocks_[i]->initialState(rng, y0 + block_slices_[i].offset);
 }
 
-void Engine::currentSignals(double t, const double* y, const double* ydot, double* values,
-                            double* slopes) const {
-  std::copy(y, y + nq_ + nu_, values);
-  if (slopes && ydot) std::copy(ydot, ydot + nq_ + nu_, slopes);
-  for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    const std::size_t off = block_signal_offset_[i];
-    const Slice sl = block_slices_[i];
-    blocks_[i]->signals(t, y + sl.offset, ydot ? ydot + sl.offset : nullptr, values + off,
-                        slopes ? slopes + off : nullptr);
-  }
+void Engine::initialDiscrete(std::mt19937_64& rng, double* d) const {
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    blocks_[i]->initialParams(rng, d + block_params_[i].offset, d + block_update_state_[i].offset);
 }
 
-void Engine::evaluate(double t, const double* y, const DelayBank& history, Workspace& ws,
-                      double* ydot) const {
-  const double* q = y;
-  const double* u = y + nq_;
-
-  // 1. Mechanics, positions: unpack q, realize Position, segment poses.
-  if (body_) body_->setPositions(*ws.mb, t, q, ws.kinematics);
-  // 2. Skin kinematics and muscle path lengths: (the blocks that need them come with the
-  //    muscle and contact modules; they read ws.kinematics in stage 6 and 7.)
-  // 3. Mechanics, velocities: realize Velocity, segment velocities, q̇.
-  if (body_) body_->setVelocities(*ws.mb, u, ws.kinematics, ydot);
-  // 4-5. Pressure field and tactile sampling: see 2.
-  // 6. Signals now and delayed, then every block's derivatives.
-  currentSignals(t, y, nullptr, ws.signals_now.data(), nullptr);
-  for (std::size_t d = 0; d < delays_.size(); ++d) ws.delay_weights[d] = history.locate(t - delays_[d]);
-  for (std::size_t r = 0; r < reads_.size(); ++r) {
-    const Read& rd = reads_[r];
-    ws.delayed[r] = rd.immediate ? ws.signals_now[rd.signal]
-                                 : history.value(rd.column, ws.delay_weights[rd.delay_index]);
-  }
+EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace& ws) const {
   EvalContext ctx;
   ctx.t = t;
   ctx.signals_now = ws.signals_now.data();
+  ctx.delayed = ws.delayed.data() + block_read_offset_[i];
   ctx.kinematics = &ws.kinematics;
+  ctx.scratch = ws.scratch.data() + block_scratch_[i].offset;
+  ctx.params = d ? d + block_params_[i].offset : nullptr;
+  return ctx;
+}
+
+void Engine::prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
+                     Workspace& ws, bool with_slopes) const {
+  const double* q = y;
+  const double* u = y + nq_;
+  // 1. Mechanics, positions: unpack q, realize Position, segment poses.
+  // 3. Mechanics, velocities: realize Velocity, segment velocities, q̇ (into ws.ydot).
+  if (body_) {
+    body_->setPositions(*ws.mb, t, q, ws.kinematics);
+    body_->setVelocities(*ws.mb, u, ws.kinematics, ws.ydot.data());
+  }
+  // 2, 4, 5. What the blocks derive from the kinematics: muscle paths, skin pressure field,
+  //    tactile samples (each block's sense(), into its scratch).
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    if (block_scratch_[i].size > 0) blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
+  // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
+  for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
+  for (std::size_t r = 0; r < reads_.size(); ++r) {
+    const Read& rd = reads_[r];
+    if (!rd.immediate) ws.delayed[r] = history.value(rd.column, ws.delay_weights[rd.delay_index]);
+  }
+  // 6b. Current signals: q and u, then each block's exports.
+  std::copy(y, y + nq_ + nu_, ws.signals_now.begin());
+  if (with_slopes && ydot) std::copy(ydot, ydot + nq_ + nu_, ws.signal_slopes.begin());
   for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    ctx.delayed = ws.delayed.data() + block_read_offset_[i];
+    const std::size_t off = block_signal_offset_[i];
     const Slice sl = block_slices_[i];
-    blocks_[i]->derivatives(ctx, y + sl.offset, ydot + sl.offset);
+    blocks_[i]->signals(context(i, t, d, ws), y + sl.offset, (with_slopes && ydot) ? ydot + sl.offset : nullptr,
+                        ws.signals_now.data() + off, with_slopes ? ws.signal_slopes.data() + off : nullptr);
+  }
+  // 6c. Zero-delay reads from the current signals.
+  for (std::size_t r = 0; r < reads_.size(); ++r)
+    if (reads_[r].immediate) ws.delayed[r] = ws.signals_now[reads_[r].signal];
+}
+
+void Engine::evaluate(double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
+                      double* ydot) const {
+  const double* q = y;
+  const double* u = y + nq_;
+  // Stages 1-6c: kinematics, sense, delayed reads, signals.
+  prepare(t, y, nullptr, history, d, ws, false);
+  if (body_) std::copy(ws.ydot.begin(), ws.ydot.begin() + static_cast<long>(nq_), ydot);  // q̇
+  // 6d. Every block's derivatives.
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    const Slice sl = block_slices_[i];
+    blocks_[i]->derivatives(context(i, t, d, ws), y + sl.offset, ydot + sl.offset);
   }
   if (!body_) return;
   // 7. Forces: each source into its own buffer, then the sum.
@@ -176,9 +214,8 @@ void Engine::evaluate(double t, const double* y, const DelayBank& history, Works
   body_->springForces(q, u, ws.springs);
   for (std::size_t k = 0; k < force_block_.size(); ++k) {
     const std::size_t i = force_block_[k];
-    ctx.delayed = ws.delayed.data() + block_read_offset_[i];
     ws.block_forces[k].clear();
-    blocks_[i]->forces(ctx, y + block_slices_[i].offset, ws.block_forces[k]);
+    blocks_[i]->forces(context(i, t, d, ws), y + block_slices_[i].offset, ws.block_forces[k]);
   }
   ForceBuffer& tot = ws.total;
   for (std::size_t j = 0; j < tot.mobility.size(); ++j)
@@ -193,13 +230,22 @@ void Engine::evaluate(double t, const double* y, const DelayBank& history, Works
   body_->accelerations(*ws.mb, tot, ydot + nq_);
 }
 
-void Engine::delayedSignals(double t, const double* y, const double* ydot, Workspace& ws,
-                            double* values, double* slopes) const {
-  currentSignals(t, y, ydot, ws.signals_now.data(), ws.signal_slopes.data());
+void Engine::delayedSignals(double t, const double* y, const double* ydot, const DelayBank& history,
+                            const double* d, Workspace& ws, double* values, double* slopes) const {
+  prepare(t, y, ydot, history, d, ws, true);
   for (std::size_t c = 0; c < bank_columns_; ++c) {
     values[c] = ws.signals_now[column_signal_[c]];
-    slopes[c] = ws.signal_slopes[column_signal_[c]];
+    slopes[c] = ydot ? ws.signal_slopes[column_signal_[c]] : 0.0;
   }
+}
+
+void Engine::update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
+                    const std::vector<bool>& which) const {
+  prepare(t, y, nullptr, history, d, ws, false);
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    if (which[i])
+      blocks_[i]->update(context(i, t, d, ws), y + block_slices_[i].offset, d + block_params_[i].offset,
+                         d + block_update_state_[i].offset);
 }
 
 double Engine::mechanicalEnergy(double t, const double* y, Workspace& ws) const {

@@ -41,6 +41,7 @@ struct Workspace {
   ForceBuffer gravity, limits, springs, total;
   std::vector<ForceBuffer> block_forces;  // one per block that applies forces
   std::vector<double> ydot;  // for sampling and slopes
+  std::vector<double> scratch;  // every block's scratch, block after block
 };
 
 class Engine {
@@ -77,15 +78,30 @@ class Engine {
   DelayBank makeDelayBank(double expected_step) const;
   void initialState(std::mt19937_64& rng, double* y0) const;
 
-  /// The right-hand side ẏ = f(t, y) with delayed signals from `history`. Pure: reads the
-  /// engine and the history, writes only `ws` and `ydot`. Stages in fixed order (DESIGN.md).
-  void evaluate(double t, const double* y, const DelayBank& history, Workspace& ws,
+  /// Discrete data (between-step parameters such as learned weights, and the updates' own
+  /// state): size and initial values.
+  std::size_t discreteSize() const { return discrete_size_; }
+  void initialDiscrete(std::mt19937_64& rng, double* d) const;
+  /// Smallest non-zero update interval of the blocks (0: no updates), and each block's.
+  const std::vector<double>& updateIntervals() const { return update_intervals_; }
+
+  /// The right-hand side ẏ = f(t, y) with delayed signals from `history` and the discrete
+  /// parameters `d`. Pure: reads the engine, the history and d, writes only `ws` and `ydot`.
+  /// Stages in fixed order (DESIGN.md).
+  void evaluate(double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
                 double* ydot) const;
 
   /// The delayed signals' values and slopes at (t, y, ydot), in delay-bank column order: what
-  /// the delay lines record after an accepted step.
-  void delayedSignals(double t, const double* y, const double* ydot, Workspace& ws,
-                      double* values, double* slopes) const;
+  /// the delay lines record after an accepted step (NaN slope: estimate from history).
+  void delayedSignals(double t, const double* y, const double* ydot, const DelayBank& history,
+                      const double* d, Workspace& ws, double* values, double* slopes) const;
+
+  /// Run the discrete updates due at time t (interval divides t): an RHS evaluation at (t, y)
+  /// gives their context. `which[i]` says whether block i's update is due.
+  void update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
+              const std::vector<bool>& which) const;
+  /// Block i's parameter slice in d.
+  Slice paramSlice(std::size_t i) const { return block_params_[i]; }
 
   /// Total mechanical energy (kinetic + gravity + limits + springs) at (t, y).
   double mechanicalEnergy(double t, const double* y, Workspace& ws) const;
@@ -105,8 +121,10 @@ class Engine {
     std::size_t delay_index; // into delays_ (if delay > 0)
     bool immediate;          // delay == 0
   };
-  void currentSignals(double t, const double* y, const double* ydot, double* values,
-                      double* slopes) const;
+  // Stages 1-6b: kinematics, sense, delayed reads, current signals (with slopes if ydot).
+  void prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
+               Workspace& ws, bool with_slopes) const;
+  EvalContext context(std::size_t block, double t, const double* d, Workspace& ws) const;
 
   std::unique_ptr<Multibody> body_;
   std::vector<std::unique_ptr<OdeBlock>> blocks_;
@@ -125,6 +143,11 @@ class Engine {
   std::vector<std::size_t> force_block_;    // blocks that apply forces
   std::vector<OutputGroupSpec> groups_;
   std::size_t first_block_group_ = 0;
+  std::vector<Slice> block_scratch_;
+  std::size_t scratch_size_ = 0;
+  std::vector<Slice> block_params_, block_update_state_;
+  std::size_t discrete_size_ = 0;
+  std::vector<double> update_intervals_;  // per block
 };
 
 }  // namespace fetalsim::dynamics

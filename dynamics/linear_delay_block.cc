@@ -2,7 +2,7 @@
 
 namespace fetalsim::dynamics {
 
-void LinearDelayBlock::signals(double, const double* y, const double* ydot, double* values,
+void LinearDelayBlock::signals(const EvalContext&, const double* y, const double* ydot, double* values,
                                double* slopes) const {
   values[0] = y[0];
   if (slopes && ydot) slopes[0] = ydot[0];

@@ -34,7 +34,7 @@ class LinearDelayBlock : public OdeBlock {
   std::vector<std::string> stateNames() const override { return {"z"}; }
   void initialState(std::mt19937_64&, double* y0) const override { y0[0] = p_.z0; }
   std::vector<std::string> signalNames() const override { return {"z"}; }
-  void signals(double, const double* y, const double* ydot, double* values,
+  void signals(const EvalContext&, const double* y, const double* ydot, double* values,
                double* slopes) const override;
   std::vector<DelayedRead> delayedReads() const override;
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;

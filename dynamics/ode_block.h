@@ -28,9 +28,11 @@ struct DelayedRead {
 
 struct EvalContext {
   double t = 0;
-  const double* signals_now = nullptr;  ///< every signal at t, engine order
+  const double* signals_now = nullptr;  ///< every signal at t, engine order (from stage 6b on)
   const double* delayed = nullptr;      ///< this block's reads, declaration order
   const BodyKinematics* kinematics = nullptr;
+  double* scratch = nullptr;            ///< this block's scratch: written by sense(), read after
+  const double* params = nullptr;       ///< this block's discrete parameters (e.g. learned weights)
 };
 
 class OdeBlock {
@@ -42,19 +44,38 @@ class OdeBlock {
   /// Initial values of the block's states; random draws come from the run's generator.
   virtual void initialState(std::mt19937_64& rng, double* y0) const = 0;
 
+  /// Scratch doubles the block needs per evaluation (filled by sense()).
+  virtual std::size_t scratchSize() const { return 0; }
+  /// Stages 2-5: what the block derives from the body's kinematics (muscle path lengths and
+  /// rates, the skin's pressure field, tactile samples), into ctx.scratch.
+  virtual void sense(const EvalContext& ctx, const double* y) const {}
+
   /// Names of the exported signals (without the block prefix).
   virtual std::vector<std::string> signalNames() const { return {}; }
-  /// Values of the exported signals at the block's state and, if ydot is not null, their time
-  /// derivatives (for the delay lines' Hermite slopes).
-  virtual void signals(double t, const double* y, const double* ydot, double* values,
+  /// Stage 6b: values of the exported signals and, if ydot is not null, their time derivatives
+  /// (for the delay lines' Hermite slopes). A slope the block cannot give exactly may be left
+  /// NaN: the delay line then estimates it from the previous samples. ctx.delayed holds the
+  /// block's delayed reads (non-zero delays only at this point) and ctx.scratch its sense().
+  virtual void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                        double* slopes) const {}
   virtual std::vector<DelayedRead> delayedReads() const { return {}; }
 
-  /// Stage 6: the block's derivatives.
+  /// Stage 6d: the block's derivatives.
   virtual void derivatives(const EvalContext& ctx, const double* y, double* ydot) const = 0;
   /// Stage 7: forces the block applies to the body (into its own buffer), if any.
   virtual bool appliesForces() const { return false; }
   virtual void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const {}
+
+  // --- discrete updates between steps (learning) ---------------------------------------------
+  /// Parameters read by the RHS (ctx.params) and changed only between steps, and the update's
+  /// own state (running means); both are part of the run's state and of checkpoints.
+  virtual std::size_t paramSize() const { return 0; }
+  virtual std::size_t updateStateSize() const { return 0; }
+  virtual void initialParams(std::mt19937_64& rng, double* params, double* update_state) const {}
+  /// Seconds between updates (0: none). The update runs at t = k·interval with the context of
+  /// an RHS evaluation at (t, y) and may change the parameters and its own state.
+  virtual double updateInterval() const { return 0.0; }
+  virtual void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const {}
 };
 
 }  // namespace fetalsim::dynamics

@@ -39,6 +39,9 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
       settings_(settings),
       rng_(seed),
       y_(engine.stateSize(), 0.0),
+      d_(engine.discreteSize(), 0.0),
+      updates_done_(engine.numBlocks(), 0),
+      due_(engine.numBlocks(), false),
       bank_(engine.makeDelayBank(settings.solver.max_step > 0 ? settings.solver.max_step
                                                                : 0.5 * engine.minDelay())),
       ws_(engine.makeWorkspace()),
@@ -70,7 +73,7 @@ std::vector<double> Simulation::breakpoints() const {
 }
 
 int Simulation::rhs(double t, const double* y, double* ydot) {
-  engine_.evaluate(t, y, bank_, ws_, ydot);
+  engine_.evaluate(t, y, bank_, d_.data(), ws_, ydot);
   return 0;
 }
 
@@ -80,22 +83,29 @@ int Simulation::rhs(double t, const double* y, double* ydot) {
 void Simulation::recordHistory(bool first) {
   if (engine_.numDelayedSignals() == 0) return;
   if (first) {
-    engine_.delayedSignals(t_, y_.data(), nullptr, ws_, hist_values_.data(), hist_slopes_.data());
+    // A history to read during the first evaluations: the initial values, held (the reads at
+    // t0 - D <= t0 see only this), then the same with the right-sided slopes at t0.
+    std::fill(hist_values_.begin(), hist_values_.end(), 0.0);
     std::fill(hist_slopes_.begin(), hist_slopes_.end(), 0.0);
-    bank_.reset(t_, hist_values_.data(), hist_slopes_.data());  // history for the first RHS
-    engine_.evaluate(t_, y_.data(), bank_, ws_, ydot_.data());
-    engine_.delayedSignals(t_, y_.data(), ydot_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+    bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
+    engine_.delayedSignals(t_, y_.data(), nullptr, bank_, d_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+    bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
+    engine_.evaluate(t_, y_.data(), bank_, d_.data(), ws_, ydot_.data());
+    engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                           hist_slopes_.data());
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     return;
   }
   driver_.interpolate(t_, 1, ydot_.data());
-  engine_.delayedSignals(t_, y_.data(), ydot_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+  engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                         hist_slopes_.data());
   bank_.push(t_, hist_values_.data(), hist_slopes_.data());
 }
 
 void Simulation::start() {
   t_ = 0;
   engine_.initialState(rng_, y_.data());
+  engine_.initialDiscrete(rng_, d_.data());
   engine_.normalize(y_.data());
   driver_.reinit(t_, y_.data());
   recordHistory(true);
@@ -146,7 +156,25 @@ double Simulation::nextStop() const {
   }
   auto it = std::upper_bound(breakpoints_.begin(), breakpoints_.end(), t_);
   if (it != breakpoints_.end()) stop = std::min(stop, *it);
+  const auto& iv = engine_.updateIntervals();
+  for (std::size_t i = 0; i < iv.size(); ++i)
+    if (iv[i] > 0) stop = std::min(stop, static_cast<double>(updates_done_[i] + 1) * iv[i]);
   return stop;
+}
+
+// Discrete updates due at t (t = n·interval of a block); true if any ran.
+bool Simulation::runUpdates(double t) {
+  const auto& iv = engine_.updateIntervals();
+  bool any = false;
+  for (std::size_t i = 0; i < iv.size(); ++i) {
+    due_[i] = iv[i] > 0 && t >= static_cast<double>(updates_done_[i] + 1) * iv[i];
+    any = any || due_[i];
+  }
+  if (!any) return false;
+  engine_.update(t, y_.data(), bank_, d_.data(), ws_, due_);
+  for (std::size_t i = 0; i < iv.size(); ++i)
+    if (due_[i]) ++updates_done_[i];
+  return true;
 }
 
 void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
@@ -181,11 +209,15 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     t_ = stop;
     steps_since_stop = 0;
     last_stop = t_;
-    engine_.normalize(y_.data());
-    driver_.reinit(t_, y_.data());
+    const bool updated = runUpdates(t_);
     const bool at_end = t_ >= settings_.duration;
     const bool ck_due = settings_.checkpoint_interval > 0 &&
                         t_ >= static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval;
+    const bool at_breakpoint = std::binary_search(breakpoints_.begin(), breakpoints_.end(), t_);
+    // A stop that is only a discrete update keeps the integrator's history unless asked.
+    if (updated && !at_end && !ck_due && !at_breakpoint && !settings_.reinit_after_update) continue;
+    engine_.normalize(y_.data());
+    driver_.reinit(t_, y_.data());
     if (ck_due || at_end) {
       sink.flush(t_, stats());
       if (ck_due) ++checkpoints_written_;
@@ -212,6 +244,9 @@ std::string Simulation::checkpoint(const OutputSink& sink) const {
   io::writeString(os, rng_text.str());
   io::write(os, checkpoints_written_);
   io::write(os, checkpoint_files_);
+  io::writeVector(os, d_);
+  io::write(os, static_cast<std::uint64_t>(updates_done_.size()));
+  for (auto n : updates_done_) io::write(os, n);
   const SolverStats s = stats();
   const long counters[] = {s.steps, s.rhs_evals, s.error_test_fails, s.nonlin_iters,
                            s.nonlin_conv_fails, s.lin_iters, s.lin_conv_fails, s.jac_evals, s.reinits};
@@ -242,6 +277,13 @@ void Simulation::restore(const std::string& payload, OutputSink& sink) {
   rng_text >> rng_;
   checkpoints_written_ = io::read<std::uint64_t>(is);
   checkpoint_files_ = io::read<std::uint64_t>(is);
+  d_ = io::readVector(is);
+  if (d_.size() != engine_.discreteSize())
+    throw std::runtime_error("checkpoint has " + std::to_string(d_.size()) + " discrete values, the model " +
+                             std::to_string(engine_.discreteSize()));
+  if (io::read<std::uint64_t>(is) != updates_done_.size())
+    throw std::runtime_error("checkpoint has another set of blocks than the model");
+  for (auto& n : updates_done_) n = io::read<std::uint64_t>(is);
   SolverStats s;
   long* fields[] = {&s.steps, &s.rhs_evals, &s.error_test_fails, &s.nonlin_iters,
                     &s.nonlin_conv_fails, &s.lin_iters, &s.lin_conv_fails, &s.jac_evals, &s.reinits};

@@ -43,6 +43,9 @@ struct RunSettings {
   /// Testing aid: after writing this checkpoint (1-based), run on for half an interval and
   /// end the process at once, without flushing, as a kill would.
   long abort_after_checkpoint = 0;
+  /// Restart the integrator after each discrete update (learning), or let its error control
+  /// absorb the small jump in the RHS.
+  bool reinit_after_update = false;
 };
 
 /// Where samples go (the HDF5 writer in scenarios/ implements it).
@@ -80,6 +83,8 @@ class Simulation {
 
   double t() const { return t_; }
   const std::vector<double>& y() const { return y_; }
+  /// Discrete data: every block's parameters (learned weights) and update states.
+  const std::vector<double>& discrete() const { return d_; }
   /// CVODE's interpolant (k-th derivative) within the last step; for step observers (the
   /// progress callback runs after every step) that locate events precisely.
   void interpolate(double t, int k, double* out) const { driver_.interpolate(t, k, out); }
@@ -100,6 +105,7 @@ class Simulation {
   void recordHistory(bool first);
   void takeSamples(OutputSink& sink, double t_to);
   double nextStop() const;
+  bool runUpdates(double t);
   int rhs(double t, const double* y, double* ydot);
 
   const Engine& engine_;
@@ -107,6 +113,9 @@ class Simulation {
   std::mt19937_64 rng_;
   double t_ = 0;
   std::vector<double> y_;
+  std::vector<double> d_;
+  std::vector<std::uint64_t> updates_done_;  // per block: updates made (next at (n+1)·interval)
+  std::vector<bool> due_;
   DelayBank bank_;
   Workspace ws_;
   Workspace sample_ws_;

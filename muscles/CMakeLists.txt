@@ -1,1 +1,3 @@
-# muscles: no sources yet (see README.md)
+# Leaf: muscle, spindle and tendon-organ kernels (plain numbers; no engine types).
+add_library(fetalsim_muscles STATIC muscle.cc spindle.cc tendon_organ.cc)
+target_include_directories(fetalsim_muscles PUBLIC ${CMAKE_SOURCE_DIR})

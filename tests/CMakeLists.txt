@@ -7,8 +7,10 @@ add_executable(fetalsim_tests
   dynamics/test_multibody.cc
   dynamics/test_simulation.cc
   scenarios/test_scenario.cc
+  muscles/test_muscles.cc
+  neuro/test_neuro.cc
 )
-target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics doctest::doctest)
+target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
 fetalsim_link_engine(fetalsim_tests)
 doctest_discover_tests(fetalsim_tests)
 

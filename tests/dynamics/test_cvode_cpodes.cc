@@ -45,7 +45,7 @@ TEST_CASE("CVODE and Simbody's CPodes integrate the same tree to the same state"
   opt.rtol = 1e-10;
   opt.atol = 1e-12;
   CvodeDriver cvode(y.size(), opt, [&](double t, const double* yy, double* yd) {
-    engine.evaluate(t, yy, none, ws, yd);
+    engine.evaluate(t, yy, none, nullptr, ws, yd);
     return 0;
   });
   cvode.reinit(0.0, y.data());

@@ -78,3 +78,20 @@ TEST_CASE("pruning keeps what reads within the horizon need, and the bank round-
   // A push must move forward in time.
   CHECK_THROWS_AS(bank.push(5.0, v, s), std::logic_error);
 }
+
+TEST_CASE("a slope left NaN is estimated from the previous samples: exact for quadratics") {
+  auto f = [](double t) { return 1.0 + 2.0 * t - 3.0 * t * t; };
+  DelayBank bank(1, 10.0, 4);
+  const double nan = std::nan("");
+  double v = f(0.0), s = 2.0;  // the first sample's slope is given
+  bank.reset(0.0, &v, &s);
+  double t = 0.0;
+  for (double h : {0.1, 0.25, 0.05, 0.3, 0.12}) {
+    t += h;
+    v = f(t);
+    bank.push(t, &v, &nan);
+  }
+  // From the third sample on the quadratic through three samples is f itself, so its slope is
+  // exact and the Hermite pieces between them reproduce f.
+  for (double tr = 0.35; tr <= t; tr += 0.013) CHECK(bank.read(0, tr) == doctest::Approx(f(tr)).epsilon(1e-12));
+}

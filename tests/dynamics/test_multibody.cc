@@ -135,7 +135,7 @@ TEST_CASE("a body hanging straight down at rest stays at rest (force balance)") 
   e.initialState(rng, y.data());
   Workspace ws = e.makeWorkspace();
   DelayBank none = e.makeDelayBank(0.01);
-  e.evaluate(0.0, y.data(), none, ws, yd.data());
+  e.evaluate(0.0, y.data(), none, nullptr, ws, yd.data());
   for (double v : yd) CHECK(std::abs(v) < 1e-12);
   // The gravity buffer holds the weight of every segment.
   double fz = 0;
@@ -163,7 +163,7 @@ TEST_CASE("small oscillations of a pendulum have the period 2π·sqrt(L/g)") {
   opt.rtol = 1e-11;
   opt.atol = 1e-16;
   CvodeDriver d(2, opt, [&](double t, const double* yy, double* yd) {
-    e.evaluate(t, yy, none, ws, yd);
+    e.evaluate(t, yy, none, nullptr, ws, yd);
     return 0;
   });
   d.reinit(0, y.data());

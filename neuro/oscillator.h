@@ -1,0 +1,39 @@
+#pragma once
+// Neural oscillator: the Bonhoeffer-van der Pol model of Mori & Kuniyoshi 2010, eq. 1 and
+// Table II (MODEL.md §5.2):
+//   τ·dv/dt = c·(v − v³/3 − u + I_tonic + G_NO·I_tactile) + δ·(I_muscle − v)
+//   τ·du/dt = (v − b·u + a)/c + ε·I_muscle
+//   I_muscle = −40·y_S0 + 20,   y_NO = clip(0.25·v + 0.34, 0, 1)
+
+#include <algorithm>
+
+namespace fetalsim::neuro {
+
+struct OscillatorParams {
+  double tau = 0.3;  ///< s
+  double delta = 0.013;
+  double epsilon = 0.022;
+  double a = 0.7;
+  double b = 0.675;
+  double c = 1.75;
+  double i_tonic = 0.6;
+  double g_no = 0.1;  ///< tactile gain (simple model 0.1, fetal 0.02)
+};
+
+inline double muscleInput(double y_s0) { return -40.0 * y_s0 + 20.0; }
+
+/// dv/dt and du/dt for tactile input I_tactile (before G_NO) and spindle input I_muscle.
+inline void oscillatorDot(const OscillatorParams& p, double v, double u, double i_tactile, double i_muscle,
+                          double* dv, double* du) {
+  *dv = (p.c * (v - v * v * v / 3.0 - u + p.i_tonic + p.g_no * i_tactile) + p.delta * (i_muscle - v)) / p.tau;
+  *du = ((v - p.b * u + p.a) / p.c + p.epsilon * i_muscle) / p.tau;
+}
+
+inline double oscillatorOutput(double v) { return std::clamp(0.25 * v + 0.34, 0.0, 1.0); }
+/// d y_NO/dt given dv/dt (0 where the output is clipped).
+inline double oscillatorOutputSlope(double v, double dv) {
+  const double y = 0.25 * v + 0.34;
+  return (y > 0.0 && y < 1.0) ? 0.25 * dv : 0.0;
+}
+
+}  // namespace fetalsim::neuro
