@@ -2,3 +2,6 @@
 add_executable(bench_engine bench_engine.cc)
 target_link_libraries(bench_engine PRIVATE fetalsim_scenarios)
 fetalsim_link_engine(bench_engine)
+add_executable(step_diagnosis step_diagnosis.cc)
+target_link_libraries(step_diagnosis PRIVATE fetalsim_scenarios)
+fetalsim_link_engine(step_diagnosis)

@@ -1,3 +1,4 @@
-add_library(fetalsim_contact INTERFACE)
-target_include_directories(fetalsim_contact INTERFACE ${CMAKE_SOURCE_DIR})
-target_link_libraries(fetalsim_contact INTERFACE Eigen3::Eigen)
+# Leaf: skin pressure (wall, fluid), Merkel cells, skin meshes and tactile points.
+add_library(fetalsim_contact STATIC skin.cc)
+target_include_directories(fetalsim_contact PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(fetalsim_contact PUBLIC Eigen3::Eigen)

@@ -9,10 +9,14 @@ add_library(fetalsim_dynamics STATIC
   multibody.cc
   simulation.cc
   linear_delay_block.cc
+  muscle_bank_block.cc
+  skin_block.cc
+  spinal_circuit_block.cc
 )
 target_include_directories(fetalsim_dynamics PUBLIC ${CMAKE_SOURCE_DIR})
 # One PUBLIC list, in this order, so that every executable's link line has the SUNDIALS
 # archive before libSimTKmath: the linker then takes N_VNew_Serial and the rest from SUNDIALS
 # 6.4, not from the old copy Simbody exports (fetalsim_link_engine() adds --exclude-libs).
 target_link_libraries(fetalsim_dynamics PUBLIC
+  fetalsim_muscles fetalsim_neuro fetalsim_contact
   Eigen3::Eigen SUNDIALS::cvode_static SimTKsimbody SimTKmath SimTKcommon)

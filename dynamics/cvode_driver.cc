@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <sstream>
+#include <vector>
+
+#include <Eigen/Dense>
 
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
@@ -86,7 +89,59 @@ CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunctio
   if (!h_->mem) throw SolverError("CVodeCreate returned NULL", -1, 0.0);
 }
 
+// Block preconditioner (see SolverOptions::precondition_block).
+struct CvodeDriver::Preconditioner {
+  std::size_t m = 0;
+  Eigen::MatrixXd J;  // m × m block of ∂f/∂y
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  std::vector<double> y, f;
+  long setups = 0, rhs_evals = 0;
+};
+
 CvodeDriver::~CvodeDriver() = default;
+
+int CvodeDriver::precSetup(double t, void* yv, void* fyv, int jok, int* jcur, double gamma, void* user) {
+  auto* self = static_cast<CvodeDriver*>(user);
+  Preconditioner& P = *self->prec_;
+  const double* y = N_VGetArrayPointer(static_cast<N_Vector>(yv));
+  const double* fy = N_VGetArrayPointer(static_cast<N_Vector>(fyv));
+  if (!jok) {
+    // Finite-difference columns of the leading block, with CVODE's increment rule.
+    std::copy(y, y + self->n_, P.y.begin());
+    for (std::size_t c = 0; c < P.m; ++c) {
+      const double inc = std::sqrt(2.2e-16) * std::max(std::abs(y[c]), 1e-3);
+      P.y[c] = y[c] + inc;
+      try {
+        if (self->rhs_(t, P.y.data(), P.f.data()) != 0) return 1;
+      } catch (...) {
+        self->pending_ = std::current_exception();
+        return -1;
+      }
+      ++P.rhs_evals;
+      for (std::size_t r = 0; r < P.m; ++r) P.J(static_cast<long>(r), static_cast<long>(c)) = (P.f[r] - fy[r]) / inc;
+      P.y[c] = y[c];
+    }
+    *jcur = 1;
+  } else {
+    *jcur = 0;
+  }
+  const long m = static_cast<long>(P.m);
+  P.lu.compute(Eigen::MatrixXd::Identity(m, m) - gamma * P.J);
+  ++P.setups;
+  return 0;
+}
+
+int CvodeDriver::precSolve(double, void*, void*, void* rv, void* zv, double, double, int, void* user) {
+  auto* self = static_cast<CvodeDriver*>(user);
+  Preconditioner& P = *self->prec_;
+  const double* r = N_VGetArrayPointer(static_cast<N_Vector>(rv));
+  double* z = N_VGetArrayPointer(static_cast<N_Vector>(zv));
+  std::copy(r, r + self->n_, z);
+  const long m = static_cast<long>(P.m);
+  Eigen::Map<Eigen::VectorXd> zb(z, m);
+  zb = P.lu.solve(Eigen::Map<const Eigen::VectorXd>(r, m));
+  return 0;
+}
 
 int CvodeDriver::rhsCallback(double t, void* yv, void* ydotv, void* user) {
   auto* self = static_cast<CvodeDriver*>(user);
@@ -132,10 +187,32 @@ void CvodeDriver::reinit(double t0, const double* y0) {
         h_->LS = SUNLinSol_Dense(h_->y, h_->A, h_->ctx);
         if (!h_->LS) throw SolverError("SUNLinSol_Dense returned NULL", -1, t0);
       } else {
-        h_->LS = SUNLinSol_SPGMR(h_->y, SUN_PREC_NONE, 0, h_->ctx);
+        const bool precondition = options_.precondition_block > 0 && options_.precondition_block <= n_;
+        h_->LS = SUNLinSol_SPGMR(h_->y, precondition ? SUN_PREC_LEFT : SUN_PREC_NONE, 0, h_->ctx);
         if (!h_->LS) throw SolverError("SUNLinSol_SPGMR returned NULL", -1, t0);
+        if (precondition) {
+          prec_ = std::make_unique<Preconditioner>();
+          prec_->m = options_.precondition_block;
+          prec_->J = Eigen::MatrixXd::Zero(static_cast<long>(prec_->m), static_cast<long>(prec_->m));
+          prec_->y.assign(n_, 0.0);
+          prec_->f.assign(n_, 0.0);
+        }
       }
       check(CVodeSetLinearSolver(h_->mem, h_->LS, h_->A), "CVodeSetLinearSolver");
+      if (prec_) {
+        auto setup = [](sunrealtype t, N_Vector y, N_Vector fy, sunbooleantype jok, sunbooleantype* jcur,
+                        sunrealtype gamma, void* u) -> int {
+          int jc = 0;
+          const int rc = precSetup(t, y, fy, jok, &jc, gamma, u);
+          *jcur = jc;
+          return rc;
+        };
+        auto solve = [](sunrealtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vector z, sunrealtype gamma,
+                        sunrealtype delta, int lr, void* u) -> int {
+          return precSolve(t, y, fy, r, z, gamma, delta, lr, u);
+        };
+        check(CVodeSetPreconditioner(h_->mem, setup, solve), "CVodeSetPreconditioner");
+      }
     }
     if (options_.max_step > 0) check(CVodeSetMaxStep(h_->mem, options_.max_step), "CVodeSetMaxStep");
     if (options_.initial_step > 0)
@@ -207,7 +284,31 @@ SolverStats CvodeDriver::currentSegmentStats() const {
 SolverStats CvodeDriver::stats() const {
   SolverStats s = previous_;
   s += currentSegmentStats();
+  if (prec_) {
+    s.rhs_evals += prec_->rhs_evals;
+    s.jac_evals += prec_->setups;
+  }
   return s;
+}
+
+std::size_t CvodeDriver::largestErrorComponent() const {
+  N_Vector ele = N_VClone(h_->y), ewt = N_VClone(h_->y);
+  std::size_t best = 0;
+  if (CVodeGetEstLocalErrors(h_->mem, ele) == CV_SUCCESS && CVodeGetErrWeights(h_->mem, ewt) == CV_SUCCESS) {
+    const double* e = N_VGetArrayPointer(ele);
+    const double* w = N_VGetArrayPointer(ewt);
+    double m = -1;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const double v = std::abs(e[i] * w[i]);
+      if (v > m) {
+        m = v;
+        best = i;
+      }
+    }
+  }
+  N_VDestroy(ele);
+  N_VDestroy(ewt);
+  return best;
 }
 
 double CvodeDriver::lastStep() const {

@@ -30,6 +30,10 @@ struct SolverOptions {
   double initial_step = 0.0;  ///< 0: CVODE estimates it
   long max_num_steps = 10000000;  ///< most steps between two stops (enforced by Simulation)
   int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
+  /// BDF + SPGMR: precondition with P = I − γ·J_B, J_B the dense Jacobian of the leading
+  /// `precondition_block` states (the mechanics: q and u), by finite differences at each
+  /// preconditioner setup; identity for the rest. 0: no preconditioner.
+  std::size_t precondition_block = 0;
 };
 
 /// CVODE's counters. Cumulative over re-initialisations (CVodeReInit resets CVODE's own).
@@ -88,12 +92,20 @@ class CvodeDriver {
   const SolverOptions& options() const { return options_; }
   /// Counters so far (all segments since construction).
   SolverStats stats() const;
+  /// Index of the component with the largest weighted local error estimate of the last step
+  /// (what limits the step size: an integrator-study diagnostic).
+  std::size_t largestErrorComponent() const;
   /// Last step size taken and current order.
   double lastStep() const;
   int lastOrder() const;
 
  private:
   static int rhsCallback(double t, void* y, void* ydot, void* user);
+  static int precSetup(double t, void* y, void* fy, int jok, int* jcur, double gamma, void* user);
+  static int precSolve(double t, void* y, void* fy, void* r, void* z, double gamma, double delta, int lr,
+                       void* user);
+  struct Preconditioner;
+  std::unique_ptr<Preconditioner> prec_;
   void check(int flag, const char* call) const;
   SolverStats currentSegmentStats() const;
 

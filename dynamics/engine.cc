@@ -105,6 +105,14 @@ void Engine::finalize() {
   }
   first_block_group_ = groups_.size();
   for (const auto& b : blocks_) groups_.push_back({b->name(), b->stateNames()});
+  // Discrete parameters (learned weights) of the blocks that have them: "<block>_params".
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (blocks_[i]->paramSize() == 0) continue;
+    std::vector<std::string> cols;
+    for (std::size_t k = 0; k < blocks_[i]->paramSize(); ++k) cols.push_back("p" + std::to_string(k));
+    groups_.push_back({blocks_[i]->name() + "_params", cols});
+    param_group_block_.push_back(i);
+  }
   finalized_ = true;
 }
 
@@ -256,7 +264,7 @@ double Engine::mechanicalEnergy(double t, const double* y, Workspace& ws) const 
          body_->limitPotential(y) + body_->springPotential(y);
 }
 
-void Engine::sample(std::size_t g, double t, const double* y, Workspace& ws, double* row) const {
+void Engine::sample(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const {
   if (body_ && g < first_block_group_) {
     if (g == 0) {
       std::copy(y, y + nq_, row);
@@ -274,8 +282,13 @@ void Engine::sample(std::size_t g, double t, const double* y, Workspace& ws, dou
     return;
   }
   const std::size_t b = g - first_block_group_;
-  const Slice sl = block_slices_[b];
-  std::copy(y + sl.offset, y + sl.offset + sl.size, row);
+  if (b < blocks_.size()) {
+    const Slice sl = block_slices_[b];
+    std::copy(y + sl.offset, y + sl.offset + sl.size, row);
+    return;
+  }
+  const Slice sl = block_params_[param_group_block_[b - blocks_.size()]];
+  std::copy(d + sl.offset, d + sl.offset + sl.size, row);
 }
 
 void Engine::normalize(double* y) const {

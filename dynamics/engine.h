@@ -108,8 +108,8 @@ class Engine {
 
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
-  /// One row of output group g at (t, y).
-  void sample(std::size_t g, double t, const double* y, Workspace& ws, double* row) const;
+  /// One row of output group g at (t, y) with discrete data d.
+  void sample(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const;
 
   /// Renormalise quaternions in y (at checkpoints and restarts).
   void normalize(double* y) const;
@@ -143,6 +143,7 @@ class Engine {
   std::vector<std::size_t> force_block_;    // blocks that apply forces
   std::vector<OutputGroupSpec> groups_;
   std::size_t first_block_group_ = 0;
+  std::vector<std::size_t> param_group_block_;  // groups after the block groups: their block
   std::vector<Slice> block_scratch_;
   std::size_t scratch_size_ = 0;
   std::vector<Slice> block_params_, block_update_state_;

@@ -88,6 +88,9 @@ class Simulation {
   /// CVODE's interpolant (k-th derivative) within the last step; for step observers (the
   /// progress callback runs after every step) that locate events precisely.
   void interpolate(double t, int k, double* out) const { driver_.interpolate(t, k, out); }
+  /// The state component that limited the last step (largest weighted local error).
+  std::size_t stepLimitingComponent() const { return driver_.largestErrorComponent(); }
+  double lastStep() const { return driver_.lastStep(); }
   const DelayBank& history() const { return bank_; }
   SolverStats stats() const { return previous_stats_ + driver_.stats(); }
   const Engine& engine() const { return engine_; }

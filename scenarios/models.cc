@@ -4,7 +4,11 @@
 #include <random>
 #include <sstream>
 
+#include "contact/skin.h"
 #include "dynamics/linear_delay_block.h"
+#include "dynamics/muscle_bank_block.h"
+#include "dynamics/skin_block.h"
+#include "dynamics/spinal_circuit_block.h"
 
 namespace fetalsim::scenarios {
 
@@ -84,6 +88,108 @@ BodyDescription oscillator(const Scenario& sc) {
   return b;
 }
 
+// The one-joint model (MODEL.md §1.1): two cylinders, the lower one ground, the upper one on a
+// ball joint at the shared end face (frame origin at the joint, axis +z), 12 muscles at 30°
+// around the perimeter from the lower link to the upper one, the skin of the upper link with
+// 109 tactile points, the uterine sphere, the fluid, the spinal circuit and learning.
+void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc) {
+  const double r = sc.number("simple.radius"), L = sc.number("simple.length");
+  BodyDescription body;
+  body.gravity = {0, 0, -sc.number("simple.gravity")};
+  Segment up;
+  up.name = "upper";
+  up.mass = sc.number("simple.density") * M_PI * r * r * L;
+  up.com = {0, 0, L / 2};
+  const double ixx = up.mass * (3 * r * r + L * L) / 12.0;
+  up.inertia = Eigen::Vector3d(ixx, ixx, up.mass * r * r / 2).asDiagonal();
+  up.joint = JointType::Ball;
+  up.limits.enabled = true;
+  up.limits.max_swing = sc.number("simple.limit_swing") * kDeg;
+  up.limits.max_twist = sc.number("simple.limit_twist") * kDeg;
+  up.limits.min_twist = -up.limits.max_twist;
+  up.limits.stiffness = sc.number("simple.limit_stiffness");
+  up.limits.damping = sc.number("simple.limit_damping");
+  body.segments.push_back(up);
+  auto mb = std::make_unique<Multibody>(body);
+
+  // Muscles: natural length = path length in the initial (upright) posture (CHOICE).
+  MuscleBankParams mp;
+  const double hu = sc.number("simple.attach_upper"), hl = sc.number("simple.attach_lower");
+  {
+    std::vector<double> q(mb->nq()), u(mb->nu());
+    mb->initialState(q.data(), u.data());
+    auto scratch = mb->makeScratch();
+    BodyKinematics kin;
+    kin.resize(mb->segments());
+    std::vector<double> qdot(mb->nq());
+    mb->setPositions(*scratch, 0.0, q.data(), kin);
+    mb->setVelocities(*scratch, u.data(), kin, qdot.data());
+    for (int j = 0; j < 12; ++j) {
+      const double az = j * 30.0 * kDeg;
+      MuscleSpec m;
+      m.name = "m" + std::to_string(j);
+      m.path.push_back({-1, Eigen::Vector3d(r * std::cos(az), r * std::sin(az), -hl)});
+      m.path.push_back({0, Eigen::Vector3d(r * std::cos(az), r * std::sin(az), hu)});
+      m.params.f_max = sc.number("simple.f_max");
+      double len;
+      pathLengthAndRate(m.path, kin, &len, nullptr);
+      m.params.l0 = len;
+      mp.muscles.push_back(m);
+    }
+  }
+  mp.tendon.units = sc.text("neuro.tendon_organ_units") == "nA" ? muscles::TendonOrganUnits::NanoAmpere
+                                                               : muscles::TendonOrganUnits::Normalised;
+
+  // Skin of the upper link and its 109 tactile points.
+  SkinParams skp;
+  SkinPart part;
+  part.segment = 0;
+  part.mesh = contact::cylinderSkin(r, L, static_cast<int>(sc.integer("skin.around")),
+                                    static_cast<int>(sc.integer("skin.along")), static_cast<int>(sc.integer("skin.rings")));
+  part.points = contact::simpleModelTactilePoints(r, L, sc.text("simple.tactile_layout") == "uniform");
+  contact::attachToFaces(part.mesh, part.points);
+  const std::size_t n_tactile = part.points.size();
+  skp.parts.push_back(std::move(part));
+  skp.wall.radius = sc.number("simple.wall_radius");
+  skp.wall.stiffness = sc.number("wall.stiffness");
+  skp.wall.damping = sc.number("wall.damping");
+  skp.wall_centre = Eigen::Vector3d(0, 0, sc.number("simple.wall_height"));
+  skp.fluid.density = sc.number("fluid.density");
+  skp.fluid.drag = sc.number("fluid.drag");
+  skp.merkel.p_half = sc.number("merkel.p_half");
+  skp.merkel.cutoff_hz = sc.number("merkel.cutoff");
+
+  SpinalCircuitParams cp;
+  cp.units = 12;
+  cp.tactile = n_tactile;
+  cp.oscillator.tau = sc.number("neuro.osc_tau");
+  cp.oscillator.delta = sc.number("neuro.osc_delta");
+  cp.oscillator.epsilon = sc.number("neuro.osc_epsilon");
+  cp.oscillator.a = sc.number("neuro.osc_a");
+  cp.oscillator.b = sc.number("neuro.osc_b");
+  cp.oscillator.c = sc.number("neuro.osc_c");
+  cp.oscillator.i_tonic = sc.number("neuro.i_tonic");
+  cp.oscillator.g_no = sc.number("neuro.g_no");
+  cp.g_alpha = sc.number("neuro.g_alpha");
+  cp.d_alpha = sc.number("neuro.d_alpha");
+  cp.d_no = sc.number("neuro.d_no");
+  cp.d_lr = sc.number("neuro.d_lr");
+  cp.learn = sc.flag("learning.enabled");
+  cp.eta = sc.number("learning.eta");
+  cp.window = sc.number("learning.window");
+  cp.interval = sc.number("learning.interval");
+  if (cp.learn && cp.window < cp.interval)
+    throw InputError(sc.origin() + ": key 'learning.window' must be at least 'learning.interval'");
+
+  cm.engine = std::make_unique<Engine>(std::move(mb));
+  cm.engine->addBlock(std::make_unique<MuscleBankBlock>(mp));
+  cm.engine->addBlock(std::make_unique<SpinalCircuitBlock>(cp));
+  cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
+  desc << "simple: one-joint model, 12 muscles, " << n_tactile << " tactile points ("
+       << sc.text("simple.tactile_layout") << "), I_tonic " << cp.oscillator.i_tonic << ", Ib in "
+       << sc.text("neuro.tendon_organ_units") << ", learning " << (cp.learn ? "on" : "frozen");
+}
+
 SolverOptions solverOptions(const Scenario& sc) {
   SolverOptions o;
   o.method = sc.text("solver.method") == "bdf" ? Method::Bdf : Method::Adams;
@@ -126,6 +232,8 @@ CompiledModel compile(const Scenario& sc) {
       cm.engine->addBlock(std::make_unique<LinearDelayBlock>(p));
       desc << "delay equation: dz/dt = " << p.a << "·z(t) + " << p.terms[0].gain << "·z(t - "
            << p.terms[0].delay << "), z = " << p.z0 << " for t <= 0";
+    } else if (kind == "simple") {
+      buildSimple(sc, cm, desc);
     } else {  // delayed_feedback
       cm.engine = std::make_unique<Engine>(std::make_unique<Multibody>(oscillator(sc)));
       LinearDelayParams p;
@@ -150,6 +258,10 @@ CompiledModel compile(const Scenario& sc) {
                      " must be below the smallest delay of the model, " + formatValue(dmin) + " s");
   rs.checkpoint_interval = sc.number("output.checkpoint_interval");
   rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));
+  rs.reinit_after_update = sc.flag("learning.reinit");
+  if (rs.solver.method == Method::Bdf && rs.solver.linear_solver == LinearSolver::Spgmr &&
+      sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())
+    rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
   for (const auto& g : cm.engine->outputGroups()) {
     const KeySpec* k = findKey("output." + g.name + ".rate");
     if (!k) throw std::logic_error("output group '" + g.name + "' has no sampling keys");

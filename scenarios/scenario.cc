@@ -46,8 +46,8 @@ KeySpec boolean(std::string key, bool def, std::string doc) {
 std::vector<KeySpec> buildSchema() {
   std::vector<KeySpec> s;
   // --- run
-  s.push_back(choice("model.kind", "chain", {"pendulum", "chain", "delay_equation", "delayed_feedback"},
-                     "which model the scenario builds (validation models for now)"));
+  s.push_back(choice("model.kind", "chain", {"pendulum", "chain", "delay_equation", "delayed_feedback", "simple"},
+                     "which model the scenario builds: the one-joint model of M10 §III-A (simple) or a validation model"));
   s.push_back(num("run.duration", 10.0, 0, 1e7, "s", "simulated time to run", true));
   s.push_back(integer("run.seed", 1, 0, 9.0e15, "seed of the run's random generator (never the clock)"));
   // --- solver
@@ -55,6 +55,8 @@ std::vector<KeySpec> buildSchema() {
                      "CVODE's method: Adams-Moulton with fixed-point iteration, or BDF with Newton"));
   s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr"},
                      "BDF's linear solver: dense direct (small models) or matrix-free SPGMR"));
+  s.push_back(choice("solver.preconditioner", "mechanics", {"mechanics", "none"},
+                     "SPGMR's preconditioner: I - γ·J of the mechanical states (q, u) by finite differences, or none"));
   s.push_back(num("solver.rtol", 1e-8, 1e-14, 0.1, "", "relative tolerance"));
   s.push_back(num("solver.atol", 1e-10, 1e-16, 1.0, "", "absolute tolerance"));
   s.push_back(num("solver.max_step", 0.0, 0.0, 1e3, "s",
@@ -68,10 +70,12 @@ std::vector<KeySpec> buildSchema() {
   // --- output
   s.push_back(num("output.checkpoint_interval", 1.0, 0, 1e7, "s",
                   "simulated time between checkpoints (results are flushed at each); 0 = at the end only"));
-  const char* groups[] = {"q", "u", "energy", "dde"};
-  for (const char* g : groups) {
+  const std::pair<const char*, double> groups[] = {{"q", 100.0},     {"u", 100.0},      {"energy", 100.0},
+                                                   {"dde", 100.0},   {"muscles", 10.0}, {"circuit", 10.0},
+                                                   {"skin", 0.0},    {"circuit_params", 0.01}};
+  for (const auto& [g, rate] : groups) {
     const std::string G = g;
-    s.push_back(num("output." + G + ".rate", 100.0, 0, 1e6, "Hz",
+    s.push_back(num("output." + G + ".rate", rate, 0, 1e6, "Hz",
                     "sampling rate of the '" + G + "' group (0 = not stored)"));
     s.push_back(num("output." + G + ".window", 0.0, 0, 1e7, "s",
                     "if > 0, store per-window means of the samples instead of the samples"));
@@ -107,6 +111,55 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("feedback.amplitude", 0.1, 0, 3, "rad", "oscillation amplitude (starts at angle 0)", true));
   s.push_back(num("feedback.delay", 0.05, 0, 1e4, "s", "delay of the fed-back angle", true));
   s.push_back(num("feedback.gain", 1.0, -1e6, 1e6, "1/s", "gain on the delayed angle"));
+  // --- the one-joint ("simple") model, M10 §III-A, KS06 §4.1 (MODEL.md §1.1)
+  s.push_back(num("simple.radius", 0.025, 0, 1, "m", "radius of both cylinders", true));
+  s.push_back(num("simple.length", 0.1, 0, 1, "m", "length of both cylinders", true));
+  s.push_back(num("simple.density", 1000.0, 0, 1e5, "kg/m^3", "density of the upper link", true));
+  s.push_back(num("simple.limit_swing", 30.0, 0, 90, "deg", "bend limit of the ball joint from vertical", true));
+  s.push_back(num("simple.limit_twist", 30.0, 0, 180, "deg", "twist limit either way (CHOICE)", true));
+  s.push_back(num("simple.limit_stiffness", 1e4, 0, 1e9, "N·m/rad^2",
+                  "k of the smooth stiff limit (CHOICE: 15 N·m of muscle torque stops within 2°)", true));
+  s.push_back(num("simple.limit_damping", 20.0, 0, 1e9, "N·m·s/rad^2", "c of the limit (CHOICE)"));
+  s.push_back(num("simple.f_max", 100.0, 0, 1e5, "N", "Fmax of each of the 12 muscles [KS06]", true));
+  s.push_back(num("simple.attach_upper", 0.025, 0, 1, "m", "muscle attachment height above the joint on the upper link [KS06 Fig. 9]", true));
+  s.push_back(num("simple.attach_lower", 0.1, 0, 1, "m", "muscle attachment depth below the joint on the lower link [KS06 Fig. 9]", true));
+  s.push_back(choice("simple.tactile_layout", "uniform", {"uniform", "uneven"},
+                     "109 tactile points evenly spread, or gathered in two patches and two sectors (docs/tactile_layouts.md)"));
+  s.push_back(num("simple.wall_radius", 0.065, 0, 10, "m", "uterine sphere radius (CHOICE, MODEL.md §1.1)", true));
+  s.push_back(num("simple.wall_height", 0.05, -10, 10, "m", "height of the sphere's centre above the joint"));
+  s.push_back(num("simple.gravity", 0.0, 0, 100, "m/s^2", "gravity along -z (off: neutral buoyancy)"));
+  s.push_back(integer("skin.around", 24, 3, 1000, "skin mesh facets around a cylinder"));
+  s.push_back(integer("skin.along", 6, 1, 1000, "skin mesh rings along a cylinder's side"));
+  s.push_back(integer("skin.rings", 4, 1, 1000, "skin mesh rings on a cylinder's end disc"));
+  // --- uterus and fluid (MODEL.md §2)
+  s.push_back(num("wall.stiffness", 7e5, 0, 1e12, "Pa/m", "E_wall: p = E·δ·(1 + d·δ̇)"));
+  s.push_back(num("wall.damping", 0.5, 0, 1e6, "s/m", "d_wall"));
+  s.push_back(num("fluid.density", 1005.0, 0, 1e5, "kg/m^3", "amniotic fluid density"));
+  s.push_back(num("fluid.drag", 1.0, 0, 100, "", "C_d of the face drag p = ½ρC_d·v_n²"));
+  // --- touch (MODEL.md §3.2)
+  s.push_back(num("merkel.p_half", 20.0, 0, 1e9, "Pa", "pressure of half-maximal Merkel drive", true));
+  s.push_back(num("merkel.cutoff", 50.0, 0, 1e6, "Hz", "Merkel low-pass cut-off", true));
+  // --- spinal circuit (MODEL.md §4.4, §5)
+  s.push_back(num("neuro.i_tonic", 0.6, -10, 10, "", "tonic input of the oscillators [M10 Table II]"));
+  s.push_back(choice("neuro.tendon_organ_units", "nA", {"nA", "normalised"},
+                     "Ib read in nA (Ib/100) or as already normalised (MODEL.md §4.4)"));
+  s.push_back(num("neuro.g_alpha", 0.1, 0, 100, "", "G_α, tactile gain into α [M10 Table III: 0.1 simple, 0.04 fetal]"));
+  s.push_back(num("neuro.g_no", 0.1, 0, 100, "", "G_NO, tactile gain into the oscillators [0.1 simple, 0.02 fetal]"));
+  s.push_back(num("neuro.d_alpha", 0.010, 0, 10, "s", "D_α, Merkel → α delay", true));
+  s.push_back(num("neuro.d_no", 0.050, 0, 10, "s", "D_NO, IN → NO delay", true));
+  s.push_back(num("neuro.d_lr", 0.050, 0, 10, "s", "D_LR, long-root delay S0 → NO and NO → α (CHOICE)", true));
+  s.push_back(num("neuro.osc_tau", 0.3, 0, 100, "s", "τ of the oscillators [M10 Table II]", true));
+  s.push_back(num("neuro.osc_delta", 0.013, 0, 10, "", "δ"));
+  s.push_back(num("neuro.osc_epsilon", 0.022, 0, 10, "", "ε"));
+  s.push_back(num("neuro.osc_a", 0.7, -10, 10, "", "a"));
+  s.push_back(num("neuro.osc_b", 0.675, -10, 10, "", "b"));
+  s.push_back(num("neuro.osc_c", 1.75, 0, 100, "", "c", true));
+  // --- learning (MODEL.md §6)
+  s.push_back(boolean("learning.enabled", true, "learn the tactile weights (false: frozen at their initial values)"));
+  s.push_back(num("learning.eta", 0.001, 0, 1e3, "1/s", "η per second of simulated time [M10 Table III: 0.001 simple, 0.05 fetal]"));
+  s.push_back(num("learning.window", 10.0, 0, 1e5, "s", "T of the boxcar means", true));
+  s.push_back(num("learning.interval", 0.01, 0, 100, "s", "simulated time between weight updates (CHOICE)", true));
+  s.push_back(boolean("learning.reinit", false, "restart the integrator after each weight update"));
   return s;
 }
 

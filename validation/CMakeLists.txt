@@ -1,4 +1,4 @@
 # Validation cases with stated references and tolerances (run by `fetalsim validate`).
-add_library(fetalsim_validation STATIC cases.cc)
+add_library(fetalsim_validation STATIC cases.cc kernel_cases.cc)
 target_include_directories(fetalsim_validation PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(fetalsim_validation PUBLIC fetalsim_scenarios)

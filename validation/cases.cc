@@ -244,14 +244,18 @@ double delayEquationExact(double t) {
 }
 
 const std::vector<Case>& cases() {
-  static const std::vector<Case> all = {
+  static const std::vector<Case> all = [] {
+    std::vector<Case> c = {
       {"pendulum_period", "period of a 150° pendulum against the elliptic-integral value", pendulumPeriod},
       {"chain_energy", "energy drift of a passive 5-segment ball-joint chain over 10 s", chainEnergy},
       {"pendulum_convergence", "period error falls with rtol (observed slope)", pendulumConvergence},
       {"delay_equation", "y' = -y(t-1) against its piecewise-polynomial solution", delayEquation},
       {"delayed_feedback", "a Simbody joint angle through a delay line, against the hand-computed signal",
        delayedFeedback},
-  };
+    };
+    for (auto& k : kernelCases()) c.push_back(std::move(k));
+    return c;
+  }();
   return all;
 }
 

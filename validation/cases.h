@@ -28,6 +28,8 @@ struct Case {
 };
 
 const std::vector<Case>& cases();
+/// The muscle, neural and contact kernel cases (kernel_cases.cc).
+std::vector<Case> kernelCases();
 
 /// Run the named cases (all if empty), print a table; true if every check passed. Unknown
 /// names throw scenarios::InputError.

@@ -1,0 +1,75 @@
+// Which states limit the step size? Runs a scenario and counts, after each accepted step, the
+// component with the largest weighted local error estimate; prints the top components by
+// block and name, and the distribution of step sizes. An integrator-study tool (prints only).
+//
+// usage: step_diagnosis SCENARIO [duration] [--set key=value]...
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/simulation.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: step_diagnosis SCENARIO [duration] [--set key=value]...\n");
+    return 2;
+  }
+  scenarios::Scenario sc = scenarios::Scenario::fromFile(argv[1]);
+  int i = 2;
+  if (argc > 2 && argv[2][0] != '-') sc.setValue("run.duration", std::atof(argv[i++]), "argv");
+  for (; i + 1 < argc; i += 2)
+    if (std::string(argv[i]) == "--set") sc.set(argv[i + 1]);
+  sc.setValue("output.checkpoint_interval", 0.0, "step_diagnosis");
+  scenarios::CompiledModel cm = scenarios::compile(sc);
+  const dynamics::Engine& e = *cm.engine;
+  // Names of the state components.
+  std::vector<std::string> names;
+  if (e.hasMultibody()) {
+    for (const auto& n : e.multibody().coordinateNames()) names.push_back("q:" + n);
+    for (const auto& n : e.multibody().speedNames()) names.push_back("u:" + n);
+  }
+  for (std::size_t b = 0; b < e.numBlocks(); ++b)
+    for (const auto& n : e.block(b).stateNames()) names.push_back(e.block(b).name() + ":" + n);
+  dynamics::Simulation sim(e, cm.settings, cm.seed);
+  dynamics::MemorySink sink(e.outputGroups());
+  sim.start();
+  std::vector<long> count(e.stateSize(), 0);
+  std::map<int, long> hist;  // log2 of step size
+  long steps = 0;
+  sim.run(sink, "", [&](double, double) {
+    ++count[sim.stepLimitingComponent()];
+    const double h = sim.lastStep();
+    if (h > 0) ++hist[static_cast<int>(std::floor(std::log2(h)))];
+    ++steps;
+  });
+  std::vector<std::size_t> order(count.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] > count[b]; });
+  std::printf("%ld steps over %.3g s; the components that limited them most often:\n", steps, sim.t());
+  for (std::size_t k = 0; k < 15 && count[order[k]] > 0; ++k)
+    std::printf("  %6.2f %%  %s\n", 100.0 * count[order[k]] / steps, names[order[k]].c_str());
+  // By kind (the part of the name after the last '.', or after ':').
+  std::map<std::string, long> kinds;
+  for (std::size_t k = 0; k < count.size(); ++k) {
+    std::string n = names[k];
+    const auto dot = n.rfind('.');
+    const auto colon = n.find(':');
+    std::string kind = n.substr(0, colon) + ":" + (dot == std::string::npos ? n.substr(colon + 1) : n.substr(dot + 1));
+    kinds[kind] += count[k];
+  }
+  std::vector<std::pair<long, std::string>> ks;
+  for (auto& [k, c] : kinds) ks.emplace_back(c, k);
+  std::sort(ks.rbegin(), ks.rend());
+  std::printf("by kind of state:\n");
+  for (std::size_t k = 0; k < std::min<std::size_t>(12, ks.size()) && ks[k].first > 0; ++k)
+    std::printf("  %6.2f %%  %s\n", 100.0 * ks[k].first / steps, ks[k].second.c_str());
+  std::printf("step sizes (log2 bins):\n");
+  for (auto& [b, c] : hist) std::printf("  [%.3g, %.3g) s: %ld\n", std::ldexp(1.0, b), std::ldexp(1.0, b + 1), c);
+  return 0;
+}

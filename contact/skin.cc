@@ -1,0 +1,126 @@
+#include "contact/skin.h"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+namespace fetalsim::contact {
+
+void SkinMesh::computeFaces() {
+  faces.clear();
+  for (const auto& t : triangles) {
+    const Eigen::Vector3d &a = vertices[t[0]], &b = vertices[t[1]], &c = vertices[t[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    SkinFace f;
+    f.centroid = (a + b + c) / 3.0;
+    f.area = 0.5 * n.norm();
+    f.normal = n.normalized();
+    faces.push_back(f);
+  }
+}
+
+double SkinMesh::area() const {
+  double s = 0;
+  for (const auto& f : faces) s += f.area;
+  return s;
+}
+
+SkinMesh cylinderSkin(double radius, double length, int around, int along, int rings) {
+  SkinMesh m;
+  auto ring_vertex = [&](int k, double z, double r) {
+    const double a = 2 * M_PI * k / around;
+    return Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z);
+  };
+  // Side: (along + 1) vertex rings.
+  for (int j = 0; j <= along; ++j)
+    for (int k = 0; k < around; ++k) m.vertices.push_back(ring_vertex(k, length * j / along, radius));
+  auto side = [&](int j, int k) { return j * around + (k % around); };
+  for (int j = 0; j < along; ++j)
+    for (int k = 0; k < around; ++k) {
+      m.triangles.emplace_back(side(j, k), side(j, k + 1), side(j + 1, k + 1));
+      m.triangles.emplace_back(side(j, k), side(j + 1, k + 1), side(j + 1, k));
+    }
+  // Top disc: the side's last ring, inner rings, and the centre.
+  const int top0 = along * around;  // index of the outer top ring
+  std::vector<int> ring_start = {top0};
+  for (int r = 1; r < rings; ++r) {
+    ring_start.push_back(static_cast<int>(m.vertices.size()));
+    const double rr = radius * (1.0 - static_cast<double>(r) / rings);
+    for (int k = 0; k < around; ++k) m.vertices.push_back(ring_vertex(k, length, rr));
+  }
+  const int centre = static_cast<int>(m.vertices.size());
+  m.vertices.emplace_back(0, 0, length);
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const int o0 = ring_start[r] + k, o1 = ring_start[r] + (k + 1) % around;
+      const int i0 = ring_start[r + 1] + k, i1 = ring_start[r + 1] + (k + 1) % around;
+      m.triangles.emplace_back(o0, o1, i1);
+      m.triangles.emplace_back(o0, i1, i0);
+    }
+  for (int k = 0; k < around; ++k)
+    m.triangles.emplace_back(ring_start.back() + k, ring_start.back() + (k + 1) % around, centre);
+  m.computeFaces();
+  return m;
+}
+
+std::vector<TactilePoint> simpleModelTactilePoints(double radius, double length, bool uniform) {
+  std::vector<TactilePoint> pts;
+  const double deg = M_PI / 180.0;
+  auto side_point = [&](double azimuth, int ring) {
+    TactilePoint p;
+    const double z = length * (ring + 0.5) / 5.0;
+    p.position = Eigen::Vector3d(radius * std::cos(azimuth), radius * std::sin(azimuth), z);
+    p.region = TactileRegion::Side;
+    p.ring = ring;
+    return p;
+  };
+  auto top_point = [&](double azimuth, double rfrac, int ring) {
+    TactilePoint p;
+    p.position = Eigen::Vector3d(radius * rfrac * std::cos(azimuth), radius * rfrac * std::sin(azimuth), length);
+    p.region = TactileRegion::Top;
+    p.ring = ring;
+    return p;
+  };
+  if (uniform) {
+    for (int ring = 0; ring < 5; ++ring)
+      for (int k = 0; k < 12; ++k) pts.push_back(side_point((15.0 + 30.0 * k) * deg, ring));
+    const int counts[] = {1, 6, 12, 12, 18};
+    const double radii[] = {0.0, 0.3, 0.55, 0.75, 0.93};
+    for (int r = 0; r < 5; ++r)
+      for (int k = 0; k < counts[r]; ++k)
+        pts.push_back(top_point((360.0 * k / counts[r] + (r % 2 ? 15.0 : 0.0)) * deg, radii[r], r));
+  } else {
+    // Two opposite side patches, 5 rings × 6 azimuths within ±25° of 0° and 180°.
+    for (int patch = 0; patch < 2; ++patch)
+      for (int ring = 0; ring < 5; ++ring)
+        for (int k = 0; k < 6; ++k) pts.push_back(side_point((180.0 * patch - 25.0 + 10.0 * k) * deg, ring));
+    // Two opposite top sectors of ±30°: rings at 0.3..0.93 of the radius; 24 and 25 points.
+    const double radii[] = {0.3, 0.55, 0.75, 0.93};
+    const int per_ring[2][4] = {{4, 6, 6, 8}, {4, 6, 7, 8}};
+    for (int sector = 0; sector < 2; ++sector)
+      for (int r = 0; r < 4; ++r) {
+        const int n = per_ring[sector][r];
+        for (int k = 0; k < n; ++k) {
+          const double a = 180.0 * sector - 30.0 + 60.0 * (k + 0.5) / n;
+          pts.push_back(top_point(a * deg, radii[r], r + 1));
+        }
+      }
+  }
+  return pts;
+}
+
+void attachToFaces(const SkinMesh& mesh, std::vector<TactilePoint>& points) {
+  for (auto& p : points) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      const double d = (mesh.faces[f].centroid - p.position).squaredNorm();
+      if (d < best) {
+        best = d;
+        p.face = static_cast<int>(f);
+      }
+    }
+  }
+}
+
+}  // namespace fetalsim::contact

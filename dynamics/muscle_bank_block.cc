@@ -1,0 +1,160 @@
+#include "dynamics/muscle_bank_block.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace fetalsim::dynamics {
+
+namespace {
+// State layout of one muscle.
+enum : std::size_t { kRate = 0, kAct = 1, kIntrafusal = 2, kIa = 3, kIb = 6 };
+// Scratch layout of one muscle: normalised length, normalised velocity, tension, F/Fmax.
+enum : std::size_t { sLen = 0, sVel = 1, sForce = 2, sForceNorm = 3 };
+
+Eigen::Vector3d pointW(const PathPoint& pp, const BodyKinematics& kin) {
+  if (pp.segment < 0) return pp.point;
+  const auto s = static_cast<std::size_t>(pp.segment);
+  return kin.R_WB(s) * pp.point + kin.p_WB(s);
+}
+Eigen::Vector3d velocityW(const PathPoint& pp, const BodyKinematics& kin, const Eigen::Vector3d& p_W) {
+  if (pp.segment < 0) return Eigen::Vector3d::Zero();
+  return kin.pointVelocity(static_cast<std::size_t>(pp.segment), p_W);
+}
+}  // namespace
+
+void pathLengthAndRate(const std::vector<PathPoint>& path, const BodyKinematics& kin, double* length,
+                       double* rate) {
+  double L = 0, Ld = 0;
+  Eigen::Vector3d p0 = pointW(path[0], kin), v0 = velocityW(path[0], kin, p0);
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const Eigen::Vector3d p1 = pointW(path[k], kin), v1 = velocityW(path[k], kin, p1);
+    const Eigen::Vector3d d = p1 - p0;
+    const double n = d.norm();
+    L += n;
+    if (n > 0) Ld += d.dot(v1 - v0) / n;
+    p0 = p1;
+    v0 = v1;
+  }
+  *length = L;
+  if (rate) *rate = Ld;
+}
+
+MuscleBankBlock::MuscleBankBlock(MuscleBankParams p) : p_(std::move(p)) {
+  for (const auto& m : p_.muscles) {
+    if (m.path.size() < 2) throw std::invalid_argument("muscle '" + m.name + "': a path needs two points");
+    if (!(m.params.l0 > 0) || !(m.params.f_max > 0))
+      throw std::invalid_argument("muscle '" + m.name + "': natural length and Fmax must be positive");
+  }
+}
+
+std::vector<std::string> MuscleBankBlock::stateNames() const {
+  static const char* s[] = {"rate", "activation", "intrafusal", "ia_f1", "ia_f2", "ia_f3", "ib_f1", "ib_f2", "ib_f3"};
+  std::vector<std::string> n;
+  for (const auto& m : p_.muscles)
+    for (const char* k : s) n.push_back(m.name + "." + k);
+  return n;
+}
+
+void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
+  // At rest in the initial posture (l = 1 by the definition of L0): no drive, the spindle and
+  // both filters at their steady states.
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    double* y = y0 + kStates * j;
+    const double x = 0.05, z = muscles::spindleRestingZ(x, 0.0);
+    const double fbar = muscles::muscleForce(p_.muscles[j].params, 0.0, 1.0, 0.0) / p_.muscles[j].params.f_max;
+    y[kRate] = 0;
+    y[kAct] = 0;
+    y[kIntrafusal] = x - z;
+    for (int k = 0; k < 3; ++k) y[kIa + k] = z;
+    for (int k = 0; k < 3; ++k) y[kIb + k] = fbar;
+  }
+}
+
+void MuscleBankBlock::sense(const EvalContext& ctx, const double* y) const {
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    const MuscleSpec& m = p_.muscles[j];
+    double L, Ld;
+    pathLengthAndRate(m.path, *ctx.kinematics, &L, &Ld);
+    double* s = ctx.scratch + 4 * j;
+    s[sLen] = L / m.params.l0;
+    s[sVel] = muscles::normalisedVelocity(m.params, Ld);
+    const double a = std::clamp(y[kStates * j + kAct], 0.0, 1.0);
+    s[sForce] = muscles::muscleForce(m.params, a, s[sLen], s[sVel]);
+    s[sForceNorm] = s[sForce] / m.params.f_max;
+  }
+}
+
+std::vector<std::string> MuscleBankBlock::signalNames() const {
+  std::vector<std::string> n;
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) n.push_back("ia" + std::to_string(j));
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) n.push_back("ib" + std::to_string(j));
+  return n;
+}
+
+void MuscleBankBlock::signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
+                              double* slopes) const {
+  const std::size_t n = p_.muscles.size();
+  for (std::size_t j = 0; j < n; ++j) {
+    const double* yj = y + kStates * j;
+    values[j] = muscles::iaRate(p_.spindle, yj + kIa) / 150.0;
+    double xd[3];
+    const double ib = muscles::tendonOrganDot(p_.tendon, ctx.scratch[4 * j + sForceNorm], yj + kIb, xd);
+    values[n + j] = muscles::tendonOrganNormalised(p_.tendon, ib);
+    if (slopes) {
+      slopes[j] = ydot ? p_.spindle.gain * ydot[kStates * j + kIa + 2] / 150.0 : 0.0;
+      slopes[n + j] = std::numeric_limits<double>::quiet_NaN();  // biproper: estimated
+    }
+  }
+}
+
+std::vector<DelayedRead> MuscleBankBlock::delayedReads() const {
+  std::vector<DelayedRead> r;
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    r.push_back({p_.alpha_signal + std::to_string(j), p_.efferent_delay});
+    r.push_back({p_.gamma_signal + std::to_string(j), p_.efferent_delay});
+  }
+  return r;
+}
+
+void MuscleBankBlock::derivatives(const EvalContext& ctx, const double* y, double* ydot) const {
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    const double* yj = y + kStates * j;
+    double* dj = ydot + kStates * j;
+    const double alpha = ctx.delayed[2 * j], gamma = ctx.delayed[2 * j + 1];
+    const double* s = ctx.scratch + 4 * j;
+    // Activation (§4.1): m = 150·y_α(t − 10 ms).
+    dj[kRate] = muscles::activationRateDot(150.0 * alpha, yj[kRate]);
+    const double a = yj[kAct];
+    dj[kAct] = muscles::activationDot(muscles::activationDrive(yj[kRate]), a);
+    if (a >= 1.0 && dj[kAct] > 0) dj[kAct] = 0;  // a <= 1
+    // Spindle (§4.3): fusimotor drive i = 150·(0.5·y_α + 1.0·y_γ), both 10 ms late.
+    const double x = 0.05 * s[sLen];
+    const double fusimotor = 150.0 * (0.5 * alpha + 1.0 * gamma);
+    dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor);
+    muscles::iaFilterDot(p_.spindle, x - yj[kIntrafusal], yj + kIa, dj + kIa);
+    // Tendon organ (§4.4).
+    muscles::tendonOrganDot(p_.tendon, s[sForceNorm], yj + kIb, dj + kIb);
+  }
+}
+
+void MuscleBankBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) const {
+  const BodyKinematics& kin = *ctx.kinematics;
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    const double F = ctx.scratch[4 * j + sForce];
+    if (F <= 0) continue;
+    const auto& path = p_.muscles[j].path;
+    // Each straight piece pulls its two end points towards each other with the tension.
+    for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+      const Eigen::Vector3d a = pointW(path[k], kin), b = pointW(path[k + 1], kin);
+      const Eigen::Vector3d e = (b - a).normalized();
+      const Eigen::Vector3d fa = F * e, fb = -F * e;
+      if (path[k].segment >= 0) out.addForceAtPoint(kin, static_cast<std::size_t>(path[k].segment), a.data(), fa.data());
+      if (path[k + 1].segment >= 0)
+        out.addForceAtPoint(kin, static_cast<std::size_t>(path[k + 1].segment), b.data(), fb.data());
+    }
+  }
+}
+
+}  // namespace fetalsim::dynamics

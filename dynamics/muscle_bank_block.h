@@ -1,0 +1,73 @@
+#pragma once
+// Muscle bank: the muscles/ kernels as one ODE block. Per muscle, 9 states: the filtered motor
+// rate q and activation a (MODEL.md §4.1), the spindle's intrafusal length and its Ia filter
+// (3; §4.3), the tendon organ's Ib filter (3; §4.4). Paths are straight lines between
+// attachment points through optional via points, on segments or ground; their length and
+// lengthening rate come from the kinematics (sense stage); the tension acts along the path.
+//
+// Reads (10 ms each, MODEL.md §5.3): the α rate (activation and fusimotor drive 0.5·α) and
+// the γ rate (fusimotor 1.0·γ). Exports ia_j (normalised Ia = Ia/150, exact slope) and ib_j
+// (normalised Ib; biproper, slope estimated by the delay line).
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dynamics/ode_block.h"
+#include "muscles/muscle.h"
+#include "muscles/spindle.h"
+#include "muscles/tendon_organ.h"
+
+namespace fetalsim::dynamics {
+
+struct PathPoint {
+  int segment = -1;  ///< -1: ground
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< in the segment (or ground) frame
+};
+
+struct MuscleSpec {
+  std::string name;
+  std::vector<PathPoint> path;  ///< origin, via points..., insertion (at least 2)
+  muscles::MuscleParams params;  ///< l0 = natural length of the path
+};
+
+struct MuscleBankParams {
+  std::string name = "muscles";
+  std::vector<MuscleSpec> muscles;
+  muscles::SpindleParams spindle;
+  muscles::TendonOrganParams tendon;
+  std::string alpha_signal = "circuit.alpha";  ///< + index
+  std::string gamma_signal = "circuit.gamma";
+  double efferent_delay = 0.010;  ///< α, γ → muscle and spindle
+};
+
+/// Length and lengthening rate of a path at the given kinematics.
+void pathLengthAndRate(const std::vector<PathPoint>& path, const BodyKinematics& kin, double* length,
+                       double* rate);
+
+class MuscleBankBlock : public OdeBlock {
+ public:
+  static constexpr std::size_t kStates = 9;
+  explicit MuscleBankBlock(MuscleBankParams p);
+  std::string name() const override { return p_.name; }
+  std::size_t stateSize() const override { return kStates * p_.muscles.size(); }
+  std::vector<std::string> stateNames() const override;
+  void initialState(std::mt19937_64&, double* y0) const override;
+  std::size_t scratchSize() const override { return 4 * p_.muscles.size(); }
+  void sense(const EvalContext& ctx, const double* y) const override;
+  std::vector<std::string> signalNames() const override;
+  void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
+               double* slopes) const override;
+  std::vector<DelayedRead> delayedReads() const override;
+  void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
+  bool appliesForces() const override { return true; }
+  void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
+  std::size_t size() const { return p_.muscles.size(); }
+  const MuscleBankParams& params() const { return p_; }
+
+ private:
+  MuscleBankParams p_;
+};
+
+}  // namespace fetalsim::dynamics

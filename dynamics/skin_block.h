@@ -1,0 +1,68 @@
+#pragma once
+// Skin and touch as one ODE block (MODEL.md §2-3): per RHS evaluation each skin face gets a
+// pressure from the uterine wall (analytic sphere) and the amniotic fluid (its normal
+// velocity); the face's force is −p·A·n at its centroid; each tactile point reads the
+// pressure of the face it lies on, drives its Merkel cell (1 state) and tactile interneuron
+// (the spinal-neuron filter, 2 states). The physics does not depend on where the sensors are:
+// forces come from every face, sensors only sample.
+//
+// Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
+// Self-contact (FCL) joins this block for the fetal model.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "contact/merkel.h"
+#include "contact/pressure.h"
+#include "contact/skin.h"
+#include "dynamics/ode_block.h"
+
+namespace fetalsim::dynamics {
+
+struct SkinPart {
+  std::size_t segment = 0;
+  contact::SkinMesh mesh;
+  std::vector<contact::TactilePoint> points;
+};
+
+struct SkinParams {
+  std::string name = "skin";
+  std::vector<SkinPart> parts;
+  contact::WallParams wall;
+  Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
+  contact::FluidParams fluid;
+  contact::MerkelParams merkel;
+};
+
+class SkinBlock : public OdeBlock {
+ public:
+  static constexpr std::size_t kStates = 3;
+  explicit SkinBlock(SkinParams p);
+  std::string name() const override { return p_.name; }
+  std::size_t stateSize() const override { return kStates * points_; }
+  std::vector<std::string> stateNames() const override;
+  void initialState(std::mt19937_64&, double* y0) const override;
+  /// Scratch: pressure per face, wall pressure per face, pressure per point, and per skin part
+  /// the summed spatial force of its faces (torque about the segment origin, force; ground).
+  std::size_t scratchSize() const override { return 2 * faces_ + points_ + 6 * p_.parts.size(); }
+  void sense(const EvalContext& ctx, const double* y) const override;
+  std::vector<std::string> signalNames() const override;
+  void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
+               double* slopes) const override;
+  void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
+  bool appliesForces() const override { return true; }
+  void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
+
+  std::size_t points() const { return points_; }
+  std::size_t faces() const { return faces_; }
+  const SkinParams& params() const { return p_; }
+
+ private:
+  SkinParams p_;
+  std::size_t points_ = 0, faces_ = 0;
+  std::vector<std::size_t> point_face_;  // global face index of each point
+};
+
+}  // namespace fetalsim::dynamics
