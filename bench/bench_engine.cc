@@ -2,7 +2,7 @@
 // and of one accepted step, for the 5-segment ball-joint chain of the validation case, plus
 // steps and RHS evaluations per simulated second at the default scenario's tolerance.
 //
-// usage: bench_engine [scenario.toml] [repetitions]
+// usage: bench_engine [scenario.toml] [repetitions] [duration]
 #include <chrono>
 #include <cstdio>
 #include <random>
@@ -23,15 +23,19 @@ int main(int argc, char** argv) {
   scenarios::Scenario sc = argc > 1 ? scenarios::Scenario::fromFile(argv[1])
                                     : scenarios::Scenario::fromString("[model]\nkind = \"chain\"\n", "bench");
   const int reps = argc > 2 ? std::stoi(argv[2]) : 20000;
+  if (argc > 3) sc.setValue("run.duration", std::stod(argv[3]), "argv");
   scenarios::CompiledModel cm = scenarios::compile(sc);
   const dynamics::Engine& e = *cm.engine;
   std::printf("model: %s\n", cm.description.c_str());
   if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
 
   // States along a short trajectory, so the evaluations are at realistic configurations.
-  dynamics::Simulation warm(e, cm.settings, cm.seed);
+  dynamics::RunSettings warm_settings = cm.settings;
+  warm_settings.duration = std::min(cm.settings.duration, 3.0);
+  dynamics::Simulation warm(e, warm_settings, cm.seed);
   dynamics::MemorySink sink(e.outputGroups());
   warm.start();
+  warm.run(sink, "");
   std::vector<double> y = warm.y(), ydot(e.stateSize());
   dynamics::Workspace ws = e.makeWorkspace();
   const dynamics::DelayBank& hist = warm.history();
@@ -75,6 +79,56 @@ int main(int argc, char** argv) {
     std::printf("  stage 3 velocities (realize Velocity, q-dot):     %.2f us\n", k * t_vel);
     std::printf("  stage 7 intrinsic forces (gravity, limits):       %.2f us\n", k * t_force);
     std::printf("  stage 8 accelerations (realize Dynamics, ABA):    %.2f us\n", k * t_acc);
+  }
+
+  // Per block: each stage's cost in one evaluation (the state after the warm-up).
+  if (e.numBlocks() > 0) {
+    e.evaluate(0.0, y.data(), hist, warm.discrete().data(), ws, ydot.data());  // fills the workspace
+    std::printf("  per block (sense = kinematics-derived quantities; signals = outputs and neuron inputs):\n");
+    for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+      const auto& blk = e.block(b);
+      const auto sl = e.blockSlice(b);
+      dynamics::EvalContext ctx = e.context(b, 0.0, warm.discrete().data(), ws);
+      std::vector<double> vals(blk.signalNames().size()), slopes(vals.size());
+      dynamics::ForceBuffer fb("bench", e.hasMultibody() ? e.uSlice().size : 0,
+                               e.hasMultibody() ? e.multibody().segments() : 0);
+      double ts = 0, tsig = 0, td = 0, tf = 0;
+      const int n = std::max(reps / 4, 100);
+      for (int i = 0; i < n; ++i) {
+        auto a = Clock::now();
+        blk.sense(ctx, y.data() + sl.offset);
+        auto b2 = Clock::now();
+        blk.signals(ctx, y.data() + sl.offset, nullptr, vals.data(), nullptr);
+        auto c = Clock::now();
+        blk.derivatives(ctx, y.data() + sl.offset, ydot.data() + sl.offset);
+        auto d = Clock::now();
+        if (blk.appliesForces()) blk.forces(ctx, y.data() + sl.offset, fb);
+        auto f = Clock::now();
+        ts += seconds(a, b2);
+        tsig += seconds(b2, c);
+        td += seconds(c, d);
+        tf += seconds(d, f);
+      }
+      const double k = 1e6 / n;
+      std::printf("  %-10s %4zu states: sense %.2f us, signals %.2f us, derivatives %.2f us, forces %.2f us\n",
+                  blk.name().c_str(), sl.size, k * ts, k * tsig, k * td, k * tf);
+    }
+    // Learning: one discrete update (all blocks that learn).
+    std::vector<bool> all(e.numBlocks(), true);
+    std::vector<double> d = warm.discrete();
+    bool learns = false;
+    for (std::size_t b = 0; b < e.numBlocks(); ++b) learns = learns || e.updateIntervals()[b] > 0;
+    if (learns) {
+      const int n = 200;
+      auto a = Clock::now();
+      for (int i = 0; i < n; ++i) e.update(0.0, y.data(), hist, d.data(), ws, all);
+      const double us = 1e6 * seconds(a, Clock::now()) / n;
+      double per_s = 0;
+      for (double iv : e.updateIntervals())
+        if (iv > 0) per_s += 1.0 / iv;
+      std::printf("  learning: %.2f us per update (including one RHS-like preparation), %.0f updates per simulated s\n",
+                  us, per_s);
+    }
   }
 
   // A whole run: cost per accepted step and per simulated second.

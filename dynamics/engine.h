@@ -100,6 +100,9 @@ class Engine {
   /// gives their context. `which[i]` says whether block i's update is due.
   void update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
               const std::vector<bool>& which) const;
+  /// The context block i sees in an evaluation with workspace ws (for benchmarks and tests
+  /// that call a block's stages one at a time, after prepare-like setup).
+  EvalContext context(std::size_t block, double t, const double* d, Workspace& ws) const;
   /// Block i's parameter slice in d.
   Slice paramSlice(std::size_t i) const { return block_params_[i]; }
 
@@ -124,7 +127,6 @@ class Engine {
   // Stages 1-6b: kinematics, sense, delayed reads, current signals (with slopes if ydot).
   void prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
                Workspace& ws, bool with_slopes) const;
-  EvalContext context(std::size_t block, double t, const double* d, Workspace& ws) const;
 
   std::unique_ptr<Multibody> body_;
   std::vector<std::unique_ptr<OdeBlock>> blocks_;

@@ -147,6 +147,25 @@ Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGr
   }
 }
 
+void Hdf5Sink::writeStatic(const std::string& name, const std::vector<std::string>& columns,
+                           const std::vector<double>& data) {
+  Hid file(openFile(path_), H5Fclose);
+  Hid gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+  ok(H5Pset_obj_track_times(gcpl, 0), "H5Pset_obj_track_times", path_);
+  if (H5Lexists(file, "model", H5P_DEFAULT) <= 0) {
+    Hid g(okid(H5Gcreate2(file, "model", H5P_DEFAULT, gcpl, H5P_DEFAULT), "H5Gcreate2", path_), H5Gclose);
+  }
+  Hid model(okid(H5Gopen2(file, "model", H5P_DEFAULT), "open group model", path_), H5Gclose);
+  const hsize_t dims[2] = {columns.empty() ? 0 : data.size() / columns.size(), columns.size()};
+  Hid space(okid(H5Screate_simple(2, dims, nullptr), "H5Screate_simple", path_), H5Sclose);
+  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  ok(H5Pset_obj_track_times(dcpl, 0), "H5Pset_obj_track_times", path_);
+  Hid ds(okid(H5Dcreate2(model, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "H5Dcreate2", path_),
+         H5Dclose);
+  ok(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "H5Dwrite", path_);
+  writeStringsAttr(ds, "columns", columns, path_);
+}
+
 void Hdf5Sink::append(std::size_t group, double t, const double* row) {
   Group& g = groups_[group];
   if (!g.enabled) return;

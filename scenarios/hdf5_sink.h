@@ -30,6 +30,8 @@ class Hdf5Sink : public dynamics::OutputSink {
   void truncate(const std::vector<std::uint64_t>& rows) override;
 
   const std::string& path() const { return path_; }
+  /// Write a constant table /model/<name> (rows × columns, attribute `columns`).
+  void writeStatic(const std::string& name, const std::vector<std::string>& columns, const std::vector<double>& data);
 
  private:
   struct Group {

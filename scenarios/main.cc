@@ -1,6 +1,9 @@
 // fetalsim: the command line. Exit codes: 0 success, 1 a run failed (solver or I/O), 2 bad
 // input (scenario file, key, value, folder), 3 a validation case failed.
+#include <sys/wait.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -132,6 +135,20 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("keys", "list every scenario key with its default and range");
 
+  std::vector<std::string> analyze_dirs;
+  double win_from = 9000, win_to = 10000;
+  int bins = 24;
+  CLI::App* analyze = app.add_subcommand("analyze", "figures and tables of a one-joint-model run (M10 Fig. 8-9)");
+  analyze->add_option("dir", analyze_dirs, "run folder(s)")->required();
+  analyze->add_option("--from", win_from, "start of the direction window [s]");
+  analyze->add_option("--to", win_to, "end of the direction window [s]");
+  analyze->add_option("--bins", bins, "histogram bins per axis");
+  CLI::App* compare = app.add_subcommand("compare", "Jensen-Shannon distance of two runs' direction distributions");
+  compare->add_option("dirs", analyze_dirs, "two run folders")->required()->expected(2);
+  compare->add_option("--from", win_from, "start of the window [s]");
+  compare->add_option("--to", win_to, "end of the window [s]");
+  compare->add_option("--bins", bins, "histogram bins per axis");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -163,6 +180,15 @@ int main(int argc, char** argv) {
         return 0;
       }
       return validation::runCases(case_names, stdout) ? 0 : 3;
+    }
+    if (*analyze || *compare) {
+      // The analyses are Python (numpy, h5py, matplotlib from Debian): run tools/analyze.py.
+      std::string cmd = std::string("/usr/bin/python3 '") + FETALSIM_TOOLS_DIR + "/analyze.py' " +
+                        (*analyze ? "analyze" : "compare");
+      for (const auto& d : analyze_dirs) cmd += " '" + d + "'";
+      cmd += " --from " + std::to_string(win_from) + " --to " + std::to_string(win_to) + " --bins " + std::to_string(bins);
+      const int rc = std::system(cmd.c_str());
+      return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
     }
     printKeys();
     return 0;

@@ -149,6 +149,16 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
   part.points = contact::simpleModelTactilePoints(r, L, sc.text("simple.tactile_layout") == "uniform");
   contact::attachToFaces(part.mesh, part.points);
   const std::size_t n_tactile = part.points.size();
+  StaticTable tp{"tactile_points", {"x", "y", "z", "region_top", "ring", "face"}, {}};
+  for (const auto& pt : part.points)
+    tp.data.insert(tp.data.end(), {pt.position.x(), pt.position.y(), pt.position.z(),
+                                   pt.region == contact::TactileRegion::Top ? 1.0 : 0.0,
+                                   static_cast<double>(pt.ring), static_cast<double>(pt.face)});
+  cm.statics.push_back(tp);
+  StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max"}, {}};
+  for (std::size_t j = 0; j < mp.muscles.size(); ++j)
+    mt.data.insert(mt.data.end(), {30.0 * static_cast<double>(j), mp.muscles[j].params.l0, mp.muscles[j].params.f_max});
+  cm.statics.push_back(mt);
   skp.parts.push_back(std::move(part));
   skp.wall.radius = sc.number("simple.wall_radius");
   skp.wall.stiffness = sc.number("wall.stiffness");

@@ -12,7 +12,16 @@
 
 namespace fetalsim::scenarios {
 
+/// A table describing the model (tactile points, muscles), written once to results.h5 under
+/// /model/<name> so that analyses need not know the layouts.
+struct StaticTable {
+  std::string name;
+  std::vector<std::string> columns;
+  std::vector<double> data;  ///< row-major
+};
+
 struct CompiledModel {
+  std::vector<StaticTable> statics;
   std::unique_ptr<dynamics::Engine> engine;
   dynamics::RunSettings settings;
   std::uint64_t seed = 1;

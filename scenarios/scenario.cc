@@ -140,7 +140,8 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("merkel.p_half", 20.0, 0, 1e9, "Pa", "pressure of half-maximal Merkel drive", true));
   s.push_back(num("merkel.cutoff", 50.0, 0, 1e6, "Hz", "Merkel low-pass cut-off", true));
   // --- spinal circuit (MODEL.md §4.4, §5)
-  s.push_back(num("neuro.i_tonic", 0.6, -10, 10, "", "tonic input of the oscillators [M10 Table II]"));
+  s.push_back(num("neuro.i_tonic", 0.6, -10, 10, "",
+                  "tonic input of the oscillators [M10 Table II: 0.6; the simple_*.toml scenarios use 1.0, see docs/results/regime_map.md]"));
   s.push_back(choice("neuro.tendon_organ_units", "nA", {"nA", "normalised"},
                      "Ib read in nA (Ib/100) or as already normalised (MODEL.md §4.4)"));
   s.push_back(num("neuro.g_alpha", 0.1, 0, 100, "", "G_α, tactile gain into α [M10 Table III: 0.1 simple, 0.04 fetal]"));

@@ -1,0 +1,202 @@
+#!/usr/bin/python3
+"""Analyses of one-joint-model runs (M10 §IV-A), called by `fetalsim analyze` and
+`fetalsim compare`, or directly:
+
+  analyze.py analyze RUN_DIR [--from T0] [--to T1] [--bins N]
+      RUN_DIR/analysis/: direction.csv/png (top-view probability distribution of the upper
+      link's direction over [T0, T1], M10 Fig. 8), wno_top_ring.csv/png (the learned W_NO from
+      the 12 tactile points of the side's top ring to the 12 oscillators, M10 Fig. 9),
+      timeseries.png (link direction, oscillator outputs, muscle activations), summary.csv.
+  analyze.py compare RUN_DIR1 RUN_DIR2 [--from T0] [--to T1] [--bins N]
+      Jensen-Shannon divergence (bits, 0..1) between the two runs' direction distributions.
+
+The direction is the upper link's axis (the z axis of the ball joint's M frame) projected on
+the horizontal plane; the histogram spans ±sin(limit) with the bins given. If the window lies
+beyond the run, the last tenth of the run is used and the figure says so.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import h5py
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def columns(group):
+    return [c.decode() if isinstance(c, bytes) else str(c) for c in group.attrs["columns"]]
+
+
+def link_axis(q):
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    n = np.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+
+
+def window(t, t0, t1):
+    if len(t) == 0:
+        sys.exit("analyze: no samples")
+    note = ""
+    if t0 is None or t1 is None or t0 >= t[-1]:
+        end = t[-1]
+        t0, t1 = end * 0.9, end
+        note = f" (the run ends at {end:g} s: last tenth used)"
+    return t0, t1, note
+
+
+def direction_histogram(run_dir, t0, t1, bins, limit_deg=30.0):
+    with h5py.File(os.path.join(run_dir, "results.h5"), "r") as f:
+        t = f["q/time"][:]
+        q = f["q/data"][:]
+    t0, t1, note = window(t, t0, t1)
+    sel = (t >= t0) & (t <= t1)
+    a = link_axis(q[sel])
+    r = math.sin(math.radians(limit_deg)) * 1.15
+    edges = np.linspace(-r, r, bins + 1)
+    h, _, _ = np.histogram2d(a[:, 0], a[:, 1], bins=[edges, edges])
+    h = h / max(h.sum(), 1)
+    return h, edges, t0, t1, note
+
+
+def write_matrix_csv(path, m, row_label, col_label):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([f"{row_label}\\{col_label}"] + list(range(m.shape[1])))
+        for i, row in enumerate(m):
+            w.writerow([i] + [f"{v:.9g}" for v in row])
+
+
+def analyze(run_dir, t0, t1, bins):
+    out = os.path.join(run_dir, "analysis")
+    os.makedirs(out, exist_ok=True)
+    name = os.path.basename(os.path.normpath(run_dir))
+    # 1. Direction distribution (M10 Fig. 8).
+    h, edges, a0, a1, note = direction_histogram(run_dir, t0, t1, bins)
+    write_matrix_csv(os.path.join(out, "direction.csv"), h, "x_bin", "y_bin")
+    fig, ax = plt.subplots(figsize=(5.2, 4.6))
+    im = ax.imshow(h.T, origin="lower", extent=[edges[0], edges[-1], edges[0], edges[-1]], cmap="magma")
+    circle = plt.Circle((0, 0), math.sin(math.radians(30)), fill=False, color="w", lw=0.8, ls="--")
+    ax.add_patch(circle)
+    ax.set_xlabel("link axis x")
+    ax.set_ylabel("link axis y")
+    ax.set_title(f"{name}: direction, {a0:g}-{a1:g} s{note}", fontsize=8)
+    fig.colorbar(im, ax=ax, label="probability")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "direction.png"), dpi=120)
+    plt.close(fig)
+    with h5py.File(os.path.join(run_dir, "results.h5"), "r") as f:
+        # 2. W_NO from the side's top ring to the oscillators (M10 Fig. 9).
+        have_w = "circuit_params" in f and len(f["circuit_params/time"]) > 0 and "model" in f
+        if have_w:
+            tp = f["model/tactile_points"][:]
+            params = f["circuit_params/data"][-1]
+            t_w = f["circuit_params/time"][-1]
+            K = tp.shape[0]
+            n = params.size // (2 * K)
+            W_no = params[n * K:].reshape(n, K)
+            top = int(tp[tp[:, 3] == 0, 4].max())
+            idx = np.where((tp[:, 3] == 0) & (tp[:, 4] == top))[0]
+            az = np.degrees(np.arctan2(tp[idx, 1], tp[idx, 0])) % 360
+            idx = idx[np.argsort(az)]
+            az = np.sort(az)
+            M = W_no[:, idx]
+            write_matrix_csv(os.path.join(out, "wno_top_ring.csv"), M, "oscillator", "tactile_point")
+            fig, ax = plt.subplots(figsize=(5.6, 4.6))
+            vmax = np.max(np.abs(M)) or 1
+            im = ax.imshow(M, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+            ax.set_xticks(range(len(idx)))
+            ax.set_xticklabels([f"{a:.0f}" for a in az], rotation=90, fontsize=6)
+            ax.set_yticks(range(n))
+            ax.set_yticklabels([f"NO{j} ({30 * j}°)" for j in range(n)], fontsize=6)
+            ax.set_xlabel("tactile point (azimuth, deg)")
+            ax.set_title(f"{name}: W_NO top side ring at t = {t_w:g} s", fontsize=8)
+            fig.colorbar(im, ax=ax)
+            fig.tight_layout()
+            fig.savefig(os.path.join(out, "wno_top_ring.png"), dpi=120)
+            plt.close(fig)
+        # 3. Time series.
+        t = f["q/time"][:]
+        axis = link_axis(f["q/data"][:])
+        c = f["circuit"]
+        tc = c["time"][:]
+        cc = columns(c)
+        v = c["data"][:, [i for i, k in enumerate(cc) if k.endswith("no_v")]]
+        yno = np.clip(0.25 * v + 0.34, 0, 1)
+        m = f["muscles"]
+        mc = columns(m)
+        act = m["data"][:, [i for i, k in enumerate(mc) if k.endswith("activation")]]
+        tm = m["time"][:]
+    fig, axs = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    axs[0].plot(t, axis[:, 0], lw=0.6, label="axis x")
+    axs[0].plot(t, axis[:, 1], lw=0.6, label="axis y")
+    axs[0].set_ylabel("link direction")
+    axs[0].legend(fontsize=7)
+    axs[1].plot(tc, yno, lw=0.5)
+    axs[1].set_ylabel("y_NO (12)")
+    axs[2].plot(tm, act, lw=0.5)
+    axs[2].set_ylabel("activation (12)")
+    axs[2].set_xlabel("time [s]")
+    axs[0].set_title(name, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "timeseries.png"), dpi=110)
+    plt.close(fig)
+    # Summary numbers.
+    tilt = np.degrees(np.arccos(np.clip(axis[:, 2], -1, 1)))
+    with open(os.path.join(out, "summary.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["quantity", "value"])
+        w.writerow(["window_from_s", a0])
+        w.writerow(["window_to_s", a1])
+        w.writerow(["mean_tilt_deg", f"{tilt[(t >= a0) & (t <= a1)].mean():.6g}"])
+        w.writerow(["mean_y_no", f"{yno.mean():.6g}"])
+        w.writerow(["max_activation", f"{act.max():.6g}"])
+    for p in sorted(os.listdir(out)):
+        print("analysis:", os.path.join(out, p))
+
+
+def js_divergence(p, q):
+    p = p.ravel() / p.sum()
+    q = q.ravel() / q.sum()
+    m = 0.5 * (p + q)
+
+    def kl(a, b):
+        s = a > 0
+        return float(np.sum(a[s] * np.log2(a[s] / b[s])))
+
+    return 0.5 * kl(p, m) + 0.5 * kl(q, m)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=["analyze", "compare"])
+    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("--from", dest="t0", type=float, default=9000.0)
+    ap.add_argument("--to", dest="t1", type=float, default=10000.0)
+    ap.add_argument("--bins", type=int, default=24)
+    a = ap.parse_args()
+    for d in a.dirs:
+        if not os.path.exists(os.path.join(d, "results.h5")):
+            print(f"analyze: {d}: no results.h5", file=sys.stderr)
+            sys.exit(2)
+    if a.command == "analyze":
+        for d in a.dirs:
+            analyze(d, a.t0, a.t1, a.bins)
+    else:
+        if len(a.dirs) != 2:
+            print("compare: two run folders expected", file=sys.stderr)
+            sys.exit(2)
+        h1, _, s0, s1, n1 = direction_histogram(a.dirs[0], a.t0, a.t1, a.bins)
+        h2, _, r0, r1, n2 = direction_histogram(a.dirs[1], a.t0, a.t1, a.bins)
+        print(f"jensen_shannon_bits = {js_divergence(h1, h2):.6f}")
+        print(f"windows = [{s0:g}, {s1:g}] and [{r0:g}, {r1:g}] s; bins = {a.bins}x{a.bins}")
+
+
+if __name__ == "__main__":
+    main()
