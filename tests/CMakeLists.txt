@@ -6,6 +6,7 @@ add_executable(fetalsim_tests
   dynamics/test_delay_bank.cc
   dynamics/test_multibody.cc
   dynamics/test_simulation.cc
+  dynamics/test_simple_model.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc
@@ -18,9 +19,9 @@ doctest_discover_tests(fetalsim_tests)
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
 add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
-         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
-         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)

@@ -1,0 +1,148 @@
+// The one-joint model's blocks in the engine: power balances for the muscle and skin forces,
+// the learning rule's invariants, and an exact resume with learning and delay lines in play.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/muscle_bank_block.h"
+#include "dynamics/simulation.h"
+#include "dynamics/skin_block.h"
+#include "dynamics/spinal_circuit_block.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+using namespace fetalsim::dynamics;
+
+namespace {
+scenarios::CompiledModel simple(const std::vector<std::string>& sets) {
+  auto sc = scenarios::Scenario::fromString("[model]\nkind = \"simple\"\n", "test");
+  for (const auto& s : sets) sc.set(s);
+  return scenarios::compile(sc);
+}
+
+// Mechanical power of a force buffer on the bodies: Σ τ·ω + f·v (torques about the origins).
+double power(const ForceBuffer& fb, const BodyKinematics& kin) {
+  double P = 0;
+  for (std::size_t s = 0; s < kin.segments(); ++s)
+    for (int i = 0; i < 3; ++i) P += fb.body[6 * s + i] * kin.w[3 * s + i] + fb.body[6 * s + 3 + i] * kin.v[3 * s + i];
+  return P;
+}
+
+// A state along a short run of the model, with a random spin added so the link moves.
+struct Probe {
+  scenarios::CompiledModel cm;
+  std::vector<double> y, d;
+  Workspace ws;
+  std::vector<double> ydot;
+};
+Probe probe(std::uint64_t seed) {
+  Probe p{simple({"run.duration=0.5"}), {}, {}, {}, {}};
+  Simulation sim(*p.cm.engine, p.cm.settings, seed);
+  MemorySink sink(p.cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  p.y = sim.y();
+  p.d = sim.discrete();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  const auto us = p.cm.engine->uSlice();
+  for (std::size_t i = 0; i < us.size; ++i) p.y[us.offset + i] += u(rng);
+  p.ws = p.cm.engine->makeWorkspace();
+  p.ydot.assign(p.y.size(), 0.0);
+  DelayBank bank = p.cm.engine->makeDelayBank(0.001);
+  std::vector<double> zeros(p.cm.engine->numDelayedSignals(), 0.0);
+  bank.reset(0.0, zeros.data(), zeros.data());
+  p.cm.engine->evaluate(0.5, p.y.data(), bank, p.d.data(), p.ws, p.ydot.data());
+  return p;
+}
+}  // namespace
+
+TEST_CASE("muscle forces: their power on the body is −Σ F·dL/dt") {
+  for (std::uint64_t seed : {1, 2, 3}) {
+    Probe p = probe(seed);
+    const Engine& e = *p.cm.engine;
+    const auto& bank = dynamic_cast<const MuscleBankBlock&>(e.block(0));
+    const ForceBuffer& fb = p.ws.block_forces[0];
+    REQUIRE(fb.source == "muscles");
+    double expected = 0;
+    const EvalContext ctx = e.context(0, 0.5, p.d.data(), p.ws);
+    for (std::size_t j = 0; j < bank.size(); ++j) {
+      double L, Ld;
+      pathLengthAndRate(bank.params().muscles[j].path, p.ws.kinematics, &L, &Ld);
+      expected -= ctx.scratch[4 * j + 2] * Ld;  // tension × lengthening rate
+    }
+    CHECK(std::abs(expected) > 1e-3);  // the test is not vacuous
+    CHECK(power(fb, p.ws.kinematics) == doctest::Approx(expected).epsilon(1e-10));
+  }
+}
+
+TEST_CASE("skin forces: their power is −Σ p·A·(v·n) over the faces") {
+  Probe p = probe(4);
+  const Engine& e = *p.cm.engine;
+  const auto& skin = dynamic_cast<const SkinBlock&>(e.block(2));
+  const EvalContext ctx = e.context(2, 0.5, p.d.data(), p.ws);
+  const BodyKinematics& kin = p.ws.kinematics;
+  double expected = 0;
+  std::size_t f = 0;
+  for (const auto& part : skin.params().parts)
+    for (const auto& face : part.mesh.faces) {
+      const Eigen::Vector3d c = kin.R_WB(part.segment) * face.centroid + kin.p_WB(part.segment);
+      const Eigen::Vector3d n = kin.R_WB(part.segment) * face.normal;
+      expected -= ctx.scratch[f++] * face.area * kin.pointVelocity(part.segment, c).dot(n);
+    }
+  CHECK(expected < 0);  // drag and wall both take energy out here
+  CHECK(power(p.ws.block_forces[1], kin) == doctest::Approx(expected).epsilon(1e-10));
+}
+
+TEST_CASE("learning keeps every weight row at unit norm and moves the weights") {
+  auto cm = simple({"run.duration=0.3", "learning.eta=0.5"});
+  Simulation sim(*cm.engine, cm.settings, 7);
+  MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  const std::vector<double> w0 = sim.discrete();
+  sim.run(sink, "");
+  const auto& circuit = dynamic_cast<const SpinalCircuitBlock&>(cm.engine->block(1));
+  const std::size_t n = circuit.params().units, K = circuit.params().tactile;
+  const auto sl = cm.engine->paramSlice(1);
+  const double* W = sim.discrete().data() + sl.offset;
+  double moved = 0;
+  for (std::size_t r = 0; r < 2 * n; ++r) {
+    double norm = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      norm += W[r * K + k] * W[r * K + k];
+      moved = std::max(moved, std::abs(W[r * K + k] - w0[sl.offset + r * K + k]));
+    }
+    CHECK(std::sqrt(norm) == doctest::Approx(1.0).epsilon(1e-12));
+  }
+  CHECK(moved > 1e-6);
+  // Frozen: the weights never change.
+  auto frozen = simple({"run.duration=0.3", "learning.enabled=false"});
+  Simulation fs(*frozen.engine, frozen.settings, 7);
+  MemorySink fsink(frozen.engine->outputGroups());
+  fs.start();
+  const std::vector<double> f0 = fs.discrete();
+  fs.run(fsink, "");
+  CHECK(fs.discrete() == f0);
+}
+
+TEST_CASE("the one-joint model resumes from a checkpoint bit for bit (learning, delay lines)") {
+  auto full_cm = simple({"run.duration=0.4", "output.checkpoint_interval=0.2"});
+  Simulation full(*full_cm.engine, full_cm.settings, 3);
+  MemorySink s_full(full_cm.engine->outputGroups());
+  full.start();
+  full.run(s_full, "");
+  auto half_cm = simple({"run.duration=0.2", "output.checkpoint_interval=0.2"});
+  Simulation half(*half_cm.engine, half_cm.settings, 3);
+  MemorySink s_part(half_cm.engine->outputGroups());
+  half.start();
+  half.run(s_part, "");
+  Simulation rest(*full_cm.engine, full_cm.settings, 3);
+  rest.restore(half.checkpoint(s_part), s_part);
+  rest.run(s_part, "");
+  CHECK(std::memcmp(full.y().data(), rest.y().data(), full.y().size() * sizeof(double)) == 0);
+  CHECK(full.discrete() == rest.discrete());
+  CHECK(full.stats().steps == rest.stats().steps);
+}
