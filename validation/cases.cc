@@ -6,10 +6,7 @@
 #include <numeric>
 #include <sstream>
 
-#include "dynamics/memory_sink.h"
-#include "dynamics/simulation.h"
-#include "scenarios/models.h"
-#include "scenarios/scenario.h"
+#include "validation/support.h"
 
 namespace fetalsim::validation {
 
@@ -19,32 +16,17 @@ using scenarios::Scenario;
 
 namespace {
 
-Scenario scenario(const std::string& kind, const std::vector<std::string>& sets) {
-  Scenario sc = Scenario::fromString("[model]\nkind = \"" + kind + "\"\n", "validation:" + kind);
-  for (const auto& s : sets) sc.set(s);
-  return sc;
-}
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 // Times at which the pin's rate u crosses zero, located by bisection on CVODE's interpolant
 // (its error is of the order of the tolerance, far below the bisection's 1e-15 s).
 std::vector<double> rateZeroCrossings(const std::string& rtol, double duration) {
-  Scenario sc = scenario("pendulum", {"solver.rtol=" + rtol, "solver.atol=1e-14", "run.duration=" + fmt("%.17g", duration),
-                                      "output.checkpoint_interval=0"});
-  scenarios::CompiledModel cm = scenarios::compile(sc);
-  Simulation sim(*cm.engine, cm.settings, cm.seed);
-  MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  std::vector<double> crossings, y(cm.engine->stateSize());
-  const std::size_t iu = cm.engine->uSlice().offset;
+  MemoryRun mr("pendulum", {"solver.rtol=" + rtol, "solver.atol=1e-14", "run.duration=" + fmt("%.17g", duration),
+                             "output.checkpoint_interval=0"});
+  const Simulation& sim = *mr.sim;
+  std::vector<double> crossings, y(mr.model.engine->stateSize());
+  const std::size_t iu = mr.model.engine->uSlice().offset;
   double t_prev = 0, u_prev = sim.y()[iu];
   bool started = false;  // the release is at u = 0 exactly: skip it
-  sim.run(sink, "", [&](double t, double) {
+  mr.run([&](double t, double) {
     const double u = sim.y()[iu];
     if (started && ((u_prev < 0) != (u < 0)) && u != 0) {
       double a = t_prev, b = t;
@@ -75,18 +57,8 @@ double pendulumTexact() { return pendulumPeriodExact(1.0, 9.81, kAmplitudeDeg * 
 
 std::vector<CheckResult> pendulumPeriod() {
   const double T = pendulumTexact();
-  const double Tm = measuredPeriod("1e-12", T);
-  CheckResult r;
-  r.name = "pendulum_period";
-  r.quantity = "period [s]";
-  r.measured = Tm;
-  r.expected = T;
-  r.tolerance = 1e-8;
-  r.comparison = "rel err <=";
-  r.pass = std::abs(Tm - T) / T <= r.tolerance;
-  r.detail = "exact 4K(sin(θ0/2))/ω0, θ0 = 150°, L = 1 m, g = 9.81; rtol 1e-12; rel err " +
-             fmt("%.2e", std::abs(Tm - T) / T);
-  return {r};
+  return {check("pendulum_period", "period [s]", measuredPeriod("1e-12", T), T, 1e-8, true,
+                "exact 4K(sin(θ0/2))/ω0, θ0 = 150°, L = 1 m, g = 9.81; rtol 1e-12")};
 }
 
 std::vector<CheckResult> pendulumConvergence() {
@@ -123,14 +95,12 @@ std::vector<CheckResult> pendulumConvergence() {
 }
 
 std::vector<CheckResult> chainEnergy() {
-  Scenario sc = scenario("chain", {"solver.rtol=1e-10", "solver.atol=1e-12", "run.duration=10",
-                                   "output.checkpoint_interval=0", "output.energy.rate=200",
-                                   "output.q.rate=0", "output.u.rate=0"});
-  scenarios::CompiledModel cm = scenarios::compile(sc);
-  Simulation sim(*cm.engine, cm.settings, cm.seed);
-  MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  sim.run(sink, "");
+  MemoryRun mr("chain", {"solver.rtol=1e-10", "solver.atol=1e-12", "run.duration=10",
+                          "output.checkpoint_interval=0", "output.energy.rate=200", "output.q.rate=0",
+                          "output.u.rate=0"});
+  mr.run();
+  const Scenario& sc = mr.scenario;
+  const MemorySink& sink = *mr.sink;
   const std::size_t g_energy = 2, c_total = 4, c_kin = 0;
   const double E0 = sink.at(g_energy, 0, c_total);
   // Scale: the energy above the chain hanging straight down at rest (what can move).
@@ -155,20 +125,17 @@ std::vector<CheckResult> chainEnergy() {
   r.pass = r.measured <= r.tolerance && ke_max > 0.1 * scale;
   r.detail = std::to_string(n) + " cylinders on ball joints, gravity, 10 s at rtol 1e-10; E(0) - E_rest = " +
              fmt("%.4g J", scale) + ", peak kinetic " + fmt("%.4g J", ke_max) + ", " +
-             std::to_string(sim.stats().steps) + " steps";
+             std::to_string(mr.sim->stats().steps) + " steps";
   return {r};
 }
 
 std::vector<CheckResult> delayEquation() {
-  Scenario sc = scenario("delay_equation", {"solver.rtol=1e-12", "solver.atol=1e-14", "solver.max_step=0.01",
-                                            "solver.breakpoint_order=6", "run.duration=5",
-                                            "output.checkpoint_interval=0", "output.dde.rate=10"});
-  scenarios::CompiledModel cm = scenarios::compile(sc);
-  Simulation sim(*cm.engine, cm.settings, cm.seed);
-  MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  sim.run(sink, "");
-  const double z5 = sim.y()[0], exact = delayEquationExact(5.0);
+  MemoryRun mr("delay_equation", {"solver.rtol=1e-12", "solver.atol=1e-14", "solver.max_step=0.01",
+                                   "solver.breakpoint_order=6", "run.duration=5", "output.checkpoint_interval=0",
+                                   "output.dde.rate=10"});
+  mr.run();
+  const MemorySink& sink = *mr.sink;
+  const double z5 = mr.sim->y()[0], exact = delayEquationExact(5.0);
   double worst = 0;
   for (std::size_t r = 0; r < sink.times(0).size(); ++r)
     worst = std::max(worst, std::abs(sink.at(0, r, 0) - delayEquationExact(sink.times(0)[r])));
@@ -186,13 +153,11 @@ std::vector<CheckResult> delayEquation() {
 }
 
 std::vector<CheckResult> delayedFeedback() {
-  Scenario sc = scenario("delayed_feedback", {"solver.rtol=1e-12", "solver.atol=1e-14", "run.duration=5",
-                                              "output.checkpoint_interval=0", "output.dde.rate=100"});
-  scenarios::CompiledModel cm = scenarios::compile(sc);
-  Simulation sim(*cm.engine, cm.settings, cm.seed);
-  MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  sim.run(sink, "");
+  MemoryRun mr("delayed_feedback", {"solver.rtol=1e-12", "solver.atol=1e-14", "run.duration=5",
+                                     "output.checkpoint_interval=0", "output.dde.rate=100"});
+  mr.run();
+  const Scenario& sc = mr.scenario;
+  const MemorySink& sink = *mr.sink;
   const double k = sc.number("feedback.stiffness"), m = sc.number("feedback.mass"), rr = sc.number("feedback.radius");
   const double A = sc.number("feedback.amplitude"), D = sc.number("feedback.delay"), g = sc.number("feedback.gain");
   const double w = std::sqrt(k / (m * rr * rr));

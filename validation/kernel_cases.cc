@@ -14,33 +14,13 @@
 #include "neuro/oscillator.h"
 #include "neuro/spinal_neuron.h"
 #include "validation/cases.h"
+#include "validation/support.h"
 
 namespace fetalsim::validation {
 
 namespace {
 using dynamics::CvodeDriver;
 using dynamics::SolverOptions;
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-CheckResult check(const std::string& name, const std::string& quantity, double measured, double expected,
-                  double tol, bool relative, const std::string& detail) {
-  CheckResult r;
-  r.name = name;
-  r.quantity = quantity;
-  r.measured = measured;
-  r.expected = expected;
-  r.tolerance = tol;
-  r.comparison = relative ? "rel err <=" : "abs err <=";
-  const double err = std::abs(measured - expected) / (relative ? std::abs(expected) : 1.0);
-  r.pass = err <= tol;
-  r.detail = detail + "; error " + fmt("%.2e", err);
-  return r;
-}
 
 // Integrate y' = f(t, y) from y0 over [0, T] at tight tolerance, calling `obs` after each step.
 void integrate(std::size_t n, std::vector<double> y0, double T,
