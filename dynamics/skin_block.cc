@@ -1,5 +1,6 @@
 #include "dynamics/skin_block.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -43,14 +44,18 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   double* p_wall = ctx.scratch + faces_;
   double* p_point = ctx.scratch + 2 * faces_;
   double* part_force = ctx.scratch + 2 * faces_ + points_;
-  const double* centre = p_.wall_centre.data();
+  const double radius2 = p_.wall.radius * p_.wall.radius;
   std::size_t f = 0;
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const SkinPart& part = p_.parts[pi];
-    const double* R = &kin.R[9 * part.segment];
-    const double* o = &kin.p[3 * part.segment];
-    const double* w = &kin.w[3 * part.segment];
-    const double* vo = &kin.v[3 * part.segment];
+    // Local copies: the scratch written below is a double* that could alias the kinematics,
+    // which would make the compiler reload them for every face.
+    double R[9], o[3], w[3], vo[3], centre[3];
+    std::copy_n(&kin.R[9 * part.segment], 9, R);
+    std::copy_n(&kin.p[3 * part.segment], 3, o);
+    std::copy_n(&kin.w[3 * part.segment], 3, w);
+    std::copy_n(&kin.v[3 * part.segment], 3, vo);
+    std::copy_n(p_.wall_centre.data(), 3, centre);
     double T[3] = {0, 0, 0}, F[3] = {0, 0, 0};
     for (const contact::SkinFace& face : part.mesh.faces) {
       const double* cb = face.centroid.data();
@@ -64,9 +69,13 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
       v[1] = vo[1] + w[2] * r[0] - w[0] * r[2];
       v[2] = vo[2] + w[0] * r[1] - w[1] * r[0];
       for (int i = 0; i < 3; ++i) d[i] = o[i] + r[i] - centre[i];
-      const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      const double rate = dist > 0 ? (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist : 0.0;
-      const double wall = contact::wallPressure(p_.wall, dist, rate);
+      // Inside the sphere (most faces) the wall does nothing: no square root or division.
+      const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      double wall = 0.0;
+      if (dist2 > radius2) {
+        const double dist = std::sqrt(dist2);
+        wall = contact::wallPressure(p_.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+      }
       const double p = wall + contact::fluidPressure(p_.fluid, v[0] * n[0] + v[1] * n[1] + v[2] * n[2]);
       p_wall[f] = wall;
       p_face[f] = p;
