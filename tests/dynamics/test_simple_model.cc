@@ -146,3 +146,34 @@ TEST_CASE("the one-joint model resumes from a checkpoint bit for bit (learning, 
   CHECK(full.discrete() == rest.discrete());
   CHECK(full.stats().steps == rest.stats().steps);
 }
+
+TEST_CASE("a muscle path through a via point: length is the sum of its pieces, rate its derivative") {
+  // One segment rotating about z at 2 rad/s and moving along x at 0.3 m/s; the path goes from
+  // a ground point through a via point on the segment to an insertion on the segment.
+  BodyKinematics kin;
+  kin.resize(1);
+  const double a = 0.4;  // current rotation angle
+  auto pose = [&](double ang, double x, BodyKinematics& k) {
+    k.R = {std::cos(ang), -std::sin(ang), 0, std::sin(ang), std::cos(ang), 0, 0, 0, 1};
+    k.p = {x, 0, 0};
+  };
+  pose(a, 0.1, kin);
+  kin.w = {0, 0, 2.0};
+  kin.v = {0.3, 0, 0};
+  const std::vector<PathPoint> path = {{-1, {0.0, -0.2, 0.05}}, {0, {0.05, 0.0, 0.0}}, {0, {0.1, 0.03, 0.02}}};
+  double L, Ld;
+  pathLengthAndRate(path, kin, &L, &Ld);
+  const Eigen::Vector3d p0 = path[0].point;
+  const Eigen::Vector3d p1 = kin.R_WB(0) * path[1].point + kin.p_WB(0);
+  const Eigen::Vector3d p2 = kin.R_WB(0) * path[2].point + kin.p_WB(0);
+  CHECK(L == doctest::Approx((p1 - p0).norm() + (p2 - p1).norm()).epsilon(1e-14));
+  // Central difference of the length along the motion.
+  const double h = 1e-6;
+  BodyKinematics kp = kin, km = kin;
+  pose(a + 2.0 * h, 0.1 + 0.3 * h, kp);
+  pose(a - 2.0 * h, 0.1 - 0.3 * h, km);
+  double Lp, Lm;
+  pathLengthAndRate(path, kp, &Lp, nullptr);
+  pathLengthAndRate(path, km, &Lm, nullptr);
+  CHECK(Ld == doctest::Approx((Lp - Lm) / (2 * h)).epsilon(1e-7));
+}

@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""Summary of the M10 §IV-A experiment from the runs of tools/results_simple.sh.
+
+usage: results_simple.py OUT FIGDIR [--from T0] [--to T1] [--bins N]
+
+1. Direction distributions over [T0, T1] (default: the last half of the runs) for every
+   run: a grid figure, FIGDIR/simple_directions.png.
+2. Jensen-Shannon divergences (bits) between every pair of runs: the mean within the
+   uniform runs, within the uneven runs, and between the layouts. The question of M10 Fig. 8:
+   do the layouts differ by more than seeds do?
+3. Reciprocal connectivity (M10 Fig. 9): for each antagonistic pair of muscles (j, j + 6, on
+   opposite sides), the correlation of their W_NO rows over the 109 tactile points, at the
+   first weight snapshot (t = 0, random weights) and at the last. Reciprocal (opposite-sign)
+   connectivity shows as correlations going negative. Figure FIGDIR/simple_wno.png (the top
+   side ring of each run at the end).
+Prints a Markdown summary (tables) to stdout.
+"""
+import argparse
+import itertools
+import math
+import os
+import re
+
+import h5py
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+import importlib.util
+
+spec = importlib.util.spec_from_file_location("analyze", os.path.join(os.path.dirname(__file__), "analyze.py"))
+an = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(an)
+
+
+def weights(run):
+    with h5py.File(os.path.join(run, "results.h5"), "r") as f:
+        tp = f["model/tactile_points"][:]
+        P = f["circuit_params/data"][:]
+        t = f["circuit_params/time"][:]
+    K = tp.shape[0]
+    n = P.shape[1] // (2 * K)
+    return t, P[:, n * K:].reshape(len(t), n, K), tp
+
+
+def antagonist_corr(W):
+    n = W.shape[0]
+    return np.array([np.corrcoef(W[j], W[(j + n // 2) % n])[0, 1] for j in range(n // 2)])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out")
+    ap.add_argument("figdir")
+    ap.add_argument("--from", dest="t0", type=float, default=None)
+    ap.add_argument("--to", dest="t1", type=float, default=None)
+    ap.add_argument("--bins", type=int, default=24)
+    a = ap.parse_args()
+    runs = sorted(d for d in os.listdir(a.out) if re.match(r"(uniform|uneven)-seed\d+$", d)
+                  and os.path.exists(os.path.join(a.out, d, "status.toml"))
+                  and 'status = "complete"' in open(os.path.join(a.out, d, "status.toml")).read())
+    if not runs:
+        raise SystemExit("results_simple: no complete runs")
+    os.makedirs(a.figdir, exist_ok=True)
+    hist = {}
+    for r in runs:
+        with h5py.File(os.path.join(a.out, r, "results.h5"), "r") as f:
+            end = f["q/time"][-1]
+        t0 = a.t0 if a.t0 is not None else end / 2
+        t1 = a.t1 if a.t1 is not None else end
+        hist[r] = an.direction_histogram(os.path.join(a.out, r), t0, t1, a.bins)
+    # 1. Direction grid.
+    layouts = ["uniform", "uneven"]
+    seeds = sorted({int(r.split("seed")[1]) for r in runs})
+    fig, axs = plt.subplots(2, len(seeds), figsize=(3.2 * len(seeds), 6.2), squeeze=False)
+    for i, lay in enumerate(layouts):
+        for k, s in enumerate(seeds):
+            ax = axs[i, k]
+            r = f"{lay}-seed{s}"
+            ax.axis("off")
+            if r not in hist:
+                continue
+            h, edges, t0, t1, _ = hist[r]
+            ax.imshow(h.T, origin="lower", extent=[edges[0], edges[-1], edges[0], edges[-1]], cmap="magma")
+            ax.add_patch(plt.Circle((0, 0), 0.5, fill=False, color="w", lw=0.6, ls="--"))
+            ax.set_title(f"{r}\n{t0:g}-{t1:g} s", fontsize=8)
+    fig.suptitle("upper link direction seen from the top (M10 Fig. 8)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.figdir, "simple_directions.png"), dpi=110)
+    plt.close(fig)
+    # 2. Jensen-Shannon divergences.
+    within = {lay: [] for lay in layouts}
+    between = []
+    for r1, r2 in itertools.combinations(runs, 2):
+        d = an.js_divergence(hist[r1][0], hist[r2][0])
+        l1, l2 = r1.split("-")[0], r2.split("-")[0]
+        (within[l1] if l1 == l2 else between).append(d)
+    print("| pairs | n | mean JS [bits] | range |")
+    print("|---|---|---|---|")
+    for name, v in [("within uniform", within["uniform"]), ("within uneven", within["uneven"]), ("uniform vs uneven", between)]:
+        if v:
+            print(f"| {name} | {len(v)} | {np.mean(v):.3f} | {min(v):.3f}-{max(v):.3f} |")
+    # 3. Reciprocal connectivity.
+    print()
+    print("| run | t of last weights [s] | antagonist W_NO row correlation at t = 0 (mean, min) | at the end (mean, min) |")
+    print("|---|---|---|---|")
+    fig, axs = plt.subplots(2, len(seeds), figsize=(3.4 * len(seeds), 6.4), squeeze=False)
+    for r in runs:
+        t, W, tp = weights(os.path.join(a.out, r))
+        c0, c1 = antagonist_corr(W[0]), antagonist_corr(W[-1])
+        print(f"| {r} | {t[-1]:g} | {c0.mean():+.3f}, {c0.min():+.3f} | {c1.mean():+.3f}, {c1.min():+.3f} |")
+        top = int(tp[tp[:, 3] == 0, 4].max())
+        idx = np.where((tp[:, 3] == 0) & (tp[:, 4] == top))[0]
+        az = np.degrees(np.arctan2(tp[idx, 1], tp[idx, 0])) % 360
+        idx = idx[np.argsort(az)]
+        lay, s = r.split("-seed")
+        ax = axs[layouts.index(lay), seeds.index(int(s))]
+        M = W[-1][:, idx]
+        vmax = np.max(np.abs(M)) or 1
+        ax.imshow(M, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+        ax.set_title(f"{r}, t = {t[-1]:g} s", fontsize=8)
+        ax.set_xlabel("top-ring point (by azimuth)", fontsize=7)
+        ax.set_ylabel("oscillator", fontsize=7)
+        ax.tick_params(labelsize=6)
+    fig.suptitle("W_NO from the side's top ring to the 12 oscillators (M10 Fig. 9)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.figdir, "simple_wno.png"), dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
