@@ -133,17 +133,20 @@ def analyze(run_dir, t0, t1, bins):
         mc = columns(m)
         act = m["data"][:, [i for i, k in enumerate(mc) if k.endswith("activation")]]
         tm = m["time"][:]
+    # The last 20 s of the run (a long run's whole series is unreadable).
+    z0 = max(0.0, t[-1] - 20.0)
+    zq, zc, zm = t >= z0, tc >= z0, tm >= z0
     fig, axs = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
-    axs[0].plot(t, axis[:, 0], lw=0.6, label="axis x")
-    axs[0].plot(t, axis[:, 1], lw=0.6, label="axis y")
+    axs[0].plot(t[zq], axis[zq, 0], lw=0.8, label="axis x")
+    axs[0].plot(t[zq], axis[zq, 1], lw=0.8, label="axis y")
     axs[0].set_ylabel("link direction")
     axs[0].legend(fontsize=7)
-    axs[1].plot(tc, yno, lw=0.5)
+    axs[1].plot(tc[zc], yno[zc], lw=0.7)
     axs[1].set_ylabel("y_NO (12)")
-    axs[2].plot(tm, act, lw=0.5)
+    axs[2].plot(tm[zm], act[zm], lw=0.7)
     axs[2].set_ylabel("activation (12)")
     axs[2].set_xlabel("time [s]")
-    axs[0].set_title(name, fontsize=9)
+    axs[0].set_title(f"{name}: the last {t[-1] - z0:g} s", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "timeseries.png"), dpi=110)
     plt.close(fig)
