@@ -18,6 +18,25 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
+// Inertia about the centre of mass of a solid cylinder along z.
+Eigen::Matrix3d cylinderInertia(double mass, double radius, double length) {
+  const double ixx = mass * (3 * radius * radius + length * length) / 12.0;
+  return Eigen::Vector3d(ixx, ixx, mass * radius * radius / 2).asDiagonal();
+}
+
+// Ball-joint limits from the keys <prefix>.limit_swing, limit_twist (deg, either way),
+// limit_stiffness and limit_damping.
+JointLimits ballLimits(const Scenario& sc, const std::string& prefix) {
+  JointLimits L;
+  L.enabled = true;
+  L.max_swing = sc.number(prefix + ".limit_swing") * kDeg;
+  L.max_twist = sc.number(prefix + ".limit_twist") * kDeg;
+  L.min_twist = -L.max_twist;
+  L.stiffness = sc.number(prefix + ".limit_stiffness");
+  L.damping = sc.number(prefix + ".limit_damping");
+  return L;
+}
+
 // A point mass on a massless rod of length L, hanging from a pin (axis z) under gravity -y,
 // released at rest from the amplitude.
 BodyDescription pendulum(const Scenario& sc) {
@@ -50,21 +69,13 @@ BodyDescription chain(const Scenario& sc, std::mt19937_64& rng) {
     s.parent = i - 1;
     s.mass = m;
     s.com = {0, 0, -l / 2};
-    const double ixx = m * (3 * r * r + l * l) / 12.0;
-    s.inertia = Eigen::Vector3d(ixx, ixx, m * r * r / 2).asDiagonal();
+    s.inertia = cylinderInertia(m, r, l);
     s.joint = JointType::Ball;
     if (i > 0) s.X_PF.translation() = Eigen::Vector3d(0, 0, -l);
     const double az = 2 * M_PI * unit(rng), a = tilt * unit(rng);
     s.initial_rotation = a * Eigen::Vector3d(std::cos(az), std::sin(az), 0);
     for (int k = 0; k < 3; ++k) s.initial_speeds[k] = spin * (2 * unit(rng) - 1);
-    if (sc.flag("chain.limits")) {
-      s.limits.enabled = true;
-      s.limits.max_swing = sc.number("chain.limit_swing") * kDeg;
-      s.limits.max_twist = sc.number("chain.limit_twist") * kDeg;
-      s.limits.min_twist = -s.limits.max_twist;
-      s.limits.stiffness = sc.number("chain.limit_stiffness");
-      s.limits.damping = sc.number("chain.limit_damping");
-    }
+    if (sc.flag("chain.limits")) s.limits = ballLimits(sc, "chain");
     b.segments.push_back(s);
   }
   return b;
@@ -100,15 +111,9 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
   up.name = "upper";
   up.mass = sc.number("simple.density") * M_PI * r * r * L;
   up.com = {0, 0, L / 2};
-  const double ixx = up.mass * (3 * r * r + L * L) / 12.0;
-  up.inertia = Eigen::Vector3d(ixx, ixx, up.mass * r * r / 2).asDiagonal();
+  up.inertia = cylinderInertia(up.mass, r, L);
   up.joint = JointType::Ball;
-  up.limits.enabled = true;
-  up.limits.max_swing = sc.number("simple.limit_swing") * kDeg;
-  up.limits.max_twist = sc.number("simple.limit_twist") * kDeg;
-  up.limits.min_twist = -up.limits.max_twist;
-  up.limits.stiffness = sc.number("simple.limit_stiffness");
-  up.limits.damping = sc.number("simple.limit_damping");
+  up.limits = ballLimits(sc, "simple");
   body.segments.push_back(up);
   auto mb = std::make_unique<Multibody>(body);
 
