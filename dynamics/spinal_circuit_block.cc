@@ -132,7 +132,7 @@ void SpinalCircuitBlock::derivatives(const EvalContext& ctx, const double* y, do
 std::size_t SpinalCircuitBlock::updateStateSize() const {
   if (!(p_.learn && p_.tactile > 0)) return 0;
   const std::size_t M = 2 * p_.units + 2 * p_.tactile;
-  return 2 + M + windowSamples() * M;
+  return 2 + M + (p_.exponential_mean ? 0 : windowSamples() * M);
 }
 
 void SpinalCircuitBlock::initialParams(std::mt19937_64& rng, double* W, double* st) const {
@@ -164,6 +164,7 @@ void SpinalCircuitBlock::update(const EvalContext& ctx, const double* y, double*
     cur[n + k] = x_merkel[k];
     cur[2 * n + K + k] = x_in[k];
   }
+  // With exponential means, `sums` holds the means themselves (count is 1 once started).
   // Hebbian covariance step against the means of the previous T seconds (none yet: no step).
   if (count > 0) {
     const double step = p_.eta * p_.interval;
@@ -179,6 +180,12 @@ void SpinalCircuitBlock::update(const EvalContext& ctx, const double* y, double*
       }
       normaliseRows(Wm, n, K);
     }
+  }
+  if (p_.exponential_mean) {
+    const double k = count > 0 ? p_.interval / p_.window : 1.0;
+    for (std::size_t i = 0; i < M; ++i) sums[i] += k * (cur[i] - sums[i]);
+    st[0] = 1.0;
+    return;
   }
   // Push the sample into the boxcar (dropping the oldest once the window is full).
   double* slot = ring + head * M;

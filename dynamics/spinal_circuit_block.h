@@ -12,7 +12,8 @@
 //
 // Learning (MODEL.md §6, M10 eq. 2-4), between steps every `interval` seconds:
 //   W += η·Δt·(y − ȳ)(x_D − x̄_D)ᵀ,  then each row scaled to unit norm,
-// with ȳ, x̄_D boxcar means over the previous T seconds (of the samples taken at each update),
+// with ȳ, x̄_D boxcar means over the previous T seconds (of the samples taken at each update;
+// or exponential running means with time constant T),
 // y = y_α for W_α and y_NO for W_NO. Initial W: U(−1, 1), rows normalised, from the run's seed.
 
 #include <string>
@@ -40,6 +41,9 @@ struct SpinalCircuitParams {
   double eta = 0.001;        ///< per second of simulated time
   double window = 10.0;      ///< T, s
   double interval = 0.01;    ///< s between updates
+  /// Means over the previous T seconds as a boxcar (M10) or an exponential running mean with
+  /// time constant T (MODEL.md §6 option): m ← m + (Δt/T)·(x − m), started at the first sample.
+  bool exponential_mean = false;
 };
 
 class SpinalCircuitBlock : public OdeBlock {

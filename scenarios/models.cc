@@ -193,6 +193,7 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
   cp.eta = sc.number("learning.eta");
   cp.window = sc.number("learning.window");
   cp.interval = sc.number("learning.interval");
+  cp.exponential_mean = sc.text("learning.mean") == "exponential";
   if (cp.learn && cp.window < cp.interval)
     throw InputError(sc.origin() + ": key 'learning.window' must be at least 'learning.interval'");
 

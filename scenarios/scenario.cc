@@ -158,7 +158,9 @@ std::vector<KeySpec> buildSchema() {
   // --- learning (MODEL.md §6)
   s.push_back(boolean("learning.enabled", true, "learn the tactile weights (false: frozen at their initial values)"));
   s.push_back(num("learning.eta", 0.001, 0, 1e3, "1/s", "η per second of simulated time [M10 Table III: 0.001 simple, 0.05 fetal]"));
-  s.push_back(num("learning.window", 10.0, 0, 1e5, "s", "T of the boxcar means", true));
+  s.push_back(num("learning.window", 10.0, 0, 1e5, "s", "T of the means", true));
+  s.push_back(choice("learning.mean", "boxcar", {"boxcar", "exponential"},
+                     "means over the previous T seconds (M10) or exponential running means with time constant T"));
   s.push_back(num("learning.interval", 0.01, 0, 100, "s", "simulated time between weight updates (CHOICE)", true));
   s.push_back(boolean("learning.reinit", false, "restart the integrator after each weight update"));
   return s;

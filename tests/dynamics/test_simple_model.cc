@@ -27,7 +27,8 @@ scenarios::CompiledModel simple(const std::vector<std::string>& sets) {
 double power(const ForceBuffer& fb, const BodyKinematics& kin) {
   double P = 0;
   for (std::size_t s = 0; s < kin.segments(); ++s)
-    for (int i = 0; i < 3; ++i) P += fb.body[6 * s + i] * kin.w[3 * s + i] + fb.body[6 * s + 3 + i] * kin.v[3 * s + i];
+    for (int i = 0; i < 3; ++i)
+      P += fb.body[6 * s + i] * kin.w[3 * s + i] + fb.body[6 * s + 3 + i] * kin.v[3 * s + i];
   return P;
 }
 
@@ -98,26 +99,29 @@ TEST_CASE("skin forces: their power is −Σ p·A·(v·n) over the faces") {
 }
 
 TEST_CASE("learning keeps every weight row at unit norm and moves the weights") {
-  auto cm = simple({"run.duration=0.3", "learning.eta=0.5"});
-  Simulation sim(*cm.engine, cm.settings, 7);
-  MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  const std::vector<double> w0 = sim.discrete();
-  sim.run(sink, "");
-  const auto& circuit = dynamic_cast<const SpinalCircuitBlock&>(cm.engine->block(1));
-  const std::size_t n = circuit.params().units, K = circuit.params().tactile;
-  const auto sl = cm.engine->paramSlice(1);
-  const double* W = sim.discrete().data() + sl.offset;
-  double moved = 0;
-  for (std::size_t r = 0; r < 2 * n; ++r) {
-    double norm = 0;
-    for (std::size_t k = 0; k < K; ++k) {
-      norm += W[r * K + k] * W[r * K + k];
-      moved = std::max(moved, std::abs(W[r * K + k] - w0[sl.offset + r * K + k]));
+  for (const char* mean : {"learning.mean=boxcar", "learning.mean=exponential"}) {
+    INFO(mean);
+    auto cm = simple({"run.duration=0.3", "learning.eta=0.5", mean});
+    Simulation sim(*cm.engine, cm.settings, 7);
+    MemorySink sink(cm.engine->outputGroups());
+    sim.start();
+    const std::vector<double> w0 = sim.discrete();
+    sim.run(sink, "");
+    const auto& circuit = dynamic_cast<const SpinalCircuitBlock&>(cm.engine->block(1));
+    const std::size_t n = circuit.params().units, K = circuit.params().tactile;
+    const auto sl = cm.engine->paramSlice(1);
+    const double* W = sim.discrete().data() + sl.offset;
+    double moved = 0;
+    for (std::size_t r = 0; r < 2 * n; ++r) {
+      double norm = 0;
+      for (std::size_t k = 0; k < K; ++k) {
+        norm += W[r * K + k] * W[r * K + k];
+        moved = std::max(moved, std::abs(W[r * K + k] - w0[sl.offset + r * K + k]));
+      }
+      CHECK(std::sqrt(norm) == doctest::Approx(1.0).epsilon(1e-12));
     }
-    CHECK(std::sqrt(norm) == doctest::Approx(1.0).epsilon(1e-12));
+    CHECK(moved > 1e-6);
   }
-  CHECK(moved > 1e-6);
   // Frozen: the weights never change.
   auto frozen = simple({"run.duration=0.3", "learning.enabled=false"});
   Simulation fs(*frozen.engine, frozen.settings, 7);
@@ -160,7 +164,8 @@ TEST_CASE("a muscle path through a via point: length is the sum of its pieces, r
   pose(a, 0.1, kin);
   kin.w = {0, 0, 2.0};
   kin.v = {0.3, 0, 0};
-  const std::vector<PathPoint> path = {{-1, {0.0, -0.2, 0.05}}, {0, {0.05, 0.0, 0.0}}, {0, {0.1, 0.03, 0.02}}};
+  const std::vector<PathPoint> path = {
+      {-1, {0.0, -0.2, 0.05}}, {0, {0.05, 0.0, 0.0}}, {0, {0.1, 0.03, 0.02}}};
   double L, Ld;
   pathLengthAndRate(path, kin, &L, &Ld);
   const Eigen::Vector3d p0 = path[0].point;
