@@ -105,13 +105,14 @@ def main():
             print(f"| {name} | {len(v)} | {np.mean(v):.3f} | {min(v):.3f}-{max(v):.3f} |")
     # 3. Reciprocal connectivity.
     print()
-    print("| run | t of last weights [s] | antagonist W_NO row correlation at t = 0 (mean, min) | at the end (mean, min) |")
-    print("|---|---|---|---|")
+    print("| run | t of last weights [s] | ‖W_end − W_0‖ / ‖W_0‖ | antagonist W_NO row correlation at t = 0 (mean, min) | at the end (mean, min) |")
+    print("|---|---|---|---|---|")
     fig, axs = plt.subplots(2, len(seeds), figsize=(3.4 * len(seeds), 6.4), squeeze=False)
     for r in runs:
         t, W, tp = weights(os.path.join(a.out, r))
         c0, c1 = antagonist_corr(W[0]), antagonist_corr(W[-1])
-        print(f"| {r} | {t[-1]:g} | {c0.mean():+.3f}, {c0.min():+.3f} | {c1.mean():+.3f}, {c1.min():+.3f} |")
+        change = np.linalg.norm(W[-1] - W[0]) / np.linalg.norm(W[0])
+        print(f"| {r} | {t[-1]:g} | {change:.3f} | {c0.mean():+.3f}, {c0.min():+.3f} | {c1.mean():+.3f}, {c1.min():+.3f} |")
         top = int(tp[tp[:, 3] == 0, 4].max())
         idx = np.where((tp[:, 3] == 0) & (tp[:, 4] == top))[0]
         az = np.degrees(np.arctan2(tp[idx, 1], tp[idx, 0])) % 360
