@@ -14,3 +14,9 @@ if h5diff -q "$tmp/a/results.h5" "$tmp/c/results.h5" > /dev/null; then
   echo "FAIL: seeds 1 and 2 gave identical results"; exit 1
 fi
 echo "another seed: results differ"
+# The one-joint model (learning, delay lines with estimated slopes, /model tables) too.
+SIMPLE="$(dirname "$SCEN")/default.toml"
+"$FETALSIM" run "$SIMPLE" --out "$tmp/s1" --duration 1 --quiet > /dev/null
+"$FETALSIM" run "$SIMPLE" --out "$tmp/s2" --duration 1 --quiet > /dev/null
+h5diff "$tmp/s1/results.h5" "$tmp/s2/results.h5"
+echo "one-joint model, same seed: h5diff finds no difference"
