@@ -167,7 +167,7 @@ EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace&
 }
 
 void Engine::prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
-                     Workspace& ws, bool with_slopes) const {
+                     Workspace& ws, bool with_slopes, bool signals_only) const {
   const double* q = y;
   const double* u = y + nq_;
   // 1. Mechanics, positions: unpack q, realize Position, segment poses.
@@ -178,8 +178,10 @@ void Engine::prepare(double t, const double* y, const double* ydot, const DelayB
   }
   // 2, 4, 5. What the blocks derive from the kinematics: muscle paths, skin pressure field,
   //    tactile samples (each block's sense(), into its scratch).
+  //    (For the signals alone, the blocks whose signals do not read their sense are skipped.)
   for (std::size_t i = 0; i < blocks_.size(); ++i)
-    if (block_scratch_[i].size > 0) blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
+    if (block_scratch_[i].size > 0 && (!signals_only || blocks_[i]->signalsNeedSense()))
+      blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
   // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
   for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
   for (std::size_t r = 0; r < reads_.size(); ++r) {
@@ -240,7 +242,7 @@ void Engine::evaluate(double t, const double* y, const DelayBank& history, const
 
 void Engine::delayedSignals(double t, const double* y, const double* ydot, const DelayBank& history,
                             const double* d, Workspace& ws, double* values, double* slopes) const {
-  prepare(t, y, ydot, history, d, ws, true);
+  prepare(t, y, ydot, history, d, ws, true, true);
   for (std::size_t c = 0; c < bank_columns_; ++c) {
     values[c] = ws.signals_now[column_signal_[c]];
     slopes[c] = ydot ? ws.signal_slopes[column_signal_[c]] : 0.0;

@@ -126,7 +126,7 @@ class Engine {
   };
   // Stages 1-6b: kinematics, sense, delayed reads, current signals (with slopes if ydot).
   void prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
-               Workspace& ws, bool with_slopes) const;
+               Workspace& ws, bool with_slopes, bool signals_only = false) const;
 
   std::unique_ptr<Multibody> body_;
   std::vector<std::unique_ptr<OdeBlock>> blocks_;

@@ -49,6 +49,9 @@ class OdeBlock {
   /// Stages 2-5: what the block derives from the body's kinematics (muscle path lengths and
   /// rates, the skin's pressure field, tactile samples), into ctx.scratch.
   virtual void sense(const EvalContext& ctx, const double* y) const {}
+  /// Whether signals() reads what sense() wrote (if not, recording the delay lines after a
+  /// step skips this block's sense stage).
+  virtual bool signalsNeedSense() const { return true; }
 
   /// Names of the exported signals (without the block prefix).
   virtual std::vector<std::string> signalNames() const { return {}; }

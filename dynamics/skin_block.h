@@ -48,6 +48,7 @@ class SkinBlock : public OdeBlock {
   /// the summed spatial force of its faces (torque about the segment origin, force; ground).
   std::size_t scratchSize() const override { return 2 * faces_ + points_ + 6 * p_.parts.size(); }
   void sense(const EvalContext& ctx, const double* y) const override;
+  bool signalsNeedSense() const override { return false; }  // Merkel and IN outputs are states
   std::vector<std::string> signalNames() const override;
   void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                double* slopes) const override;

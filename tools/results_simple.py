@@ -93,14 +93,17 @@ def main():
     plt.close(fig)
     # 2. Jensen-Shannon divergences.
     within = {lay: [] for lay in layouts}
-    between = []
+    between, paired = [], []
     for r1, r2 in itertools.combinations(runs, 2):
         d = an.js_divergence(hist[r1][0], hist[r2][0])
         l1, l2 = r1.split("-")[0], r2.split("-")[0]
         (within[l1] if l1 == l2 else between).append(d)
+        if l1 != l2 and r1.split("seed")[1] == r2.split("seed")[1]:
+            paired.append(d)  # same seed: same initial weights and oscillator states
     print("| pairs | n | mean JS [bits] | range |")
     print("|---|---|---|---|")
-    for name, v in [("within uniform", within["uniform"]), ("within uneven", within["uneven"]), ("uniform vs uneven", between)]:
+    for name, v in [("within uniform", within["uniform"]), ("within uneven", within["uneven"]),
+                    ("uniform vs uneven", between), ("uniform vs uneven, same seed", paired)]:
         if v:
             print(f"| {name} | {len(v)} | {np.mean(v):.3f} | {min(v):.3f}-{max(v):.3f} |")
     # 3. Reciprocal connectivity.
