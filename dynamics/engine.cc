@@ -258,14 +258,6 @@ void Engine::update(double t, const double* y, const DelayBank& history, double*
                          d + block_update_state_[i].offset);
 }
 
-double Engine::mechanicalEnergy(double t, const double* y, Workspace& ws) const {
-  if (!body_) return 0.0;
-  body_->setPositions(*ws.mb, t, y, ws.kinematics);
-  body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
-  return body_->kineticEnergy(*ws.mb) + body_->gravityPotential(ws.kinematics) +
-         body_->limitPotential(y) + body_->springPotential(y);
-}
-
 void Engine::sample(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const {
   if (body_ && g < first_block_group_) {
     if (g == 0) {

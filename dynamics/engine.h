@@ -106,8 +106,6 @@ class Engine {
   /// Block i's parameter slice in d.
   Slice paramSlice(std::size_t i) const { return block_params_[i]; }
 
-  /// Total mechanical energy (kinetic + gravity + limits + springs) at (t, y).
-  double mechanicalEnergy(double t, const double* y, Workspace& ws) const;
 
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }

@@ -38,12 +38,6 @@ struct ForceBuffer {
     b[4] += f_W[1];
     b[5] += f_W[2];
   }
-  void addTorque(std::size_t seg, const double* t_W) {
-    double* b = &body[6 * seg];
-    b[0] += t_W[0];
-    b[1] += t_W[1];
-    b[2] += t_W[2];
-  }
 };
 
 }  // namespace fetalsim::dynamics

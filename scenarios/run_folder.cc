@@ -125,7 +125,6 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
   Progress progress(opt.progress);
   progress.setStart(sim.t());
   const double t0 = sim.t();
-  const long steps0 = sim.stats().steps;
   try {
     sim.run(sink, (dir / "checkpoints").string(),
             [&](double t, double t_end) { progress(t, t_end); });
@@ -145,7 +144,6 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
     return 1;
   }
   appendStatus(dir, "complete", "", sim.t());
-  (void)steps0;
   printStats(sim.stats(), sim.t() - t0, progress.wallSeconds());
   std::printf("results: %s\n", sink.path().c_str());
   return 0;
