@@ -7,6 +7,7 @@ add_library(fetalsim_dynamics STATIC
   delay_bank.cc
   engine.cc
   multibody.cc
+  nvector_ops.cc
   simulation.cc
   linear_delay_block.cc
   muscle_bank_block.cc
@@ -20,3 +21,6 @@ target_include_directories(fetalsim_dynamics PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(fetalsim_dynamics PUBLIC
   fetalsim_muscles fetalsim_neuro fetalsim_contact
   Eigen3::Eigen SUNDIALS::cvode_static SimTKsimbody SimTKmath SimTKcommon)
+# The vector kernels replace SUNDIALS' unoptimised ones (nvector_ops.h); -O3 lets GCC vectorise
+# their element-wise loops (with run-time alias checks), which does not change their rounding.
+set_source_files_properties(nvector_ops.cc PROPERTIES COMPILE_OPTIONS "-O3")

@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include "dynamics/nvector_ops.h"
+
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
@@ -46,6 +48,7 @@ SolverError::SolverError(const std::string& message, int flag, double t)
 struct CvodeDriver::Handles {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr;
+  N_Vector dky = nullptr;  // wraps caller memory for CVodeGetDky (does not own its data)
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   SUNNonlinearSolver NLS = nullptr;
@@ -56,6 +59,7 @@ struct CvodeDriver::Handles {
     if (NLS) SUNNonlinSolFree(NLS);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
+    if (dky) N_VDestroy(dky);
     if (y) N_VDestroy(y);
     if (ctx) SUNContext_Free(&ctx);
   }
@@ -83,7 +87,11 @@ CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunctio
   check(SUNContext_Create(nullptr, &h_->ctx), "SUNContext_Create");
   h_->y = N_VNew_Serial(static_cast<sunindextype>(n), h_->ctx);
   if (!h_->y) throw SolverError("N_VNew_Serial returned NULL", -1, 0.0);
+  installOptimisedSerialOps(h_->y);  // before CVodeInit: every clone copies the ops table
   N_VConst(0.0, h_->y);
+  h_->dky = N_VMake_Serial(static_cast<sunindextype>(n), N_VGetArrayPointer(h_->y), h_->ctx);
+  if (!h_->dky) throw SolverError("N_VMake_Serial returned NULL", -1, 0.0);
+  installOptimisedSerialOps(h_->dky);
   const int lmm = options.method == Method::Adams ? CV_ADAMS : CV_BDF;
   h_->mem = CVodeCreate(lmm, h_->ctx);
   if (!h_->mem) throw SolverError("CVodeCreate returned NULL", -1, 0.0);
@@ -253,10 +261,8 @@ double CvodeDriver::step(double tstop) {
 }
 
 void CvodeDriver::interpolate(double t, int k, double* out) const {
-  N_Vector v = N_VMake_Serial(static_cast<sunindextype>(n_), out, h_->ctx);
-  const int flag = CVodeGetDky(h_->mem, t, k, v);
-  N_VDestroy(v);
-  check(flag, "CVodeGetDky");
+  N_VSetArrayPointer(out, h_->dky);  // a persistent wrapper: no allocation per call
+  check(CVodeGetDky(h_->mem, t, k, h_->dky), "CVodeGetDky");
 }
 
 const double* CvodeDriver::y() const { return N_VGetArrayPointer(h_->y); }
