@@ -2,23 +2,33 @@
 # The M10 §IV-A experiment: both tactile layouts × SEEDS, DURATION s each, JOBS at a time,
 # into OUT/<layout>-seed<N>/, then `fetalsim analyze` of each (direction window: the last half).
 # usage: tools/results_simple.sh OUT [DURATION=10000] [SEEDS="1 2 3 4 5"] [JOBS=2]
+# Runs are taken seed by seed, both layouts of a seed together. A run folder that already holds
+# an interrupted run is resumed, and a finished shorter run is extended to DURATION (both exact:
+# the result is that of one uninterrupted run). FETALSIM_BIN selects the binary (default
+# build/fetalsim); give long batches a copy, so that a rebuild does not change them midway.
 set -euo pipefail
 OUT="$1"; DURATION="${2:-10000}"; SEEDS="${3:-1 2 3 4 5}"; JOBS="${4:-2}"
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
-BIN="$ROOT/build/fetalsim"
+BIN="${FETALSIM_BIN:-$ROOT/build/fetalsim}"
 mkdir -p "$OUT"
 run_one() {
   local layout="$1" seed="$2" dir="$OUT/$1-seed$2"
-  if [ -f "$dir/status.toml" ] && grep -q complete "$dir/status.toml"; then return 0; fi
   if [ -d "$dir/checkpoints" ]; then
-    "$BIN" resume "$dir" --quiet > "$dir.log" 2>&1     # continue an interrupted run
+    local t_end last
+    t_end=$(grep -E '^t = ' "$dir/status.toml" | tail -1 | sed 's/t = //')
+    last=$(grep -E '^status = ' "$dir/status.toml" | tail -1)
+    if [ "$last" = 'status = "complete"' ] && /usr/bin/python3 -c "import sys; sys.exit(0 if float('$t_end') >= $DURATION else 1)"; then
+      return 0
+    fi
+    # continue an interrupted run, or extend a finished shorter one
+    "$BIN" resume "$dir" --duration "$DURATION" --quiet >> "$dir.log" 2>&1
   else
     "$BIN" run "$ROOT/scenarios/simple_$layout.toml" --out "$dir" --seed "$seed" --duration "$DURATION" \
       --quiet --set output.circuit_params.rate=0.1 > "$dir.log" 2>&1
   fi
 }
 export -f run_one; export OUT DURATION BIN ROOT
-for layout in uniform uneven; do for s in $SEEDS; do echo "$layout $s"; done; done | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1'
+for s in $SEEDS; do for layout in uniform uneven; do echo "$layout $s"; done; done | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1'
 half=$(/usr/bin/python3 -c "print($DURATION / 2)")
 for d in "$OUT"/*-seed*/; do "$BIN" analyze "$d" --from "$half" --to "$DURATION" > /dev/null; done
 echo "done: $OUT"
