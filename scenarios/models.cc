@@ -139,6 +139,9 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
       double len;
       pathLengthAndRate(m.path, kin, &len, nullptr);
       m.params.l0 = len;
+      // KS06's heterogeneous body: three muscles 120° apart are shorter, hence stretched and
+      // passively tense in the upright posture (MODEL.md §1.1).
+      if (sc.flag("simple.heterogeneous") && j % 4 == 0) m.params.l0 = sc.number("simple.heterogeneous_l0");
       mp.muscles.push_back(m);
     }
   }
@@ -201,7 +204,7 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
   cm.engine->addBlock(std::make_unique<MuscleBankBlock>(mp));
   cm.engine->addBlock(std::make_unique<SpinalCircuitBlock>(cp));
   cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
-  desc << "simple: one-joint model, 12 muscles, " << n_tactile << " tactile points ("
+  desc << "simple: one-joint model, 12 muscles" << (sc.flag("simple.heterogeneous") ? " (heterogeneous, KS06)" : "") << ", " << n_tactile << " tactile points ("
        << sc.text("simple.tactile_layout") << "), I_tonic " << cp.oscillator.i_tonic << ", Ib in "
        << sc.text("neuro.tendon_organ_units") << ", learning " << (cp.learn ? "on" : "frozen");
 }

@@ -123,6 +123,9 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("simple.f_max", 100.0, 0, 1e5, "N", "Fmax of each of the 12 muscles [KS06]", true));
   s.push_back(num("simple.attach_upper", 0.025, 0, 1, "m", "muscle attachment height above the joint on the upper link [KS06 Fig. 9]", true));
   s.push_back(num("simple.attach_lower", 0.1, 0, 1, "m", "muscle attachment depth below the joint on the lower link [KS06 Fig. 9]", true));
+  s.push_back(boolean("simple.heterogeneous", false,
+                      "KS06's heterogeneous body: the muscles at 0°, 120° and 240° get natural length simple.heterogeneous_l0 (option, CHOICE)"));
+  s.push_back(num("simple.heterogeneous_l0", 0.07, 0.01, 1, "m", "natural length of the three shortened muscles [KS06]", true));
   s.push_back(choice("simple.tactile_layout", "uniform", {"uniform", "uneven"},
                      "109 tactile points evenly spread, or gathered in two patches and two sectors (docs/tactile_layouts.md)"));
   s.push_back(num("simple.wall_radius", 0.065, 0, 10, "m", "uterine sphere radius (CHOICE, MODEL.md §1.1)", true));

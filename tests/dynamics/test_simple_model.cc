@@ -182,3 +182,41 @@ TEST_CASE("a muscle path through a via point: length is the sum of its pieces, r
   pathLengthAndRate(path, km, &Lm, nullptr);
   CHECK(Ld == doctest::Approx((Lp - Lm) / (2 * h)).epsilon(1e-7));
 }
+
+TEST_CASE("KS06's heterogeneous body: three muscles 120° apart, short, tense, in balance upright") {
+  auto cm = simple({"simple.heterogeneous=true"});
+  const Engine& e = *cm.engine;
+  const auto& bank = dynamic_cast<const MuscleBankBlock&>(e.block(0));
+  for (std::size_t j = 0; j < bank.size(); ++j) {
+    CAPTURE(j);
+    const double l0 = bank.params().muscles[j].params.l0;
+    if (j % 4 == 0)
+      CHECK(l0 == 0.07);
+    else
+      CHECK(l0 == doctest::Approx(0.125).epsilon(1e-12));  // the upright path length
+  }
+  // The initial state: upright, at rest, activation zero; the shortened muscles' tension is
+  // then their passive force at l = 0.125/0.07 (MODEL.md §4.2: x = 0.05·l ≥ 0.057, linear part).
+  Simulation sim(*cm.engine, cm.settings, 1);
+  sim.start();
+  std::vector<double> y = sim.y(), d = sim.discrete(), ydot(y.size(), 0.0);
+  Workspace ws = e.makeWorkspace();
+  DelayBank delays = e.makeDelayBank(0.001);
+  std::vector<double> zeros(e.numDelayedSignals(), 0.0);
+  delays.reset(0.0, zeros.data(), zeros.data());
+  e.evaluate(0.0, y.data(), delays, d.data(), ws, ydot.data());
+  const EvalContext ctx = e.context(0, 0.0, d.data(), ws);
+  const double x = 0.05 * 0.125 / 0.07;
+  const double tense = 100.0 * (13.0076 + 2743.0 * (x - 0.057)) / 100.0;  // ≈ 101.6 N
+  const double rest = 100.0 * 0.1663 * (std::exp(208.2 * 0.014) - 1.0) / 100.0;  // ≈ 2.9 N
+  for (std::size_t j = 0; j < bank.size(); ++j) {
+    CAPTURE(j);
+    CHECK(ctx.scratch[4 * j + 2] == doctest::Approx(j % 4 == 0 ? tense : rest).epsilon(1e-9));
+  }
+  // Three equal tensions 120° apart and nine equal ones 30° apart: no net torque about the
+  // joint, and an axial pull of their sum on the upper link.
+  const ForceBuffer& fb = ws.block_forces[0];
+  const double torque_scale = tense * 0.025;
+  for (int i = 0; i < 3; ++i) CHECK(std::abs(fb.body[i]) < 1e-10 * torque_scale);
+  CHECK(fb.body[5] == doctest::Approx(-(3 * tense + 9 * rest)).epsilon(1e-9));
+}
