@@ -18,6 +18,18 @@ SkinBlock::SkinBlock(SkinParams p) : p_(std::move(p)) {
     }
     faces_ += part.mesh.faces.size();
     points_ += part.points.size();
+    FaceTable t;
+    t.size = part.mesh.faces.size();
+    t.data.resize(10 * t.size);
+    for (std::size_t f = 0; f < t.size; ++f) {
+      const contact::SkinFace& face = part.mesh.faces[f];
+      const Eigen::Vector3d m = face.centroid.cross(face.normal);
+      const double row[10] = {face.centroid.x(), face.centroid.y(), face.centroid.z(), face.normal.x(),
+                              face.normal.y(),   face.normal.z(),   m.x(),             m.y(),
+                              m.z(),             face.area};
+      for (int k = 0; k < 10; ++k) t.data[k * t.size + f] = row[k];
+    }
+    tables_.push_back(std::move(t));
   }
 }
 
@@ -36,8 +48,13 @@ void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
   for (std::size_t i = 0; i < stateSize(); ++i) y0[i] = 0.0;
 }
 
-// One pass over the faces: position, normal and velocity in ground, wall and fluid pressure,
-// and the face's force −p·A·n summed into the part's spatial force about the segment origin.
+// The faces of a part ride one rigid segment, so the work is done in the segment's frame:
+// with the segment's velocity v_o and angular velocity ω expressed there, a face's normal
+// speed is v_o·n + ω·(c × n), and its force −p·A·n adds −p·A·n to the force and −p·A·(c × n)
+// to the torque about the segment origin; the two sums are turned into ground once per part.
+// Three passes over structure-of-arrays data: the fluid pressure and the squared distance to
+// the wall's centre (vectorised), the wall for the few faces outside the sphere, and the
+// force sums (vectorised; -fopenmp-simd fixes their order for a given build).
 void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   const BodyKinematics& kin = *ctx.kinematics;
   double* p_face = ctx.scratch;
@@ -45,56 +62,66 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   double* p_point = ctx.scratch + 2 * faces_;
   double* part_force = ctx.scratch + 2 * faces_ + points_;
   const double radius2 = p_.wall.radius * p_.wall.radius;
-  std::size_t f = 0;
+  const double q = 0.5 * p_.fluid.density * p_.fluid.drag;  // p = q·v_n² for v_n > 0
+  std::size_t f0 = 0;
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const SkinPart& part = p_.parts[pi];
-    // Local copies: the scratch written below is a double* that could alias the kinematics,
-    // which would make the compiler reload them for every face.
-    double R[9], o[3], w[3], vo[3], centre[3];
-    std::copy_n(&kin.R[9 * part.segment], 9, R);
-    std::copy_n(&kin.p[3 * part.segment], 3, o);
-    std::copy_n(&kin.w[3 * part.segment], 3, w);
-    std::copy_n(&kin.v[3 * part.segment], 3, vo);
-    std::copy_n(p_.wall_centre.data(), 3, centre);
-    double T[3] = {0, 0, 0}, F[3] = {0, 0, 0};
-    for (const contact::SkinFace& face : part.mesh.faces) {
-      const double* cb = face.centroid.data();
-      const double* nb = face.normal.data();
-      double r[3], n[3], v[3], d[3];
-      for (int i = 0; i < 3; ++i) {
-        r[i] = R[3 * i] * cb[0] + R[3 * i + 1] * cb[1] + R[3 * i + 2] * cb[2];  // centroid − origin
-        n[i] = R[3 * i] * nb[0] + R[3 * i + 1] * nb[1] + R[3 * i + 2] * nb[2];
-      }
-      v[0] = vo[0] + w[1] * r[2] - w[2] * r[1];
-      v[1] = vo[1] + w[2] * r[0] - w[0] * r[2];
-      v[2] = vo[2] + w[0] * r[1] - w[1] * r[0];
-      for (int i = 0; i < 3; ++i) d[i] = o[i] + r[i] - centre[i];
-      // Inside the sphere (most faces) the wall does nothing: no square root or division.
-      const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      double wall = 0.0;
-      if (dist2 > radius2) {
-        const double dist = std::sqrt(dist2);
-        wall = contact::wallPressure(p_.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
-      }
-      const double p = wall + contact::fluidPressure(p_.fluid, v[0] * n[0] + v[1] * n[1] + v[2] * n[2]);
-      p_wall[f] = wall;
-      p_face[f] = p;
-      ++f;
-      if (p <= 0) continue;
-      const double k = -p * face.area;
-      const double fx = k * n[0], fy = k * n[1], fz = k * n[2];
-      F[0] += fx;
-      F[1] += fy;
-      F[2] += fz;
-      T[0] += r[1] * fz - r[2] * fy;
-      T[1] += r[2] * fx - r[0] * fz;
-      T[2] += r[0] * fy - r[1] * fx;
+    const FaceTable& t = tables_[pi];
+    const double* R = &kin.R[9 * part.segment];  // ground = R · segment (row-major)
+    const double* o = &kin.p[3 * part.segment];
+    const double* w = &kin.w[3 * part.segment];
+    const double* vo = &kin.v[3 * part.segment];
+    double vb[3], wb[3], eb[3];  // Rᵀ·v_o, Rᵀ·ω, Rᵀ·(o − wall centre)
+    for (int j = 0; j < 3; ++j) {
+      vb[j] = R[j] * vo[0] + R[3 + j] * vo[1] + R[6 + j] * vo[2];
+      wb[j] = R[j] * w[0] + R[3 + j] * w[1] + R[6 + j] * w[2];
+      eb[j] = R[j] * (o[0] - p_.wall_centre[0]) + R[3 + j] * (o[1] - p_.wall_centre[1]) +
+              R[6 + j] * (o[2] - p_.wall_centre[2]);
     }
-    double* pf = part_force + 6 * pi;
+    const std::size_t n = t.size;
+    const double *cx = t.row(0), *cy = t.row(1), *cz = t.row(2), *nx = t.row(3), *ny = t.row(4),
+                 *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8), *area = t.row(9);
+    double* __restrict pf = p_face + f0;
+    double* __restrict d2 = p_wall + f0;  // squared distances first, wall pressures after pass 2
+    for (std::size_t f = 0; f < n; ++f) {
+      const double vn = vb[0] * nx[f] + vb[1] * ny[f] + vb[2] * nz[f] + wb[0] * mx[f] + wb[1] * my[f] +
+                        wb[2] * mz[f];
+      pf[f] = vn > 0 ? q * vn * vn : 0.0;
+      const double dx = cx[f] + eb[0], dy = cy[f] + eb[1], dz = cz[f] + eb[2];
+      d2[f] = dx * dx + dy * dy + dz * dz;
+    }
+    // Inside the sphere (most faces) the wall does nothing.
+    for (std::size_t f = 0; f < n; ++f) {
+      if (d2[f] <= radius2) {
+        d2[f] = 0.0;
+        continue;
+      }
+      const double c[3] = {cx[f], cy[f], cz[f]};
+      const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
+      const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
+                           vb[2] + wb[0] * c[1] - wb[1] * c[0]};
+      const double dist = std::sqrt(d2[f]);
+      const double wall = contact::wallPressure(p_.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+      d2[f] = wall;
+      pf[f] += wall;
+    }
+    double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;  // segment frame
+#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
+    for (std::size_t f = 0; f < n; ++f) {
+      const double k = -pf[f] * area[f];
+      Fx += k * nx[f];
+      Fy += k * ny[f];
+      Fz += k * nz[f];
+      Tx += k * mx[f];
+      Ty += k * my[f];
+      Tz += k * mz[f];
+    }
+    double* out = part_force + 6 * pi;
     for (int i = 0; i < 3; ++i) {
-      pf[i] = T[i];
-      pf[3 + i] = F[i];
+      out[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
+      out[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
     }
+    f0 += n;
   }
   for (std::size_t k = 0; k < points_; ++k) p_point[k] = p_face[point_face_[k]];
 }

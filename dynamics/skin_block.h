@@ -64,6 +64,14 @@ class SkinBlock : public OdeBlock {
   SkinParams p_;
   std::size_t points_ = 0, faces_ = 0;
   std::vector<std::size_t> point_face_;  // global face index of each point
+  // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
+  // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
+  struct FaceTable {
+    std::size_t size = 0;
+    std::vector<double> data;  // 10 rows of size values
+    const double* row(int k) const { return data.data() + static_cast<std::size_t>(k) * size; }
+  };
+  std::vector<FaceTable> tables_;
 };
 
 }  // namespace fetalsim::dynamics
