@@ -180,7 +180,7 @@ void CvodeDriver::reinit(double t0, const double* y0) {
     check(CVodeSetUserData(h_->mem, this), "CVodeSetUserData");
     check(CVodeSetErrHandlerFn(h_->mem, errorHandler, &h_->last_message), "CVodeSetErrHandlerFn");
     check(CVodeSStolerances(h_->mem, options_.rtol, options_.atol), "CVodeSStolerances");
-    if (options_.method == Method::Adams) {
+    if (!options_.newton()) {
       h_->NLS = SUNNonlinSol_FixedPoint(h_->y, 0, h_->ctx);
       if (!h_->NLS) throw SolverError("SUNNonlinSol_FixedPoint returned NULL", -1, t0);
       check(CVodeSetNonlinearSolver(h_->mem, h_->NLS), "CVodeSetNonlinearSolver");

@@ -21,6 +21,8 @@ namespace fetalsim::dynamics {
 enum class Method { Adams, Bdf };
 enum class LinearSolver { Dense, Spgmr };
 
+enum class Iteration { Auto, FixedPoint, Newton };
+
 struct SolverOptions {
   Method method = Method::Adams;
   LinearSolver linear_solver = LinearSolver::Dense;  ///< used by BDF only
@@ -34,6 +36,13 @@ struct SolverOptions {
   /// `precondition_block` states (the mechanics: q and u), by finite differences at each
   /// preconditioner setup; identity for the rest. 0: no preconditioner.
   std::size_t precondition_block = 0;
+  /// The corrector's iteration. Auto: fixed point for Adams, Newton for BDF. Newton for
+  /// Adams (with the linear solver above) converges however stiff the problem is, but
+  /// Adams-Moulton's own stability region still bounds the step above order 2.
+  Iteration iteration = Iteration::Auto;
+  bool newton() const {
+    return iteration == Iteration::Newton || (iteration == Iteration::Auto && method == Method::Bdf);
+  }
 };
 
 /// CVODE's counters. Cumulative over re-initialisations (CVodeReInit resets CVODE's own).

@@ -55,12 +55,14 @@ void printInfo(const Scenario& sc) {
   std::printf("\n");
   const auto& s = cm.settings;
   double max_step = s.solver.max_step > 0 ? s.solver.max_step : 0.5 * e.minDelay();
-  std::printf("solver: %s%s, rtol %g, atol %g, max step %s\n",
-              s.solver.method == dynamics::Method::Adams ? "Adams (fixed point)" : "BDF (Newton, ",
-              s.solver.method == dynamics::Method::Adams
-                  ? ""
-                  : (s.solver.linear_solver == dynamics::LinearSolver::Dense ? "dense)" : "SPGMR)"),
-              s.solver.rtol, s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+  const char* method = s.solver.method == dynamics::Method::Adams ? "Adams" : "BDF";
+  std::string iteration = "fixed point";
+  if (s.solver.newton())
+    iteration = s.solver.linear_solver == dynamics::LinearSolver::Dense
+                    ? "Newton, dense"
+                    : (s.solver.precondition_block > 0 ? "Newton, SPGMR, mechanics preconditioner" : "Newton, SPGMR");
+  std::printf("solver: %s (%s), rtol %g, atol %g, max step %s\n", method, iteration.c_str(), s.solver.rtol,
+              s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
   std::printf("output groups (uncompressed bytes per simulated second):\n");
   double total = 0;
   const auto& groups = e.outputGroups();

@@ -213,6 +213,8 @@ SolverOptions solverOptions(const Scenario& sc) {
   SolverOptions o;
   o.method = sc.text("solver.method") == "bdf" ? Method::Bdf : Method::Adams;
   o.linear_solver = sc.text("solver.linear_solver") == "spgmr" ? LinearSolver::Spgmr : LinearSolver::Dense;
+  const std::string it = sc.text("solver.iteration");
+  o.iteration = it == "newton" ? Iteration::Newton : it == "fixed_point" ? Iteration::FixedPoint : Iteration::Auto;
   o.rtol = sc.number("solver.rtol");
   o.atol = sc.number("solver.atol");
   o.max_step = sc.number("solver.max_step");
@@ -278,7 +280,7 @@ CompiledModel compile(const Scenario& sc) {
   rs.checkpoint_interval = sc.number("output.checkpoint_interval");
   rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));
   rs.reinit_after_update = sc.flag("learning.reinit");
-  if (rs.solver.method == Method::Bdf && rs.solver.linear_solver == LinearSolver::Spgmr &&
+  if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr &&
       sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())
     rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
   for (const auto& g : cm.engine->outputGroups()) {

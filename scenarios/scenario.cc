@@ -52,7 +52,9 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(integer("run.seed", 1, 0, 9.0e15, "seed of the run's random generator (never the clock)"));
   // --- solver
   s.push_back(choice("solver.method", "adams", {"adams", "bdf"},
-                     "CVODE's method: Adams-Moulton with fixed-point iteration, or BDF with Newton"));
+                     "CVODE's method: Adams-Moulton or BDF (see solver.iteration)"));
+  s.push_back(choice("solver.iteration", "auto", {"auto", "fixed_point", "newton"},
+                     "the corrector's iteration: auto = fixed point for Adams, Newton for BDF"));
   s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr"},
                      "BDF's linear solver: dense direct (small models) or matrix-free SPGMR"));
   s.push_back(choice("solver.preconditioner", "mechanics", {"mechanics", "none"},

@@ -103,23 +103,27 @@ TEST_CASE("window reducer: one row per window holding the mean of that window's 
   }
 }
 
-TEST_CASE("Adams, BDF dense and BDF SPGMR agree on the chain within their tolerance") {
+TEST_CASE("Adams, BDF dense, BDF SPGMR and Adams-Newton agree on the chain within their tolerance") {
   std::vector<std::vector<double>> finals;
-  for (const char* m : {"solver.method=adams", "solver.method=bdf", "solver.linear_solver=spgmr"}) {
+  for (const char* m : {"solver.method=adams", "solver.method=bdf", "solver.linear_solver=spgmr",
+                        "solver.iteration=newton"}) {
     std::vector<std::string> sets = {"run.duration=2", "solver.rtol=1e-10", "solver.atol=1e-12", m};
     if (std::string(m).find("spgmr") != std::string::npos) sets.push_back("solver.method=bdf");
+    if (std::string(m).find("newton") != std::string::npos) sets.push_back("solver.linear_solver=spgmr");
     auto cm = model("chain", sets);
     Simulation sim(*cm.engine, cm.settings, cm.seed);
     MemorySink sink(cm.engine->outputGroups());
     sim.start();
     sim.run(sink, "");
     finals.push_back(sim.y());
-    if (std::string(m).find("spgmr") != std::string::npos) CHECK(sim.stats().lin_iters > 0);
+    if (std::string(m).find("spgmr") != std::string::npos || std::string(m).find("newton") != std::string::npos)
+      CHECK(sim.stats().lin_iters > 0);  // Newton with SPGMR really ran
     if (std::string(m) == "solver.method=bdf") CHECK(sim.stats().jac_evals > 0);
   }
   // The chain is chaotic: 2 s keeps the three within ~1e-6 of each other at rtol 1e-10.
   for (std::size_t i = 0; i < finals[0].size(); ++i) {
     CHECK(finals[1][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
     CHECK(finals[2][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
+    CHECK(finals[3][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
   }
 }
