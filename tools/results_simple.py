@@ -12,7 +12,9 @@ usage: results_simple.py OUT FIGDIR [--from T0] [--to T1] [--bins N]
    opposite sides), the correlation of their W_NO rows over the 109 tactile points, at the
    first weight snapshot (t = 0, random weights) and at the last. Reciprocal (opposite-sign)
    connectivity shows as correlations going negative. Figure FIGDIR/simple_wno.png (the top
-   side ring of each run at the end).
+   side ring of each run at the end), and FIGDIR/simple_learning.png: the mean antagonist
+   correlation and the relative weight change ‖W(t) − W_0‖ / ‖W_0‖ over time, every run.
+Runs that are not complete, or (with --to) end before T1, are left out and named on stderr.
 Prints a Markdown summary (tables) to stdout.
 """
 import argparse
@@ -20,6 +22,7 @@ import itertools
 import math
 import os
 import re
+import sys
 
 import h5py
 import numpy as np
@@ -62,6 +65,15 @@ def main():
     runs = sorted(d for d in os.listdir(a.out) if re.match(r"(uniform|uneven)-seed\d+$", d)
                   and os.path.exists(os.path.join(a.out, d, "status.toml"))
                   and 'status = "complete"' in open(os.path.join(a.out, d, "status.toml")).read())
+    if a.t1 is not None:
+        short = []
+        for r in runs:
+            with h5py.File(os.path.join(a.out, r, "results.h5"), "r") as f:
+                if f["q/time"][-1] < a.t1 - 1e-6:
+                    short.append(r)
+        runs = [r for r in runs if r not in short]
+        if short:
+            print(f"results_simple: left out (ending before {a.t1:g} s): {', '.join(short)}", file=sys.stderr)
     if not runs:
         raise SystemExit("results_simple: no complete runs")
     os.makedirs(a.figdir, exist_ok=True)
@@ -132,6 +144,26 @@ def main():
     fig.suptitle("W_NO from the side's top ring to the 12 oscillators (M10 Fig. 9)", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(a.figdir, "simple_wno.png"), dpi=110)
+    plt.close(fig)
+    # 4. Learning over time: antagonist correlation and weight change.
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.6))
+    for r in runs:
+        t, W, _ = weights(os.path.join(a.out, r))
+        corr = [antagonist_corr(Wk).mean() for Wk in W]
+        change = [np.linalg.norm(Wk - W[0]) / np.linalg.norm(W[0]) for Wk in W]
+        style = "-" if r.startswith("uniform") else "--"
+        colour = f"C{seeds.index(int(r.split('seed')[1])) % 10}"  # one colour per seed
+        axs[0].plot(t, corr, style, color=colour, lw=0.8, label=r)
+        axs[1].plot(t, change, style, color=colour, lw=0.8, label=r)
+    axs[0].axhline(0, color="k", lw=0.5)
+    axs[0].set_xlabel("t [s]")
+    axs[0].set_ylabel("mean antagonist W_NO row correlation")
+    axs[1].set_xlabel("t [s]")
+    axs[1].set_ylabel("‖W(t) − W_0‖ / ‖W_0‖")
+    axs[1].legend(fontsize=6, ncol=2)
+    fig.suptitle("learning over time (solid: uniform, dashed: uneven; a colour per seed)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.figdir, "simple_learning.png"), dpi=110)
     plt.close(fig)
 
 
