@@ -1,12 +1,14 @@
 // Engine benchmark (prints figures; not a test): cost of one RHS evaluation, split by stage,
-// and of one accepted step, for the 5-segment ball-joint chain of the validation case, plus
-// steps and RHS evaluations per simulated second at the default scenario's tolerance.
+// and of one accepted step, plus steps and RHS evaluations per simulated second and the speed
+// of a run, for a scenario (default: the 5-segment ball-joint chain of the validation case)
+// at its own solver settings, or at others given with --set (integrator studies).
 //
-// usage: bench_engine [scenario.toml] [repetitions] [duration]
+// usage: bench_engine [scenario.toml] [repetitions] [duration] [--set key=value]...
 #include <chrono>
 #include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
@@ -19,14 +21,24 @@ namespace {
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 }  // namespace
 
-int main(int argc, char** argv) {
-  scenarios::Scenario sc = argc > 1 ? scenarios::Scenario::fromFile(argv[1])
-                                    : scenarios::Scenario::fromString("[model]\nkind = \"chain\"\n", "bench");
-  const int reps = argc > 2 ? std::stoi(argv[2]) : 20000;
-  if (argc > 3) sc.setValue("run.duration", std::stod(argv[3]), "argv");
+int main(int argc, char** argv) try {
+  std::vector<std::string> positional, sets;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--set" && i + 1 < argc)
+      sets.push_back(argv[++i]);
+    else
+      positional.push_back(argv[i]);
+  }
+  scenarios::Scenario sc = !positional.empty()
+                               ? scenarios::Scenario::fromFile(positional[0])
+                               : scenarios::Scenario::fromString("[model]\nkind = \"chain\"\n", "bench");
+  const int reps = positional.size() > 1 ? std::stoi(positional[1]) : 20000;
+  if (positional.size() > 2) sc.setValue("run.duration", std::stod(positional[2]), "argv");
+  for (const auto& s : sets) sc.set(s);
   scenarios::CompiledModel cm = scenarios::compile(sc);
   const dynamics::Engine& e = *cm.engine;
   std::printf("model: %s\n", cm.description.c_str());
+  for (const auto& s : sets) std::printf("set: %s\n", s.c_str());
   if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
 
   // States along a short trajectory, so the evaluations are at realistic configurations.
@@ -146,4 +158,7 @@ int main(int argc, char** argv) {
   std::printf("  one accepted step: %.2f us (RHS evaluations, delay recording, sampling, CVODE)\n",
               1e6 * wall / s.steps);
   return 0;
+} catch (const std::exception& ex) {
+  std::fprintf(stderr, "bench_engine: %s\n", ex.what());
+  return 2;
 }
