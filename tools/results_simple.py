@@ -14,6 +14,11 @@ usage: results_simple.py OUT FIGDIR [--from T0] [--to T1] [--bins N]
    connectivity shows as correlations going negative. Figure FIGDIR/simple_wno.png (the top
    side ring of each run at the end), and FIGDIR/simple_learning.png: the mean antagonist
    correlation and the relative weight change ‖W(t) − W_0‖ / ‖W_0‖ over time, every run.
+4. Shape measures that do not depend on where the link settled (a seed's symmetry breaking
+   can put it at any azimuth, and disjoint distributions saturate the JS divergence at 1 bit):
+   per run the mean tilt, the circular mean and spread of the azimuth, the entropy of the
+   direction histogram, and the JS divergence of tilt × azimuth histograms aligned on each
+   run's circular mean azimuth.
 Runs that are not complete, or (with --to) end before T1, are left out and named on stderr.
 Prints a Markdown summary (tables) to stdout.
 """
@@ -47,6 +52,34 @@ def weights(run):
     K = tp.shape[0]
     n = P.shape[1] // (2 * K)
     return t, P[:, n * K:].reshape(len(t), n, K), tp
+
+
+def directions(run, t0, t1):
+    """Tilt (deg) and azimuth (rad) of the upper link's axis over [t0, t1]."""
+    with h5py.File(os.path.join(run, "results.h5"), "r") as f:
+        t = f["q/time"][:]
+        q = f["q/data"][:]
+    a = an.link_axis(q[(t >= t0) & (t <= t1)])
+    return np.degrees(np.arccos(np.clip(a[:, 2], -1, 1))), np.arctan2(a[:, 1], a[:, 0])
+
+
+def circular(az):
+    """Circular mean (deg, 0-360) and circular standard deviation (deg) of angles in rad."""
+    c, s = np.cos(az).mean(), np.sin(az).mean()
+    r = min(math.hypot(c, s), 1.0)
+    return math.degrees(math.atan2(s, c)) % 360, math.degrees(math.sqrt(-2 * math.log(max(r, 1e-300))))
+
+
+def aligned_histogram(tilt, az, mean_deg, tilt_bins=12, az_bins=36):
+    rel = (np.degrees(az) - mean_deg + 180) % 360 - 180
+    h, _, _ = np.histogram2d(tilt, rel, bins=[np.linspace(0, 36, tilt_bins + 1), np.linspace(-180, 180, az_bins + 1)])
+    return h / max(h.sum(), 1)
+
+
+def entropy_bits(h):
+    p = h.ravel()
+    p = p[p > 0]
+    return float(-np.sum(p * np.log2(p)))
 
 
 def antagonist_corr(W):
@@ -116,6 +149,41 @@ def main():
     print("|---|---|---|---|")
     for name, v in [("within uniform", within["uniform"]), ("within uneven", within["uneven"]),
                     ("uniform vs uneven", between), ("uniform vs uneven, same seed", paired)]:
+        if v:
+            print(f"| {name} | {len(v)} | {np.mean(v):.3f} | {min(v):.3f}-{max(v):.3f} |")
+    # 2b. Shape measures, independent of where the link settled.
+    shape, aligned = {}, {}
+    for r in runs:
+        _, _, t0, t1, _ = hist[r]
+        tilt, az = directions(os.path.join(a.out, r), t0, t1)
+        mean_az, spread = circular(az)
+        shape[r] = (tilt.mean(), mean_az, spread, entropy_bits(hist[r][0]))
+        aligned[r] = aligned_histogram(tilt, az, mean_az)
+    print()
+    print("| run | mean tilt [deg] | azimuth: circular mean [deg] | circular spread [deg] | entropy of the direction histogram [bits] |")
+    print("|---|---|---|---|---|")
+    for r in runs:
+        print(f"| {r} | {shape[r][0]:.1f} | {shape[r][1]:.0f} | {shape[r][2]:.1f} | {shape[r][3]:.2f} |")
+    print()
+    print("| layout | n | circular spread [deg], mean ± sd | entropy [bits], mean ± sd |")
+    print("|---|---|---|---|")
+    for lay in layouts:
+        v = [shape[r] for r in runs if r.startswith(lay)]
+        if v:
+            sp, en = np.array([x[2] for x in v]), np.array([x[3] for x in v])
+            print(f"| {lay} | {len(v)} | {sp.mean():.1f} ± {sp.std(ddof=1) if len(v) > 1 else 0:.1f} "
+                  f"| {en.mean():.2f} ± {en.std(ddof=1) if len(v) > 1 else 0:.2f} |")
+    within_a = {lay: [] for lay in layouts}
+    between_a = []
+    for r1, r2 in itertools.combinations(runs, 2):
+        d = an.js_divergence(aligned[r1], aligned[r2])
+        l1, l2 = r1.split("-")[0], r2.split("-")[0]
+        (within_a[l1] if l1 == l2 else between_a).append(d)
+    print()
+    print("| pairs (aligned on each run's mean azimuth) | n | mean JS [bits] | range |")
+    print("|---|---|---|---|")
+    for name, v in [("within uniform", within_a["uniform"]), ("within uneven", within_a["uneven"]),
+                    ("uniform vs uneven", between_a)]:
         if v:
             print(f"| {name} | {len(v)} | {np.mean(v):.3f} | {min(v):.3f}-{max(v):.3f} |")
     # 3. Reciprocal connectivity.
