@@ -82,6 +82,19 @@ def entropy_bits(h):
     return float(-np.sum(p * np.log2(p)))
 
 
+def axis_distance(az_deg):
+    """Angle (deg, 0-90) from an azimuth to the nearest of 0° and 180°: the uneven layout's
+    patch axis (docs/tactile_layouts.md). For a uniformly random azimuth its mean is 45°."""
+    d = az_deg % 180
+    return min(d, 180 - d)
+
+
+def pair_corr(W, k):
+    """Mean correlation of the W_NO rows of muscles j and j + k (k·30° apart), over j."""
+    n = W.shape[0]
+    return float(np.mean([np.corrcoef(W[j], W[(j + k) % n])[0, 1] for j in range(n)]))
+
+
 def antagonist_corr(W):
     n = W.shape[0]
     return np.array([np.corrcoef(W[j], W[(j + n // 2) % n])[0, 1] for j in range(n // 2)])
@@ -160,19 +173,21 @@ def main():
         shape[r] = (tilt.mean(), mean_az, spread, entropy_bits(hist[r][0]))
         aligned[r] = aligned_histogram(tilt, az, mean_az)
     print()
-    print("| run | mean tilt [deg] | azimuth: circular mean [deg] | circular spread [deg] | entropy of the direction histogram [bits] |")
-    print("|---|---|---|---|---|")
+    print("| run | mean tilt [deg] | azimuth: circular mean [deg] | from the patch axis (0°/180°) [deg] | circular spread [deg] | entropy of the direction histogram [bits] |")
+    print("|---|---|---|---|---|---|")
     for r in runs:
-        print(f"| {r} | {shape[r][0]:.1f} | {shape[r][1]:.0f} | {shape[r][2]:.1f} | {shape[r][3]:.2f} |")
+        print(f"| {r} | {shape[r][0]:.1f} | {shape[r][1]:.0f} | {axis_distance(shape[r][1]):.0f} | {shape[r][2]:.1f} | {shape[r][3]:.2f} |")
     print()
-    print("| layout | n | circular spread [deg], mean ± sd | entropy [bits], mean ± sd |")
-    print("|---|---|---|---|")
+    print("| layout | n | from the patch axis [deg], mean ± sd | circular spread [deg], mean ± sd | entropy [bits], mean ± sd |")
+    print("|---|---|---|---|---|")
     for lay in layouts:
         v = [shape[r] for r in runs if r.startswith(lay)]
         if v:
+            ax_d = np.array([axis_distance(x[1]) for x in v])
             sp, en = np.array([x[2] for x in v]), np.array([x[3] for x in v])
-            print(f"| {lay} | {len(v)} | {sp.mean():.1f} ± {sp.std(ddof=1) if len(v) > 1 else 0:.1f} "
-                  f"| {en.mean():.2f} ± {en.std(ddof=1) if len(v) > 1 else 0:.2f} |")
+            sd = (lambda x: x.std(ddof=1) if len(x) > 1 else 0.0)
+            print(f"| {lay} | {len(v)} | {ax_d.mean():.0f} ± {sd(ax_d):.0f} | {sp.mean():.1f} ± {sd(sp):.1f} "
+                  f"| {en.mean():.2f} ± {sd(en):.2f} |")
     within_a = {lay: [] for lay in layouts}
     between_a = []
     for r1, r2 in itertools.combinations(runs, 2):
@@ -190,9 +205,12 @@ def main():
     print()
     print("| run | t of last weights [s] | ‖W_end − W_0‖ / ‖W_0‖ | antagonist W_NO row correlation at t = 0 (mean, min) | at the end (mean, min) |")
     print("|---|---|---|---|---|")
+    # Specificity: antagonists (180° apart) against neighbours (30°) and orthogonal pairs (90°).
+    spec_rows = []
     fig, axs = plt.subplots(2, len(seeds), figsize=(3.4 * len(seeds), 6.4), squeeze=False)
     for r in runs:
         t, W, tp = weights(os.path.join(a.out, r))
+        spec_rows.append((r, [pair_corr(W[0], k) for k in (1, 3, 6)], [pair_corr(W[-1], k) for k in (1, 3, 6)]))
         c0, c1 = antagonist_corr(W[0]), antagonist_corr(W[-1])
         change = np.linalg.norm(W[-1] - W[0]) / np.linalg.norm(W[0])
         print(f"| {r} | {t[-1]:g} | {change:.3f} | {c0.mean():+.3f}, {c0.min():+.3f} | {c1.mean():+.3f}, {c1.min():+.3f} |")
@@ -209,6 +227,11 @@ def main():
         ax.set_xlabel("top-ring point (by azimuth)", fontsize=7)
         ax.set_ylabel("oscillator", fontsize=7)
         ax.tick_params(labelsize=6)
+    print()
+    print("| run | W_NO row correlation at t = 0: 30° / 90° / 180° apart | at the end: 30° / 90° / 180° apart |")
+    print("|---|---|---|")
+    for r, c0, c1 in spec_rows:
+        print(f"| {r} | {c0[0]:+.3f} / {c0[1]:+.3f} / {c0[2]:+.3f} | {c1[0]:+.3f} / {c1[1]:+.3f} / {c1[2]:+.3f} |")
     fig.suptitle("W_NO from the side's top ring to the 12 oscillators (M10 Fig. 9)", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(a.figdir, "simple_wno.png"), dpi=110)
