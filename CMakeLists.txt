@@ -32,13 +32,17 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(doctest REQUIRED CONFIG)
 
-# Git revision for provenance.toml (fixed at configure time; "unknown" outside a checkout).
-execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE FETALSIM_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0)
-  set(FETALSIM_GIT_REVISION "unknown")
-endif()
+# Git revision for provenance.toml and --version, taken at every build (a stale configure-time
+# value once labelled runs with an older revision): cmake/git_revision.cmake writes
+# fetalsim_revision.cc, rewritten only when the revision (or "-dirty") changes.
+set(FETALSIM_REVISION_CC ${CMAKE_BINARY_DIR}/generated/fetalsim_revision.cc)
+add_custom_target(fetalsim_revision_file
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${FETALSIM_REVISION_CC}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${FETALSIM_REVISION_CC}
+  COMMENT "git revision")
+add_library(fetalsim_revision STATIC ${FETALSIM_REVISION_CC})
+add_dependencies(fetalsim_revision fetalsim_revision_file)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

@@ -7,11 +7,10 @@ add_library(fetalsim_scenarios STATIC
 )
 target_include_directories(fetalsim_scenarios PUBLIC ${CMAKE_SOURCE_DIR} PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(fetalsim_scenarios
-  PUBLIC fetalsim_dynamics tomlplusplus::tomlplusplus
+  PUBLIC fetalsim_dynamics tomlplusplus::tomlplusplus fetalsim_revision
   PRIVATE ${HDF5_C_LIBRARIES})
 target_compile_definitions(fetalsim_scenarios PRIVATE
   FETALSIM_VERSION="${PROJECT_VERSION}"
-  FETALSIM_GIT_REVISION="${FETALSIM_GIT_REVISION}"
   FETALSIM_SIMBODY_VERSION="${Simbody_VERSION}"
   FETALSIM_FCL_VERSION="${fcl_VERSION}")
 
@@ -19,7 +18,6 @@ add_executable(fetalsim main.cc)
 target_link_libraries(fetalsim PRIVATE fetalsim_validation fetalsim_scenarios CLI11::CLI11)
 target_compile_definitions(fetalsim PRIVATE
   FETALSIM_VERSION="${PROJECT_VERSION}"
-  FETALSIM_GIT_REVISION="${FETALSIM_GIT_REVISION}"
   FETALSIM_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
 set_target_properties(fetalsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 fetalsim_link_engine(fetalsim)

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "scenarios/revision.h"
 #include "scenarios/models.h"
 #include "scenarios/run_folder.h"
 #include "scenarios/scenario.h"
@@ -99,7 +100,7 @@ void printKeys() {
 int main(int argc, char** argv) {
   CLI::App app{"fetalsim: fetal neuro-musculo-skeletal simulation (Mori & Kuniyoshi 2010)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("fetalsim ") + FETALSIM_VERSION + " (" + FETALSIM_GIT_REVISION + ")");
+  app.set_version_flag("--version", std::string("fetalsim ") + FETALSIM_VERSION + " (" + fetalsim::gitRevision() + ")");
 
   std::string scenario_file, out_dir, run_dir;
   std::vector<std::string> sets;

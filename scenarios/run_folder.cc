@@ -17,12 +17,10 @@
 
 #include "dynamics/checkpoint.h"
 #include "scenarios/hdf5_sink.h"
+#include "scenarios/revision.h"
 
 #ifndef FETALSIM_VERSION
 #define FETALSIM_VERSION "0.0.0"
-#endif
-#ifndef FETALSIM_GIT_REVISION
-#define FETALSIM_GIT_REVISION "unknown"
 #endif
 #ifndef FETALSIM_SIMBODY_VERSION
 #define FETALSIM_SIMBODY_VERSION "unknown"
@@ -154,7 +152,7 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
 std::string versionReport() {
   std::ostringstream os;
   os << "fetalsim = " << quoted(FETALSIM_VERSION) << "\n"
-     << "git_revision = " << quoted(FETALSIM_GIT_REVISION) << "\n"
+     << "git_revision = " << quoted(fetalsim::gitRevision()) << "\n"
      << "[dependencies]\n"
      << "simbody = " << quoted(FETALSIM_SIMBODY_VERSION) << "\n"
      << "sundials = " << quoted(SUNDIALS_VERSION) << "\n"
@@ -215,7 +213,7 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
     std::ofstream prov(dir / "provenance.toml", std::ios::app);
     prov << "\n[[resume]]\nwhen = " << quoted(isoTime()) << "\nfrom_checkpoint = " << quoted(which.string())
          << "\nt = " << sim.t() << "\ncommand_line = " << quoted(opt.command_line) << "\nhost = "
-         << quoted(hostName()) << "\n";
+         << quoted(hostName()) << "\ngit_revision = " << quoted(fetalsim::gitRevision()) << "\n";
   }
   std::printf("resume: %s from t = %.9g s (%s)\n", dir_name.c_str(), sim.t(), which.filename().c_str());
   if (sim.t() >= cm.settings.duration) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The M10 §IV-A experiment: both tactile layouts × SEEDS, DURATION s each, JOBS at a time,
-# into OUT/<layout>-seed<N>/, then `fetalsim analyze` of each (direction window: the last half).
+# into OUT/<layout>-seed<N>/, then `fetalsim analyze` of each (direction window: the last tenth).
 # usage: tools/results_simple.sh OUT [DURATION=10000] [SEEDS="1 2 3 4 5"] [JOBS=2]
 # Runs are taken seed by seed, both layouts of a seed together. A run folder that already holds
 # an interrupted run is resumed, and a finished shorter run is extended to DURATION (both exact:
@@ -29,6 +29,6 @@ run_one() {
 }
 export -f run_one; export OUT DURATION BIN ROOT
 for s in $SEEDS; do for layout in uniform uneven; do echo "$layout $s"; done; done | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1'
-half=$(/usr/bin/python3 -c "print($DURATION / 2)")
-for d in "$OUT"/*-seed*/; do "$BIN" analyze "$d" --from "$half" --to "$DURATION" > /dev/null; done
+from=$(/usr/bin/python3 -c "print($DURATION * 0.9)")   # the last tenth: 9,000-10,000 s for M10's 10,000 s
+for d in "$OUT"/*-seed*/; do "$BIN" analyze "$d" --from "$from" --to "$DURATION" > /dev/null; done
 echo "done: $OUT"
