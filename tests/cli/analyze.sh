@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # `fetalsim analyze` writes its tables and figures for a short one-joint run; `fetalsim compare`
-# of a run with itself is 0 bits and of two layouts is above 0.
+# of a run with itself is 0 bits and of two layouts is above 0; tools/results_simple.py (the
+# M10 batch summary) writes its tables and figures for the two runs, and its circular
+# statistics give known values on known angles.
 set -eu
 FETALSIM="$1"; SRC="$2"
 tmp=$(mktemp -d)
@@ -19,4 +21,27 @@ same=$("$FETALSIM" compare "$tmp/uniform" "$tmp/uniform" | sed -n 's/jensen_shan
 diff=$("$FETALSIM" compare "$tmp/uniform" "$tmp/uneven" | sed -n 's/jensen_shannon_bits = //p')
 /usr/bin/python3 -c "import sys; a, b = float('$same'), float('$diff'); sys.exit(0 if a == 0 and 0 < b <= 1 else 1)" \
   || { echo "FAIL: compare gave $same (self) and $diff (layouts)"; exit 1; }
+# The batch summary, on the two runs as a batch of one seed.
+mkdir -p "$tmp/batch" "$tmp/figs"
+for layout in uniform uneven; do ln -s "$tmp/$layout" "$tmp/batch/$layout-seed1"; done
+/usr/bin/python3 "$SRC/tools/results_simple.py" "$tmp/batch" "$tmp/figs" --from 1 --to 2 > "$tmp/summary.md"
+for f in simple_directions.png simple_wno.png simple_learning.png; do
+  [ -s "$tmp/figs/$f" ] || { echo "FAIL: results_simple.py did not write $f"; exit 1; }
+done
+grep -q '^| uniform vs uneven | 1 |' "$tmp/summary.md" || { echo "FAIL: results_simple.py summary lacks the layout pair"; exit 1; }
+/usr/bin/python3 - "$SRC/tools/results_simple.py" <<'PY' || { echo "FAIL: circular statistics"; exit 1; }
+import importlib.util, math, sys
+import numpy as np
+spec = importlib.util.spec_from_file_location("rs", sys.argv[1])
+rs = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(rs)
+# Angles symmetric about 350°: circular mean 350°; all equal: spread 0; axis distances.
+m, sd = rs.circular(np.radians([340.0, 350.0, 0.0]))
+assert abs(m - 350.0) < 1e-9, m
+assert rs.circular(np.radians([20.0] * 4))[1] < 1e-6
+assert rs.axis_distance(3) == 3 and rs.axis_distance(196) == 16 and rs.axis_distance(290) == 70
+# Von Mises-free check of the spread: two angles ±a give R = cos a, sd = sqrt(-2 ln cos a).
+a = math.radians(30.0)
+assert abs(rs.circular(np.array([a, -a]))[1] - math.degrees(math.sqrt(-2 * math.log(math.cos(a))))) < 1e-9
+PY
 echo "analyze: 6 files; compare: self $same bits, uniform vs uneven $diff bits"
