@@ -25,7 +25,7 @@ enum class Iteration { Auto, FixedPoint, Newton };
 
 struct SolverOptions {
   Method method = Method::Adams;
-  LinearSolver linear_solver = LinearSolver::Dense;  ///< used by BDF only
+  LinearSolver linear_solver = LinearSolver::Dense;  ///< used by Newton iteration only
   double rtol = 1e-6;
   double atol = 1e-8;
   double max_step = 0.0;      ///< 0: no limit

@@ -106,7 +106,6 @@ class Engine {
   /// Block i's parameter slice in d.
   Slice paramSlice(std::size_t i) const { return block_params_[i]; }
 
-
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
   /// One row of output group g at (t, y) with discrete data d.

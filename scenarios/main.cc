@@ -10,8 +10,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "scenarios/revision.h"
 #include "scenarios/models.h"
+#include "scenarios/revision.h"
 #include "scenarios/run_folder.h"
 #include "scenarios/scenario.h"
 #include "validation/cases.h"

@@ -204,7 +204,8 @@ void buildSimple(const Scenario& sc, CompiledModel& cm, std::ostringstream& desc
   cm.engine->addBlock(std::make_unique<MuscleBankBlock>(mp));
   cm.engine->addBlock(std::make_unique<SpinalCircuitBlock>(cp));
   cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
-  desc << "simple: one-joint model, 12 muscles" << (sc.flag("simple.heterogeneous") ? " (heterogeneous, KS06)" : "") << ", " << n_tactile << " tactile points ("
+  desc << "simple: one-joint model, 12 muscles" << (sc.flag("simple.heterogeneous") ? " (heterogeneous, KS06)" : "")
+       << ", " << n_tactile << " tactile points ("
        << sc.text("simple.tactile_layout") << "), I_tonic " << cp.oscillator.i_tonic << ", Ib in "
        << sc.text("neuro.tendon_organ_units") << ", learning " << (cp.learn ? "on" : "frozen");
 }
