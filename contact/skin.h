@@ -20,6 +20,10 @@ struct SkinMesh {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Eigen::Vector3i> triangles;  ///< counter-clockwise seen from outside
   std::vector<SkinFace> faces;             ///< one per triangle
+  /// Region labels (face, scalp, palm, side, top, ...) and each triangle's index into them;
+  /// empty face_region means every face is in regions[0] (or unlabelled if regions is empty).
+  std::vector<std::string> regions;
+  std::vector<int> face_region;
   /// Fill faces from vertices and triangles.
   void computeFaces();
   double area() const;
