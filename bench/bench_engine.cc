@@ -31,7 +31,7 @@ int main(int argc, char** argv) try {
   }
   scenarios::Scenario sc = !positional.empty()
                                ? scenarios::Scenario::fromFile(positional[0])
-                               : scenarios::Scenario::fromString("[model]\nkind = \"chain\"\n", "bench");
+                               : scenarios::Scenario::fromString("[model]\nfile = \"" FETALSIM_MODEL_DIR "/validation/chain.toml\"\n", "bench");
   const int reps = positional.size() > 1 ? std::stoi(positional[1]) : 20000;
   if (positional.size() > 2) sc.setValue("run.duration", std::stod(positional[2]), "argv");
   for (const auto& s : sets) sc.set(s);

@@ -28,9 +28,15 @@ void checkBodyDescription(const BodyDescription& body) {
         for (int c = 0; c < n; ++c)
           if (!(L.lower[c] < L.upper[c]))
             throw std::invalid_argument(where + ": limit lower must be below upper");
+      } else if (s.joint == JointType::Ball && L.euler) {
+        for (int c = 0; c < 3; ++c)
+          if (!(L.euler_lower[c] < L.euler_upper[c]))
+            throw std::invalid_argument(where + ": Euler-angle limit lower must be below upper");
+        if (!(L.euler_lower[1] > -M_PI / 2 && L.euler_upper[1] < M_PI / 2))
+          throw std::invalid_argument(where + ": the middle Euler-angle limits must lie within (-pi/2, pi/2)");
       } else if (s.joint == JointType::Ball) {
-        if (!(L.max_swing > 0 && L.max_swing < M_PI) || !(L.min_twist < L.max_twist))
-          throw std::invalid_argument(where + ": ball limits need 0 < max_swing < pi and "
+        if (!(L.max_swing > 0 && L.max_swing <= M_PI) || !(L.min_twist < L.max_twist))
+          throw std::invalid_argument(where + ": ball limits need 0 < max_swing <= pi and "
                                               "min_twist < max_twist");
       } else {
         throw std::invalid_argument(where + ": limits apply to pin, universal and ball joints");

@@ -33,6 +33,12 @@ struct JointLimits {
   /// decomposition), radians.
   double max_swing = 0;
   double min_twist = 0, max_twist = 0;
+  /// ball, instead of swing and twist: independent limits on the x-y-z Euler angles (a, b, c)
+  /// of the joint's rotation R_FM = Rx(a)·Ry(b)·Rz(c), radians; b must stay within (-π/2, π/2),
+  /// where the angles are defined.
+  bool euler = false;
+  Eigen::Vector3d euler_lower = Eigen::Vector3d::Zero();
+  Eigen::Vector3d euler_upper = Eigen::Vector3d::Zero();
   double stiffness = 0;  ///< k, N·m/rad²
   double damping = 0;    ///< c, N·m·s/rad²
 };

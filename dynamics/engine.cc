@@ -10,6 +10,11 @@ namespace fetalsim::dynamics {
 Engine::Engine(std::unique_ptr<Multibody> body) : body_(std::move(body)) {}
 Engine::~Engine() = default;
 
+void Engine::setSites(std::vector<Site> sites) {
+  if (finalized_) throw std::logic_error("Engine::setSites after finalize");
+  sites_ = std::move(sites);
+}
+
 std::size_t Engine::addBlock(std::unique_ptr<OdeBlock> block) {
   if (finalized_) throw std::logic_error("Engine::addBlock after finalize");
   blocks_.push_back(std::move(block));
@@ -102,6 +107,17 @@ void Engine::finalize() {
     groups_.push_back({"q", body_->coordinateNames()});
     groups_.push_back({"u", body_->speedNames()});
     groups_.push_back({"energy", {"kinetic", "gravity", "limits", "springs", "total"}});
+    if (!sites_.empty()) {
+      std::vector<std::string> cols;
+      for (const Site& st : sites_) {
+        if (st.segment >= body_->segments()) throw std::invalid_argument("site '" + st.name + "' is on no segment");
+        for (const char* c : {"px", "py", "pz", "vx", "vy", "vz", "ax", "ay", "az"}) cols.push_back(st.name + "." + c);
+      }
+      sites_group_ = static_cast<long>(groups_.size());
+      groups_.push_back({"sites", cols});
+    }
+  } else if (!sites_.empty()) {
+    throw std::invalid_argument("sites need a body");
   }
   first_block_group_ = groups_.size();
   for (const auto& b : blocks_) groups_.push_back({b->name(), b->stateNames()});
@@ -132,6 +148,8 @@ Workspace Engine::makeWorkspace() const {
   for (std::size_t i : force_block_) ws.block_forces.emplace_back(blocks_[i]->name(), nu_, nb);
   ws.ydot.assign(n_, 0.0);
   ws.scratch.assign(scratch_size_, 0.0);
+  ws.sample_ydot.assign(n_, 0.0);
+  ws.accelerations.assign(6 * nb, 0.0);
   return ws;
 }
 
@@ -258,12 +276,31 @@ void Engine::update(double t, const double* y, const DelayBank& history, double*
                          d + block_update_state_[i].offset);
 }
 
-void Engine::sample(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const {
+void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d,
+                    Workspace& ws, double* row) const {
   if (body_ && g < first_block_group_) {
     if (g == 0) {
       std::copy(y, y + nq_, row);
     } else if (g == 1) {
       std::copy(y + nq_, y + nq_ + nu_, row);
+    } else if (static_cast<long>(g) == sites_group_) {
+      // A full evaluation gives u̇, hence the segments' accelerations; then per site
+      // p = o + R·s, v = v_o + ω × r, a = a_o + α × r + ω × (ω × r) with r = R·s.
+      evaluate(t, y, history, d, ws, ws.sample_ydot.data());
+      body_->bodyAccelerations(*ws.mb, ws.sample_ydot.data() + nq_, ws.accelerations.data());
+      const BodyKinematics& kin = ws.kinematics;
+      for (std::size_t i = 0; i < sites_.size(); ++i) {
+        const std::size_t b = sites_[i].segment;
+        const Eigen::Vector3d r = kin.R_WB(b) * sites_[i].p_B, w = kin.w_WB(b);
+        const Eigen::Map<const Eigen::Vector3d> alpha(&ws.accelerations[6 * b]), a_o(&ws.accelerations[6 * b + 3]);
+        const Eigen::Vector3d p = kin.p_WB(b) + r, v = kin.v_WB(b) + w.cross(r);
+        const Eigen::Vector3d a = a_o + alpha.cross(r) + w.cross(w.cross(r));
+        for (int k = 0; k < 3; ++k) {
+          row[9 * i + k] = p[k];
+          row[9 * i + 3 + k] = v[k];
+          row[9 * i + 6 + k] = a[k];
+        }
+      }
     } else {
       body_->setPositions(*ws.mb, t, y, ws.kinematics);
       body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());

@@ -30,6 +30,14 @@ struct OutputGroupSpec {
   std::vector<std::string> columns;
 };
 
+/// A named point fixed on a segment, sampled in the output group "sites": position, velocity
+/// and acceleration in ground.
+struct Site {
+  std::string name;
+  std::size_t segment = 0;
+  Eigen::Vector3d p_B = Eigen::Vector3d::Zero();  ///< in the segment frame
+};
+
 /// Scratch buffers of one RHS evaluation, sized at build time; nothing in the RHS allocates.
 struct Workspace {
   std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> mb{nullptr, nullptr};
@@ -42,6 +50,8 @@ struct Workspace {
   std::vector<ForceBuffer> block_forces;  // one per block that applies forces
   std::vector<double> ydot;  // for sampling and slopes
   std::vector<double> scratch;  // every block's scratch, block after block
+  std::vector<double> sample_ydot;  // sampling the sites: a full evaluation's ẏ
+  std::vector<double> accelerations;  // 6 per segment
 };
 
 class Engine {
@@ -49,6 +59,10 @@ class Engine {
   /// `body` may be null for models without mechanics (pure delay equations).
   explicit Engine(std::unique_ptr<Multibody> body);
   ~Engine();
+
+  /// Sites to sample as the output group "sites" (before finalize()).
+  void setSites(std::vector<Site> sites);
+  const std::vector<Site>& sites() const { return sites_; }
 
   /// Register a block (before finalize()); returns its index.
   std::size_t addBlock(std::unique_ptr<OdeBlock> block);
@@ -108,8 +122,10 @@ class Engine {
 
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
-  /// One row of output group g at (t, y) with discrete data d.
-  void sample(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const;
+  /// One row of output group g at (t, y) with discrete data d (the sites group evaluates the
+  /// right-hand side, reading delayed signals from `history`).
+  void sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
+              double* row) const;
 
   /// Renormalise quaternions in y (at checkpoints and restarts).
   void normalize(double* y) const;
@@ -141,6 +157,8 @@ class Engine {
   std::vector<std::size_t> block_read_offset_;
   std::vector<std::size_t> force_block_;    // blocks that apply forces
   std::vector<OutputGroupSpec> groups_;
+  std::vector<Site> sites_;
+  long sites_group_ = -1;
   std::size_t first_block_group_ = 0;
   std::vector<std::size_t> param_group_block_;  // groups after the block groups: their block
   std::vector<Slice> block_scratch_;

@@ -65,6 +65,23 @@ bool twistAngle(const double* q, double* psi, double* g) {
   return true;
 }
 
+// x-y-z Euler angles (a, b, c) of the unit quaternion's rotation R = Rx(a)·Ry(b)·Rz(c), and
+// their gradients with respect to a rotation increment of M in F (dθ in F): row k of N⁻¹,
+// where ω = N·(ȧ, ḃ, ċ) with N = [x, Rx(a)·y, Rx(a)·Ry(b)·z]. Valid for |b| < π/2.
+void eulerXyz(const double* q, double* angles, double g[3][3]) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z), r02 = 2 * (x * z + w * y);
+  const double r12 = 2 * (y * z - w * x), r22 = 1 - 2 * (x * x + y * y);
+  const double a = std::atan2(-r12, r22), b = std::asin(std::clamp(r02, -1.0, 1.0)), c = std::atan2(-r01, r00);
+  angles[0] = a;
+  angles[1] = b;
+  angles[2] = c;
+  const double sa = std::sin(a), ca = std::cos(a), cb = std::max(std::cos(b), 1e-9), tb = std::sin(b) / cb;
+  const double rows[3][3] = {{1, sa * tb, -ca * tb}, {0, ca, sa}, {0, -sa / cb, ca / cb}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) g[i][j] = rows[i][j];
+}
+
 struct Coordinates {
   std::size_t q0 = 0, nq = 0, u0 = 0, nu = 0;
 };
@@ -327,6 +344,20 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
         else if (a < L.lower[static_cast<int>(k)])
           out.mobility[c.u0 + k] += limitMagnitude(L.stiffness, L.damping, L.lower[static_cast<int>(k)] - a, -rate);
       }
+    } else if (seg.joint == JointType::Ball && L.euler) {
+      double qn[4], ang[3], G[3][3];
+      const double* qq = q + c.q0;
+      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
+      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      eulerXyz(qn, ang, G);
+      const double* w = u + c.u0;
+      for (int a = 0; a < 3; ++a) {
+        const double rate = G[a][0] * w[0] + G[a][1] * w[1] + G[a][2] * w[2];
+        double f = 0;
+        if (ang[a] > L.euler_upper[a]) f = -limitMagnitude(L.stiffness, L.damping, ang[a] - L.euler_upper[a], rate);
+        else if (ang[a] < L.euler_lower[a]) f = limitMagnitude(L.stiffness, L.damping, L.euler_lower[a] - ang[a], -rate);
+        for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * G[a][k];
+      }
     } else if (seg.joint == JointType::Ball) {
       double qn[4];
       const double* qq = q + c.q0;
@@ -366,6 +397,16 @@ double Multibody::limitPotential(const double* q) const {
         const double a = q[c.q0 + k];
         if (a > L.upper[static_cast<int>(k)]) pe += cube(a - L.upper[static_cast<int>(k)], L.stiffness);
         if (a < L.lower[static_cast<int>(k)]) pe += cube(L.lower[static_cast<int>(k)] - a, L.stiffness);
+      }
+    } else if (seg.joint == JointType::Ball && L.euler) {
+      double qn[4], ang[3], G[3][3];
+      const double* qq = q + c.q0;
+      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
+      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      eulerXyz(qn, ang, G);
+      for (int a = 0; a < 3; ++a) {
+        if (ang[a] > L.euler_upper[a]) pe += cube(ang[a] - L.euler_upper[a], L.stiffness);
+        if (ang[a] < L.euler_lower[a]) pe += cube(L.euler_lower[a] - ang[a], L.stiffness);
       }
     } else if (seg.joint == JointType::Ball) {
       double qn[4], g[3], psi;
@@ -417,6 +458,19 @@ void Multibody::accelerations(Scratch& s, const ForceBuffer& total, double* udot
   m.system.realize(s.state, SimTK::Stage::Dynamics);
   m.matter.calcAccelerationIgnoringConstraints(s.state, s.mobility, s.body_forces, s.udot, s.A_GB);
   for (std::size_t i = 0; i < m.nu; ++i) udot[i] = s.udot[static_cast<int>(i)];
+}
+
+void Multibody::bodyAccelerations(Scratch& s, const double* udot, double* A) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.nu; ++i) s.udot[static_cast<int>(i)] = udot[i];
+  m.matter.calcBodyAccelerationFromUDot(s.state, s.udot, s.A_GB);
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const SimTK::SpatialVec& a = s.A_GB[static_cast<int>(i + 1)];
+    for (int k = 0; k < 3; ++k) {
+      A[6 * i + k] = a[0][k];
+      A[6 * i + 3 + k] = a[1][k];
+    }
+  }
 }
 
 double Multibody::kineticEnergy(const Scratch& s) const {

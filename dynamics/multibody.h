@@ -52,6 +52,9 @@ class Multibody {
   void springForces(const double* q, const double* u, ForceBuffer& out) const;
   /// Stage 8: u̇ from the summed applied forces (articulated-body algorithm).
   void accelerations(Scratch& s, const ForceBuffer& total, double* udot) const;
+  /// Each segment's angular acceleration and its origin's acceleration in ground (6 per
+  /// segment: αx αy αz ax ay az) for the given u̇; requires setVelocities() on this scratch.
+  void bodyAccelerations(Scratch& s, const double* udot, double* A) const;
 
   // --- energy (validation) -------------------------------------------------------------------
   /// Requires setVelocities() on this scratch.

@@ -131,7 +131,7 @@ void MuscleBankBlock::derivatives(const EvalContext& ctx, const double* y, doubl
     if (a >= 1.0 && dj[kAct] > 0) dj[kAct] = 0;  // a <= 1
     // Spindle (§4.3): fusimotor drive i = 150·(0.5·y_α + 1.0·y_γ), both 10 ms late.
     const double x = 0.05 * s[sLen];
-    const double fusimotor = 150.0 * (0.5 * alpha + 1.0 * gamma);
+    const double fusimotor = 150.0 * (p_.alpha_fusimotor * alpha + p_.gamma_fusimotor * gamma);
     dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor);
     muscles::iaFilterDot(p_.spindle, x - yj[kIntrafusal], yj + kIa, dj + kIa);
     // Tendon organ (§4.4).

@@ -40,6 +40,8 @@ struct MuscleBankParams {
   std::string alpha_signal = "circuit.alpha";  ///< + index
   std::string gamma_signal = "circuit.gamma";
   double efferent_delay = 0.010;  ///< α, γ → muscle and spindle
+  /// Fusimotor drive i = 150·(alpha_fusimotor·y_α + gamma_fusimotor·y_γ) (MODEL.md §4.3).
+  double alpha_fusimotor = 0.5, gamma_fusimotor = 1.0;
 };
 
 /// Length and lengthening rate of a path at the given kinematics.

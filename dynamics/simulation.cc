@@ -126,7 +126,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
         std::copy(y_.begin(), y_.end(), yi_.begin());
       else
         driver_.interpolate(ts, 0, yi_.data());
-      engine_.sample(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data());
+      engine_.sample(g, ts, yi_.data(), bank_, d_.data(), sample_ws_, row_.data());
       ++s.next;
       if (gs.window <= 0) {
         sink.append(g, ts, row_.data());

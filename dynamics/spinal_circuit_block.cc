@@ -97,13 +97,13 @@ void SpinalCircuitBlock::signals(const EvalContext& ctx, const double* y, const 
         tact_alpha += W_alpha[j * K + k] * x_merkel[k];
         tact_no += W_no[j * K + k] * x_in[k];
       }
-    s[sInAlpha] = neuro::clip01(rd[rNO] + 0.04 * rd[rIa] - 1.0 * rd[rIb] + p_.g_alpha * tact_alpha);
+    s[sInAlpha] = neuro::clip01(rd[rNO] + p_.ia_to_alpha * rd[rIa] + p_.ib_to_alpha * rd[rIb] + p_.g_alpha * tact_alpha);
     const double y_alpha = neuro::spinalNeuronOutput(s[sInAlpha], yj + kAlpha);
     s[sYAlpha] = y_alpha;
-    s[sInGamma] = neuro::clip01(0.5 * y_alpha);
-    s[sInS0] = neuro::clip01(0.25 * rd[rIa]);
+    s[sInGamma] = neuro::clip01(p_.alpha_to_gamma * y_alpha);
+    s[sInS0] = neuro::clip01(p_.ia_to_s0 * rd[rIa]);
     s[sTactile] = tact_no;
-    s[sMuscle] = neuro::muscleInput(rd[rS0]);
+    s[sMuscle] = p_.s0_to_no * rd[rS0] + p_.muscle_offset;
     values[j] = y_alpha;
     values[n + j] = neuro::spinalNeuronOutput(s[sInGamma], yj + kGamma);
     values[2 * n + j] = neuro::spinalNeuronOutput(s[sInS0], yj + kS0);

@@ -7,6 +7,7 @@
 //   γ_j in  = 0.5·y_α_j(t)
 //   S0_j in = 0.25·Ia_j(t − 10 ms)
 //   NO_j:  I_muscle = −40·y_S0_j(t − D_LR) + 20,  I_tactile = Σ_k W_NO[j,k]·y_IN_k(t − D_NO)
+// (the gains and the afferent delay are parameters with these defaults: the model file's [circuit])
 // (each neuron's summed input clipped to [0, 1], its output too). x_k are the Merkel outputs,
 // y_IN_k the tactile interneurons.
 //
@@ -34,6 +35,10 @@ struct SpinalCircuitParams {
   double d_no = 0.050;      ///< s
   double d_lr = 0.050;      ///< s, long-root delay of S0 → NO and NO → α
   double afferent_delay = 0.010;  ///< Ia, Ib → S0, α
+  // Wiring gains (MODEL.md §5.3): α in += ia_to_alpha·Ia + ib_to_alpha·Ib; γ in = alpha_to_gamma·y_α;
+  // S0 in = ia_to_s0·Ia; I_muscle = s0_to_no·y_S0 + muscle_offset.
+  double ia_to_alpha = 0.04, ib_to_alpha = -1.0, alpha_to_gamma = 0.5, ia_to_s0 = 0.25;
+  double s0_to_no = -40.0, muscle_offset = 20.0;
   std::string ia_signal = "muscles.ia", ib_signal = "muscles.ib";
   std::string merkel_signal = "skin.merkel", in_signal = "skin.in";
   // Learning.

@@ -1,6 +1,7 @@
 # Scenario files, the model compiler, the HDF5 writer, run folders and the CLI.
 add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
+  model_file.cc
   models.cc
   run_folder.cc
   scenario.cc

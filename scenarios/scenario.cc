@@ -1,6 +1,7 @@
 #include "scenarios/scenario.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -35,6 +36,13 @@ KeySpec choice(std::string key, std::string def, std::vector<std::string> choice
   k.doc = std::move(doc);
   return k;
 }
+KeySpec text(std::string key, std::string def, std::string doc) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.default_value = std::move(def);
+  k.doc = std::move(doc);
+  return k;
+}
 KeySpec boolean(std::string key, bool def, std::string doc) {
   KeySpec k;
   k.key = std::move(key);
@@ -46,8 +54,12 @@ KeySpec boolean(std::string key, bool def, std::string doc) {
 std::vector<KeySpec> buildSchema() {
   std::vector<KeySpec> s;
   // --- run
-  s.push_back(choice("model.kind", "chain", {"pendulum", "chain", "delay_equation", "delayed_feedback", "simple"},
-                     "which model the scenario builds: the one-joint model of M10 §III-A (simple) or a validation model"));
+  s.push_back(choice("model.kind", "body", {"body", "delay_equation", "delayed_feedback"},
+                     "body: the model of model.file; delay_equation: the validation DDE (no body); "
+                     "delayed_feedback: model.file's body with its first joint's angle fed back through a delay"));
+  s.push_back(text("model.file", "", "the model description: a model file (TOML, README \"Model files\") or an MJCF "
+                                     "file (.xml), relative to the scenario file"));
+  s.push_back(text("model.keyframe", "", "MJCF: the key whose qpos and qvel are the initial state (empty: the first key)"));
   s.push_back(num("run.duration", 10.0, 0, 1e7, "s", "simulated time to run", true));
   s.push_back(integer("run.seed", 1, 0, 9.0e15, "seed of the run's random generator (never the clock)"));
   // --- solver
@@ -72,7 +84,7 @@ std::vector<KeySpec> buildSchema() {
   // --- output
   s.push_back(num("output.checkpoint_interval", 1.0, 0, 1e7, "s",
                   "simulated time between checkpoints (results are flushed at each); 0 = at the end only"));
-  const std::pair<const char*, double> groups[] = {{"q", 100.0},     {"u", 100.0},      {"energy", 100.0},
+  const std::pair<const char*, double> groups[] = {{"q", 100.0},     {"u", 100.0},      {"energy", 100.0},  {"sites", 100.0},
                                                    {"dde", 100.0},   {"muscles", 10.0}, {"circuit", 10.0},
                                                    {"skin", 0.0},    {"circuit_params", 0.01}};
   for (const auto& [g, rate] : groups) {
@@ -82,60 +94,14 @@ std::vector<KeySpec> buildSchema() {
     s.push_back(num("output." + G + ".window", 0.0, 0, 1e7, "s",
                     "if > 0, store per-window means of the samples instead of the samples"));
   }
-  // --- pendulum
-  s.push_back(num("pendulum.length", 1.0, 0, 100, "m", "distance from the pin to the point mass", true));
-  s.push_back(num("pendulum.mass", 1.0, 0, 1e6, "kg", "point mass", true));
-  s.push_back(num("pendulum.amplitude", 150.0, 0, 179.9, "deg", "initial angle from the bottom, at rest", true));
-  s.push_back(num("pendulum.gravity", 9.81, 0, 1e3, "m/s^2", "gravitational acceleration", true));
-  // --- chain
-  s.push_back(integer("chain.segments", 5, 1, 50, "number of segments, each on a ball joint"));
-  s.push_back(num("chain.segment_length", 0.1, 0, 10, "m", "length of each segment (a uniform rod)", true));
-  s.push_back(num("chain.segment_mass", 0.1, 0, 1e3, "kg", "mass of each segment", true));
-  s.push_back(num("chain.segment_radius", 0.01, 0, 1, "m", "radius of each segment (a solid cylinder)", true));
-  s.push_back(num("chain.initial_tilt", 40.0, 0, 90, "deg",
-                  "largest initial tilt of each joint; each joint's axis is drawn from the seed"));
-  s.push_back(num("chain.initial_spin", 2.0, 0, 100, "rad/s", "largest initial joint angular speed per axis (drawn from the seed)"));
-  s.push_back(num("chain.gravity", 9.81, 0, 1e3, "m/s^2", "gravitational acceleration (downwards, -z)"));
-  s.push_back(boolean("chain.limits", false, "smooth stiff cone and twist limits on every joint"));
-  s.push_back(num("chain.limit_swing", 60.0, 0, 179, "deg", "cone half-angle of the limits", true));
-  s.push_back(num("chain.limit_twist", 45.0, 0, 179, "deg", "twist limit, either way", true));
-  s.push_back(num("chain.limit_stiffness", 50.0, 0, 1e9, "N·m/rad^2", "k in k·δ²", true));
-  s.push_back(num("chain.limit_damping", 1.0, 0, 1e9, "N·m·s/rad^2", "c in c·δ·δ̇"));
   // --- delay equation dz/dt = a·z(t) + gain·z(t − delay), z = z0 for t <= 0
   s.push_back(num("delay.delay", 1.0, 0, 1e4, "s", "delay D", true));
   s.push_back(num("delay.gain", -1.0, -1e6, 1e6, "1/s", "gain on z(t − D)"));
   s.push_back(num("delay.a", 0.0, -1e6, 1e6, "1/s", "gain on z(t)"));
   s.push_back(num("delay.z0", 1.0, -1e12, 1e12, "", "initial value and constant history"));
   // --- delayed feedback: a harmonic pin oscillator; dz/dt = gain·angle(t − delay)
-  s.push_back(num("feedback.stiffness", 1.0, 0, 1e9, "N·m/rad", "joint spring of the oscillator", true));
-  s.push_back(num("feedback.mass", 1.0, 0, 1e6, "kg", "point mass of the oscillator", true));
-  s.push_back(num("feedback.radius", 0.5, 0, 100, "m", "distance of the mass from the pin", true));
-  s.push_back(num("feedback.amplitude", 0.1, 0, 3, "rad", "oscillation amplitude (starts at angle 0)", true));
   s.push_back(num("feedback.delay", 0.05, 0, 1e4, "s", "delay of the fed-back angle", true));
   s.push_back(num("feedback.gain", 1.0, -1e6, 1e6, "1/s", "gain on the delayed angle"));
-  // --- the one-joint ("simple") model, M10 §III-A, KS06 §4.1 (MODEL.md §1.1)
-  s.push_back(num("simple.radius", 0.025, 0, 1, "m", "radius of both cylinders", true));
-  s.push_back(num("simple.length", 0.1, 0, 1, "m", "length of both cylinders", true));
-  s.push_back(num("simple.density", 1000.0, 0, 1e5, "kg/m^3", "density of the upper link", true));
-  s.push_back(num("simple.limit_swing", 30.0, 0, 90, "deg", "bend limit of the ball joint from vertical", true));
-  s.push_back(num("simple.limit_twist", 30.0, 0, 180, "deg", "twist limit either way (CHOICE)", true));
-  s.push_back(num("simple.limit_stiffness", 1e4, 0, 1e9, "N·m/rad^2",
-                  "k of the smooth stiff limit (CHOICE: 15 N·m of muscle torque stops within 2°)", true));
-  s.push_back(num("simple.limit_damping", 20.0, 0, 1e9, "N·m·s/rad^2", "c of the limit (CHOICE)"));
-  s.push_back(num("simple.f_max", 100.0, 0, 1e5, "N", "Fmax of each of the 12 muscles [KS06]", true));
-  s.push_back(num("simple.attach_upper", 0.025, 0, 1, "m", "muscle attachment height above the joint on the upper link [KS06 Fig. 9]", true));
-  s.push_back(num("simple.attach_lower", 0.1, 0, 1, "m", "muscle attachment depth below the joint on the lower link [KS06 Fig. 9]", true));
-  s.push_back(boolean("simple.heterogeneous", false,
-                      "KS06's heterogeneous body: the muscles at 0°, 120° and 240° get natural length simple.heterogeneous_l0 (option, CHOICE)"));
-  s.push_back(num("simple.heterogeneous_l0", 0.07, 0.01, 1, "m", "natural length of the three shortened muscles [KS06]", true));
-  s.push_back(choice("simple.tactile_layout", "uniform", {"uniform", "uneven"},
-                     "109 tactile points evenly spread, or gathered in two patches and two sectors (docs/tactile_layouts.md)"));
-  s.push_back(num("simple.wall_radius", 0.065, 0, 10, "m", "uterine sphere radius (CHOICE, MODEL.md §1.1)", true));
-  s.push_back(num("simple.wall_height", 0.05, -10, 10, "m", "height of the sphere's centre above the joint"));
-  s.push_back(num("simple.gravity", 0.0, 0, 100, "m/s^2", "gravity along -z (off: neutral buoyancy)"));
-  s.push_back(integer("skin.around", 24, 3, 1000, "skin mesh facets around a cylinder"));
-  s.push_back(integer("skin.along", 6, 1, 1000, "skin mesh rings along a cylinder's side"));
-  s.push_back(integer("skin.rings", 4, 1, 1000, "skin mesh rings on a cylinder's end disc"));
   // --- uterus and fluid (MODEL.md §2)
   s.push_back(num("wall.stiffness", 7e5, 0, 1e12, "Pa/m", "E_wall: p = E·δ·(1 + d·δ̇)"));
   s.push_back(num("wall.damping", 0.5, 0, 1e6, "s/m", "d_wall"));
@@ -182,6 +148,8 @@ std::string allowed(const KeySpec& k) {
     for (std::size_t i = 0; i < k.choices.size(); ++i) os << (i ? ", " : " ") << '"' << k.choices[i] << '"';
   } else if (std::holds_alternative<bool>(k.default_value)) {
     os << "true or false";
+  } else if (std::holds_alternative<std::string>(k.default_value)) {
+    os << "a string";
   } else {
     os << (std::holds_alternative<std::int64_t>(k.default_value) ? "an integer in " : "a number in ")
        << (k.min_open ? "(" : "[") << k.min << ", " << k.max << "]";
@@ -201,6 +169,7 @@ Value checked(const KeySpec& k, const Value& v, const std::string& origin) {
     if (!std::holds_alternative<std::string>(v))
       throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
     const auto& s = std::get<std::string>(v);
+    if (k.choices.empty()) return v;
     for (const auto& c : k.choices)
       if (c == s) return v;
     throw InputError(w + " must be " + allowed(k) + ", got \"" + s + "\"");
@@ -300,6 +269,12 @@ Scenario Scenario::fromString(const std::string& text, const std::string& origin
   std::vector<std::pair<std::string, Value>> entries;
   collect(tbl, "", origin, entries);
   for (const auto& [key, v] : entries) sc.setValue(key, v, origin);
+  // Paths in a scenario file are relative to it; the resolved scenario holds them absolute, so
+  // that `resume` finds them from the run folder.
+  std::error_code ec;
+  const std::filesystem::path base =
+      std::filesystem::is_regular_file(origin, ec) ? std::filesystem::path(origin).parent_path() : std::filesystem::path();
+  sc.resolvePaths(base);
   return sc;
 }
 
@@ -332,6 +307,13 @@ void Scenario::set(const std::string& assignment) {
     v = text;  // a bare word: a string
   }
   setValue(key, v, "--set");
+  resolvePaths({});  // relative to the working directory
+}
+
+void Scenario::resolvePaths(const std::filesystem::path& base) {
+  std::string& file = std::get<std::string>(values_.at("model.file"));
+  if (file.empty() || std::filesystem::path(file).is_absolute()) return;
+  file = std::filesystem::absolute(base / file).lexically_normal().string();
 }
 
 double Scenario::number(const std::string& key) const {

@@ -7,6 +7,7 @@
 // run records next to its results and what `fetalsim resume` reads back.
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -62,6 +63,8 @@ class Scenario {
   const std::string& origin() const { return origin_; }
 
  private:
+  /// Make a relative model.file absolute against `base` (empty: the working directory).
+  void resolvePaths(const std::filesystem::path& base);
   std::map<std::string, Value> values_;
   std::map<std::string, bool> explicit_;
   std::string origin_ = "<defaults>";

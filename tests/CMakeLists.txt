@@ -14,6 +14,7 @@ add_executable(fetalsim_tests
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
 fetalsim_link_engine(fetalsim_tests)
+target_compile_definitions(fetalsim_tests PRIVATE FETALSIM_MODEL_DIR="${CMAKE_SOURCE_DIR}/models")
 doctest_discover_tests(fetalsim_tests)
 
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.

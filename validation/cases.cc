@@ -6,6 +6,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "scenarios/model_file.h"
 #include "validation/support.h"
 
 namespace fetalsim::validation {
@@ -19,7 +20,7 @@ namespace {
 // Times at which the pin's rate u crosses zero, located by bisection on CVODE's interpolant
 // (its error is of the order of the tolerance, far below the bisection's 1e-15 s).
 std::vector<double> rateZeroCrossings(const std::string& rtol, double duration) {
-  MemoryRun mr("pendulum", {"solver.rtol=" + rtol, "solver.atol=1e-14", "run.duration=" + fmt("%.17g", duration),
+  MemoryRun mr("body", "validation/pendulum.toml", {"solver.rtol=" + rtol, "solver.atol=1e-14", "run.duration=" + fmt("%.17g", duration),
                              "output.checkpoint_interval=0"});
   const Simulation& sim = *mr.sim;
   std::vector<double> crossings, y(mr.model.engine->stateSize());
@@ -51,14 +52,27 @@ double measuredPeriod(const std::string& rtol, double T_exact) {
   return 2.0 * c.back() / static_cast<double>(c.size());
 }
 
-constexpr double kAmplitudeDeg = 150.0;
+// The pendulum of models/validation/pendulum.toml: length |com|, gravity |g|, amplitude the
+// initial angle (read from the model, so that the reference follows the file).
+struct PendulumModel {
+  double length, gravity, amplitude;
+};
+PendulumModel pendulumModel() {
+  const auto md = scenarios::readModelFile(modelDir() + "/validation/pendulum.toml");
+  const dynamics::Segment& s = md.body.segments.at(0);
+  return {s.com.norm(), md.body.gravity.norm(), s.initial_angles[0]};
+}
 
-double pendulumTexact() { return pendulumPeriodExact(1.0, 9.81, kAmplitudeDeg * M_PI / 180.0); }
+double pendulumTexact() {
+  const PendulumModel p = pendulumModel();
+  return pendulumPeriodExact(p.length, p.gravity, p.amplitude);
+}
 
 std::vector<CheckResult> pendulumPeriod() {
   const double T = pendulumTexact();
   return {check("pendulum_period", "period [s]", measuredPeriod("1e-12", T), T, 1e-8, true,
-                "exact 4K(sin(θ0/2))/ω0, θ0 = 150°, L = 1 m, g = 9.81; rtol 1e-12")};
+                "exact 4K(sin(θ0/2))/ω0 for models/validation/pendulum.toml (θ0 = " +
+                    fmt("%g°", pendulumModel().amplitude * 180 / M_PI) + "); rtol 1e-12")};
 }
 
 std::vector<CheckResult> pendulumConvergence() {
@@ -95,20 +109,24 @@ std::vector<CheckResult> pendulumConvergence() {
 }
 
 std::vector<CheckResult> chainEnergy() {
-  MemoryRun mr("chain", {"solver.rtol=1e-10", "solver.atol=1e-12", "run.duration=10",
+  MemoryRun mr("body", "validation/chain_free.toml", {"solver.rtol=1e-10", "solver.atol=1e-12", "run.duration=10",
                           "output.checkpoint_interval=0", "output.energy.rate=200", "output.q.rate=0",
                           "output.u.rate=0"});
   mr.run();
-  const Scenario& sc = mr.scenario;
   const MemorySink& sink = *mr.sink;
   const std::size_t g_energy = 2, c_total = 4, c_kin = 0;
   const double E0 = sink.at(g_energy, 0, c_total);
-  // Scale: the energy above the chain hanging straight down at rest (what can move).
-  const int n = static_cast<int>(sc.integer("chain.segments"));
-  const double m = sc.number("chain.segment_mass"), l = sc.number("chain.segment_length"),
-               g = sc.number("chain.gravity");
-  double E_min = 0;
-  for (int i = 0; i < n; ++i) E_min -= m * g * (i * l + l / 2);
+  // Scale: the energy above the chain at rest hanging straight down (what can move): the
+  // potential of the identity posture of a chain built along -z under gravity -z.
+  const dynamics::Multibody& body = mr.model.engine->multibody();
+  const std::size_t n = body.segments();
+  std::vector<double> q(body.nq(), 0.0);
+  for (std::size_t i = 0; i < n; ++i) q[4 * i] = 1.0;  // every ball joint at the identity
+  dynamics::BodyKinematics kin;
+  kin.resize(n);
+  auto scratch = body.makeScratch();
+  body.setPositions(*scratch, 0.0, q.data(), kin);
+  const double E_min = body.gravityPotential(kin);
   const double scale = E0 - E_min;
   double drift = 0, ke_max = 0;
   for (std::size_t r = 0; r < sink.times(g_energy).size(); ++r) {
@@ -123,14 +141,14 @@ std::vector<CheckResult> chainEnergy() {
   r.tolerance = 1e-8;
   r.comparison = "abs err <=";
   r.pass = r.measured <= r.tolerance && ke_max > 0.1 * scale;
-  r.detail = std::to_string(n) + " cylinders on ball joints, gravity, 10 s at rtol 1e-10; E(0) - E_rest = " +
+  r.detail = std::to_string(n) + " cylinders on ball joints (models/validation/chain_free.toml), gravity, 10 s at rtol 1e-10; E(0) - E_rest = " +
              fmt("%.4g J", scale) + ", peak kinetic " + fmt("%.4g J", ke_max) + ", " +
              std::to_string(mr.sim->stats().steps) + " steps";
   return {r};
 }
 
 std::vector<CheckResult> delayEquation() {
-  MemoryRun mr("delay_equation", {"solver.rtol=1e-12", "solver.atol=1e-14", "solver.max_step=0.01",
+  MemoryRun mr("delay_equation", "", {"solver.rtol=1e-12", "solver.atol=1e-14", "solver.max_step=0.01",
                                    "solver.breakpoint_order=6", "run.duration=5", "output.checkpoint_interval=0",
                                    "output.dde.rate=10"});
   mr.run();
@@ -153,14 +171,17 @@ std::vector<CheckResult> delayEquation() {
 }
 
 std::vector<CheckResult> delayedFeedback() {
-  MemoryRun mr("delayed_feedback", {"solver.rtol=1e-12", "solver.atol=1e-14", "run.duration=5",
+  MemoryRun mr("delayed_feedback", "validation/oscillator.toml", {"solver.rtol=1e-12", "solver.atol=1e-14", "run.duration=5",
                                      "output.checkpoint_interval=0", "output.dde.rate=100"});
   mr.run();
   const Scenario& sc = mr.scenario;
   const MemorySink& sink = *mr.sink;
-  const double k = sc.number("feedback.stiffness"), m = sc.number("feedback.mass"), rr = sc.number("feedback.radius");
-  const double A = sc.number("feedback.amplitude"), D = sc.number("feedback.delay"), g = sc.number("feedback.gain");
+  // The oscillator of models/validation/oscillator.toml: spring k, point mass m at radius r,
+  // released at angle 0 with rate A·ω.
+  const dynamics::Segment& seg = mr.model.engine->multibody().description().segments.at(0);
+  const double k = seg.springs.at(0).stiffness, m = seg.mass, rr = seg.com.norm();
   const double w = std::sqrt(k / (m * rr * rr));
+  const double A = seg.initial_speeds[0] / w, D = sc.number("feedback.delay"), g = sc.number("feedback.gain");
   // angle(t) = A sin(ωt) for t >= 0 and 0 before (its history), so
   // z(t) = g ∫_0^t angle(s - D) ds = g A (1 - cos(ω(t - D))) / ω for t >= D, 0 before.
   auto z_exact = [&](double t) { return t <= D ? 0.0 : g * A * (1 - std::cos(w * (t - D))) / w; };

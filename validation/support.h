@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,15 +23,24 @@ inline std::string fmt(const char* f, double v) {
   return b;
 }
 
-/// A scenario of `kind` with the given overrides, compiled and run to its end into memory.
+/// The folder of the model files (models/ of the source tree; FETALSIM_MODEL_DIR overrides).
+inline std::string modelDir() {
+  const char* env = std::getenv("FETALSIM_MODEL_DIR");
+  return env && *env ? env : FETALSIM_MODEL_DIR;
+}
+
+/// A scenario of `kind` on the model file `model` (under modelDir(); empty for none) with the
+/// given overrides, compiled and run to its end into memory.
 struct MemoryRun {
   scenarios::Scenario scenario;
   scenarios::CompiledModel model;
   std::unique_ptr<dynamics::Simulation> sim;
   std::unique_ptr<dynamics::MemorySink> sink;
 
-  MemoryRun(const std::string& kind, const std::vector<std::string>& sets)
-      : scenario(scenarios::Scenario::fromString("[model]\nkind = \"" + kind + "\"\n", "validation:" + kind)) {
+  MemoryRun(const std::string& kind, const std::string& model_file, const std::vector<std::string>& sets)
+      : scenario(scenarios::Scenario::fromString(
+            "[model]\nkind = \"" + kind + "\"\nfile = \"" + (model_file.empty() ? "" : modelDir() + "/" + model_file) + "\"\n",
+            "validation:" + kind)) {
     for (const auto& s : sets) scenario.set(s);
     model = scenarios::compile(scenario);
     sim = std::make_unique<dynamics::Simulation>(*model.engine, model.settings, model.seed);

@@ -17,8 +17,10 @@ using namespace fetalsim;
 using namespace fetalsim::dynamics;
 
 namespace {
-scenarios::CompiledModel simple(const std::vector<std::string>& sets) {
-  auto sc = scenarios::Scenario::fromString("[model]\nkind = \"simple\"\n", "test");
+// The one-joint model (models/simple/): `layout` is uniform, uneven or heterogeneous_uniform.
+scenarios::CompiledModel simple(const std::vector<std::string>& sets, const std::string& layout = "uniform") {
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/" + layout + ".toml\"\n", "test");
   for (const auto& s : sets) sc.set(s);
   return scenarios::compile(sc);
 }
@@ -184,7 +186,7 @@ TEST_CASE("a muscle path through a via point: length is the sum of its pieces, r
 }
 
 TEST_CASE("KS06's heterogeneous body: three muscles 120° apart, short, tense, in balance upright") {
-  auto cm = simple({"simple.heterogeneous=true"});
+  auto cm = simple({}, "heterogeneous_uniform");
   const Engine& e = *cm.engine;
   const auto& bank = dynamic_cast<const MuscleBankBlock&>(e.block(0));
   for (std::size_t j = 0; j < bank.size(); ++j) {

@@ -14,8 +14,15 @@ using dynamics::MemorySink;
 using dynamics::Simulation;
 
 namespace {
+// A validation model by name: chain, delayed_feedback, delay_equation, or the one-joint model
+// with uneven touch (simple).
 scenarios::CompiledModel model(const std::string& kind, const std::vector<std::string>& sets) {
-  auto sc = scenarios::Scenario::fromString("[model]\nkind = \"" + kind + "\"\n", "test");
+  const std::string dir = FETALSIM_MODEL_DIR;
+  const std::string text = kind == "chain"            ? "[model]\nfile = \"" + dir + "/validation/chain.toml\"\n"
+                         : kind == "delayed_feedback" ? "[model]\nkind = \"delayed_feedback\"\nfile = \"" + dir + "/validation/oscillator.toml\"\n"
+                         : kind == "simple"           ? "[model]\nfile = \"" + dir + "/simple/uneven.toml\"\n"
+                                                      : "[model]\nkind = \"" + kind + "\"\n";
+  auto sc = scenarios::Scenario::fromString(text, "test");
   for (const auto& s : sets) sc.set(s);
   return scenarios::compile(sc);
 }
@@ -26,19 +33,20 @@ bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
 }  // namespace
 
 TEST_CASE("same scenario and seed: identical samples, bit for bit; another seed differs") {
+  // The one-joint model draws its oscillators' initial states and its weights from the seed.
   auto run = [](int seed) {
-    auto cm = model("chain", {"run.duration=1", "output.checkpoint_interval=0.25", "run.seed=" + std::to_string(seed)});
+    auto cm = model("simple", {"run.duration=0.2", "output.checkpoint_interval=0.05", "run.seed=" + std::to_string(seed)});
     Simulation sim(*cm.engine, cm.settings, cm.seed);
     MemorySink sink(cm.engine->outputGroups());
     sim.start();
     sim.run(sink, "");
     std::vector<double> all;
     for (std::size_t r = 0; r < sink.times(0).size(); ++r)
-      for (std::size_t c = 0; c < 20; ++c) all.push_back(sink.at(0, r, c));
+      for (std::size_t c = 0; c < 4; ++c) all.push_back(sink.at(0, r, c));
     return all;
   };
   const auto a = run(1), b = run(1), c = run(2);
-  CHECK(a.size() == 101 * 20);
+  CHECK(a.size() == 21 * 4);
   CHECK(sameBits(a, b));
   CHECK_FALSE(sameBits(a, c));
 }

@@ -43,9 +43,9 @@ TEST_CASE("an out-of-range value names the key and the allowed range") {
   CHECK(contains(e, "out of range"));
   CHECK(contains(e, "[1e-14, 0.1]"));
   CHECK(contains(errorOf("[run]\nduration = 0.0\n"), "(0, 1e+07]"));  // open lower bound
-  CHECK(contains(errorOf("[model]\nkind = \"fetus\"\n"), "one of \"pendulum\""));
-  CHECK(contains(errorOf("[chain]\nsegments = 2.5\n"), "an integer"));
-  CHECK(contains(errorOf("[chain]\nlimits = 1\n"), "true or false"));
+  CHECK(contains(errorOf("[model]\nkind = \"fetus\"\n"), "one of \"body\""));
+  CHECK(contains(errorOf("[solver]\nmax_steps = 2.5\n"), "an integer"));
+  CHECK(contains(errorOf("[learning]\nenabled = 1\n"), "true or false"));
 }
 
 TEST_CASE("a missing scenario file is an InputError naming the path") {
@@ -63,8 +63,8 @@ TEST_CASE("--set overrides with TOML values or bare words, checked like the file
   CHECK(sc.number("solver.rtol") == 1e-9);
   sc.set("solver.method=bdf");  // a bare word is a string
   CHECK(sc.text("solver.method") == "bdf");
-  sc.set("chain.segments=7");
-  CHECK(sc.integer("chain.segments") == 7);
+  sc.set("solver.max_order=3");
+  CHECK(sc.integer("solver.max_order") == 3);
   CHECK_THROWS_AS(sc.set("solver.rtol=7"), InputError);
   CHECK_THROWS_AS(sc.set("nonsense=1"), InputError);
   CHECK_THROWS_AS(sc.set("novalue"), InputError);

@@ -1,0 +1,755 @@
+#include "scenarios/model_file.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <toml++/toml.h>
+
+#include "scenarios/scenario.h"
+
+namespace fetalsim::scenarios {
+
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDeg = M_PI / 180.0;
+
+// ---------------------------------------------------------------------------------------------
+// Reading TOML with messages that name the file, line, table and key.
+
+std::string placeOf(const toml::node* n, const std::string& fallback) {
+  if (n && n->source().path && n->source().begin.line > 0)
+    return *n->source().path + ":" + std::to_string(n->source().begin.line);
+  return fallback;
+}
+
+// One table of the model file being read: values are taken by key, and finish() rejects the
+// keys that were not taken.
+class Entry {
+ public:
+  Entry(const toml::table& t, std::string origin, std::string where)
+      : t_(t), origin_(std::move(origin)), where_(std::move(where)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    const toml::node* n = key.empty() ? nullptr : t_.get(key);
+    const std::string place = placeOf(n ? n : &t_, origin_);
+    throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + key + "'") + " " + what);
+  }
+  const std::string& where() const { return where_; }
+  const std::string& origin() const { return origin_; }
+
+  bool has(const std::string& key) const { return t_.get(key) != nullptr; }
+  const toml::node* node(const std::string& key) {
+    used_.insert(key);
+    return t_.get(key);
+  }
+
+  double number(const std::string& key, double def, double lo, double hi, bool open_lo = false,
+                const std::string& unit = "") {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    return numberOf(*n, key, lo, hi, open_lo, unit);
+  }
+  double required(const std::string& key, double lo, double hi, bool open_lo = false, const std::string& unit = "") {
+    if (!has(key)) fail(key, "is required");
+    return number(key, 0, lo, hi, open_lo, unit);
+  }
+  double numberOf(const toml::node& n, const std::string& key, double lo, double hi, bool open_lo,
+                  const std::string& unit = "") const {
+    double x;
+    if (auto i = n.as_integer())
+      x = static_cast<double>(i->get());
+    else if (auto f = n.as_floating_point())
+      x = f->get();
+    else
+      fail(key, "must be a number");
+    const bool lo_ok = open_lo ? x > lo : x >= lo;
+    if (!std::isfinite(x) || !lo_ok || x > hi) {
+      std::ostringstream os;
+      os << "= " << x << " is out of range: must be in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
+      if (!unit.empty()) os << " " << unit;
+      fail(key, os.str());
+    }
+    return x;
+  }
+  long integer(const std::string& key, long def, long lo, long hi) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    auto i = n->as_integer();
+    if (!i) fail(key, "must be an integer");
+    if (i->get() < lo || i->get() > hi)
+      fail(key, "= " + std::to_string(i->get()) + " is out of range: must be in [" + std::to_string(lo) + ", " +
+                    std::to_string(hi) + "]");
+    return static_cast<long>(i->get());
+  }
+  bool flag(const std::string& key, bool def) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    auto b = n->as_boolean();
+    if (!b) fail(key, "must be true or false");
+    return b->get();
+  }
+  std::string text(const std::string& key, const std::string& def, const std::vector<std::string>& choices = {}) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    auto s = n->as_string();
+    if (!s) fail(key, "must be a string");
+    const std::string v = s->get();
+    if (!choices.empty()) {
+      for (const auto& c : choices)
+        if (c == v) return v;
+      std::string list;
+      for (const auto& c : choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
+      fail(key, "= \"" + v + "\" must be one of " + list);
+    }
+    return v;
+  }
+  std::string requiredText(const std::string& key, const std::vector<std::string>& choices = {}) {
+    if (!has(key)) fail(key, "is required");
+    return text(key, "", choices);
+  }
+  /// A list of n numbers (n = 0: any length).
+  std::vector<double> numbers(const std::string& key, std::size_t n, double lo = -1e300, double hi = 1e300) {
+    const toml::node* nd = node(key);
+    if (!nd) return {};
+    return numbersOf(*nd, key, n, lo, hi);
+  }
+  std::vector<double> numbersOf(const toml::node& nd, const std::string& key, std::size_t n, double lo,
+                                double hi) const {
+    const toml::array* a = nd.as_array();
+    if (!a || (n > 0 && a->size() != n))
+      fail(key, n > 0 ? "must be a list of " + std::to_string(n) + " numbers" : "must be a list of numbers");
+    std::vector<double> v;
+    for (const auto& e : *a) v.push_back(numberOf(e, key, lo, hi, false));
+    return v;
+  }
+  Eigen::Vector3d vec3(const std::string& key, const Eigen::Vector3d& def = Eigen::Vector3d::Zero()) {
+    if (!has(key)) return def;
+    const auto v = numbers(key, 3);
+    return {v[0], v[1], v[2]};
+  }
+  const toml::table* table(const std::string& key) {
+    const toml::node* n = node(key);
+    if (!n) return nullptr;
+    if (!n->as_table()) fail(key, "must be a table");
+    return n->as_table();
+  }
+  const toml::array* tables(const std::string& key) {
+    const toml::node* n = node(key);
+    if (!n) return nullptr;
+    const toml::array* a = n->as_array();
+    if (!a || !a->is_array_of_tables()) fail(key, "must be an array of tables ([[" + key + "]])");
+    return a;
+  }
+  Entry sub(const toml::table& t, const std::string& where) const { return Entry(t, origin_, where); }
+
+  void finish() const {
+    for (const auto& [k, n] : t_) {
+      const std::string key(k.str());
+      if (!used_.count(key)) {
+        const std::string place = placeOf(&n, origin_);
+        throw InputError(place + ": " + where_ + ": key '" + key + "' is unknown (README.md, \"Model files\", lists the keys)");
+      }
+    }
+  }
+
+ private:
+  const toml::table& t_;
+  std::string origin_, where_;
+  std::set<std::string> used_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// extends: read the base and lay the file over it.
+
+toml::table parseFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the model file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return toml::parse(ss.str(), path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
+    throw InputError(os.str());
+  }
+}
+
+std::string keyOfEntry(const toml::table& t, const std::string& array) {
+  const char* key = array == "skin" ? "segment" : "name";
+  if (auto s = t.get_as<std::string>(key)) return s->get();
+  return "";
+}
+
+void overlay(toml::table& base, toml::table& over) {
+  for (auto&& [k, v] : over) {
+    toml::node* b = base.get(k.str());
+    if (b && b->is_table() && v.is_table()) {
+      overlay(*b->as_table(), *v.as_table());
+      continue;
+    }
+    if (b && b->is_array_of_tables() && v.is_array_of_tables()) {
+      toml::array& ba = *b->as_array();
+      for (auto&& e : *v.as_array()) {
+        toml::table& et = *e.as_table();
+        const std::string name = keyOfEntry(et, std::string(k.str()));
+        toml::table* match = nullptr;
+        if (!name.empty())
+          for (auto&& be : ba)
+            if (keyOfEntry(*be.as_table(), std::string(k.str())) == name) match = be.as_table();
+        if (match)
+          overlay(*match, et);
+        else
+          ba.push_back(std::move(et));
+      }
+      continue;
+    }
+    base.insert_or_assign(k, std::move(v));
+  }
+}
+
+toml::table loadWithBases(const std::string& path, std::vector<std::string>& chain) {
+  const std::string canon = fs::weakly_canonical(fs::path(path)).string();
+  for (const auto& c : chain)
+    if (c == canon) throw InputError(path + ": 'extends' forms a loop");
+  chain.push_back(canon);
+  toml::table t = parseFile(path);
+  const toml::node* ext = t.get("extends");
+  if (!ext) return t;
+  auto s = ext->as_string();
+  if (!s) throw InputError(placeOf(ext, path) + ": key 'extends' must be a file name");
+  const std::string base_path = (fs::path(path).parent_path() / s->get()).string();
+  toml::table base = loadWithBases(base_path, chain);
+  t.erase("extends");
+  overlay(base, t);
+  return base;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pieces of the description.
+
+// A rotation as exactly one of: quat = [w, x, y, z] (normalised), axis_angle_deg = [x, y, z,
+// angle], rotation_vector = [x, y, z] (rad), euler_xyz_deg = [a, b, c] (about x, then the new
+// y, then the new z).
+Eigen::Quaterniond rotationOf(Entry& e) {
+  const char* keys[] = {"quat", "axis_angle_deg", "rotation_vector", "euler_xyz_deg"};
+  int given = 0;
+  for (const char* k : keys) given += e.has(k) ? 1 : 0;
+  if (given > 1) e.fail("", "gives more than one of quat, axis_angle_deg, rotation_vector, euler_xyz_deg");
+  if (e.has("quat")) {
+    const auto q = e.numbers("quat", 4);
+    Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
+    if (r.norm() < 1e-12) e.fail("quat", "must not be zero");
+    return r.normalized();
+  }
+  if (e.has("axis_angle_deg")) {
+    const auto a = e.numbers("axis_angle_deg", 4);
+    const Eigen::Vector3d axis(a[0], a[1], a[2]);
+    if (axis.norm() < 1e-12) e.fail("axis_angle_deg", "has a zero axis");
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a[3] * kDeg, axis.normalized()));
+  }
+  if (e.has("rotation_vector")) {
+    const Eigen::Vector3d v = e.vec3("rotation_vector");
+    if (v.norm() == 0) return Eigen::Quaterniond::Identity();
+    return Eigen::Quaterniond(Eigen::AngleAxisd(v.norm(), v.normalized()));
+  }
+  if (e.has("euler_xyz_deg")) {
+    const auto a = e.numbers("euler_xyz_deg", 3);
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a[0] * kDeg, Eigen::Vector3d::UnitX()) *
+                              Eigen::AngleAxisd(a[1] * kDeg, Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd(a[2] * kDeg, Eigen::Vector3d::UnitZ()));
+  }
+  return Eigen::Quaterniond::Identity();
+}
+
+// A frame: position = [x, y, z] and a rotation (keys of rotationOf).
+Eigen::Isometry3d frameOf(Entry& e) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = rotationOf(e).toRotationMatrix();
+  X.translation() = e.vec3("position");
+  e.finish();
+  return X;
+}
+
+// The rotation taking z to the unit vector a (the shortest one).
+Eigen::Matrix3d zTo(const Eigen::Vector3d& a) {
+  return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), a.normalized()).toRotationMatrix();
+}
+
+struct Names {
+  std::map<std::string, int> segment;  // "ground" = -1
+  int find(Entry& e, const std::string& key, const std::string& name) const {
+    auto it = segment.find(name);
+    if (it == segment.end()) e.fail(key, "names segment '" + name + "', which does not exist");
+    return it->second;
+  }
+};
+
+// Inertia about the centre of mass of solid shapes along z, mass m.
+Eigen::Matrix3d cylinderInertia(double m, double r, double l) {
+  const double ixx = m * (3 * r * r + l * l) / 12.0;
+  return Eigen::Vector3d(ixx, ixx, m * r * r / 2).asDiagonal();
+}
+
+// solid = { shape = "cylinder" | "box" | "sphere" | "ellipsoid", sizes, centre, rotation keys,
+// density or mass }: mass, centre of mass and inertia of a homogeneous solid.
+void readSolid(Entry& e, dynamics::Segment& s) {
+  const std::string shape = e.requiredText("shape", {"cylinder", "box", "sphere", "ellipsoid"});
+  double r = 0, l = 0, volume = 0;
+  Eigen::Matrix3d I_unit;  // inertia per unit mass about the centre, shape axes
+  if (shape == "cylinder") {  // axis z
+    r = e.required("radius", 0, 1e3, true, "m");
+    l = e.required("length", 0, 1e3, true, "m");
+    volume = M_PI * r * r * l;
+  } else if (shape == "box") {
+    const auto h = e.numbers("half_sizes", 3, 0, 1e3);
+    if (h.empty()) e.fail("half_sizes", "is required");
+    volume = 8 * h[0] * h[1] * h[2];
+    I_unit = Eigen::Vector3d(h[1] * h[1] + h[2] * h[2], h[0] * h[0] + h[2] * h[2], h[0] * h[0] + h[1] * h[1]).asDiagonal();
+    I_unit /= 3.0;
+  } else if (shape == "sphere") {
+    r = e.required("radius", 0, 1e3, true, "m");
+    volume = 4.0 / 3.0 * M_PI * r * r * r;
+    I_unit = Eigen::Matrix3d::Identity() * (0.4 * r * r);
+  } else {
+    const auto a = e.numbers("semi_axes", 3, 0, 1e3);
+    if (a.empty()) e.fail("semi_axes", "is required");
+    volume = 4.0 / 3.0 * M_PI * a[0] * a[1] * a[2];
+    I_unit = Eigen::Vector3d(a[1] * a[1] + a[2] * a[2], a[0] * a[0] + a[2] * a[2], a[0] * a[0] + a[1] * a[1]).asDiagonal();
+    I_unit /= 5.0;
+  }
+  if (!(volume > 0)) e.fail("", "has zero volume");
+  if (e.has("density") == e.has("mass")) e.fail("", "needs exactly one of density and mass");
+  if (e.has("mass")) {
+    s.mass = e.number("mass", 0, 0, 1e6, true, "kg");
+  } else {
+    const double rho = e.number("density", 0, 0, 1e6, true, "kg/m^3");
+    // A cylinder's mass is ρ·π·r²·l in that order, as the one-joint model has always computed it.
+    s.mass = shape == "cylinder" ? rho * M_PI * r * r * l : rho * volume;
+  }
+  const Eigen::Matrix3d R = rotationOf(e).toRotationMatrix();
+  s.com = e.vec3("centre");
+  s.inertia = shape == "cylinder" ? cylinderInertia(s.mass, r, l) : Eigen::Matrix3d(s.mass * I_unit);
+  if (!R.isIdentity(0)) s.inertia = R * s.inertia * R.transpose();
+  e.finish();
+}
+
+// limits = { stiffness, damping, and per joint type: ranges_deg = [[lo, hi], ...] (pin: 1,
+// universal: 2); ball: swing_deg (cone) and twist_deg = [lo, hi], or euler_xyz_deg =
+// [[lo, hi] × 3] (independent limits on the x-y-z Euler angles of the joint's rotation) }.
+void readLimits(Entry& e, dynamics::Segment& s) {
+  dynamics::JointLimits& L = s.limits;
+  L.enabled = true;
+  L.stiffness = e.required("stiffness", 0, 1e12, true, "N·m/rad^2");
+  L.damping = e.number("damping", 0, 0, 1e12, false, "N·m·s/rad^2");
+  auto range = [&](const toml::node& n, const std::string& key, double lo, double hi) {
+    const auto v = e.numbersOf(n, key, 2, lo, hi);
+    if (v[0] > v[1]) e.fail(key, "has its lower bound above its upper bound");
+    return std::pair<double, double>(v[0] * kDeg, v[1] * kDeg);
+  };
+  auto ranges = [&](const std::string& key, std::size_t n, double lo, double hi) {
+    const toml::node* nd = e.node(key);
+    const toml::array* a = nd ? nd->as_array() : nullptr;
+    if (!a || a->size() != n) e.fail(key, "must be a list of " + std::to_string(n) + " [lower, upper] pairs in degrees");
+    std::vector<std::pair<double, double>> out;
+    for (const auto& r : *a) out.push_back(range(r, key, lo, hi));
+    return out;
+  };
+  switch (s.joint) {
+    case dynamics::JointType::Pin:
+    case dynamics::JointType::Universal: {
+      const std::size_t n = s.joint == dynamics::JointType::Pin ? 1 : 2;
+      const auto r = ranges("ranges_deg", n, -360, 360);
+      for (std::size_t k = 0; k < n; ++k) {
+        L.lower[static_cast<int>(k)] = r[k].first;
+        L.upper[static_cast<int>(k)] = r[k].second;
+      }
+      break;
+    }
+    case dynamics::JointType::Ball:
+      if (e.has("euler_xyz_deg")) {
+        if (e.has("swing_deg") || e.has("twist_deg")) e.fail("euler_xyz_deg", "cannot be combined with swing_deg or twist_deg");
+        const auto r = ranges("euler_xyz_deg", 3, -180, 180);
+        if (r[1].first <= -M_PI / 2 || r[1].second >= M_PI / 2)
+          e.fail("euler_xyz_deg", "must keep the middle (y) angle within (-90, 90) degrees (the x-y-z Euler angles are singular at ±90)");
+        L.euler = true;
+        for (int k = 0; k < 3; ++k) {
+          L.euler_lower[k] = r[static_cast<std::size_t>(k)].first;
+          L.euler_upper[k] = r[static_cast<std::size_t>(k)].second;
+        }
+      } else {
+        L.max_swing = e.number("swing_deg", 180, 0, 180, true, "deg") * kDeg;
+        if (e.has("twist_deg")) {
+          const toml::node* n = e.node("twist_deg");
+          const auto r = range(*n, "twist_deg", -180, 180);
+          L.min_twist = r.first;
+          L.max_twist = r.second;
+        } else {
+          L.min_twist = -M_PI;
+          L.max_twist = M_PI;
+        }
+      }
+      break;
+    default: e.fail("", "limits are for pin, universal and ball joints");
+  }
+  e.finish();
+}
+
+// initial = { angles_deg | angles (pin, universal) | rotation keys (ball, free);
+// translation (free); speeds = [...] (nu values) }.
+void readInitial(Entry& e, dynamics::Segment& s, std::size_t nu) {
+  using dynamics::JointType;
+  if (s.joint == JointType::Pin || s.joint == JointType::Universal) {
+    const std::size_t n = s.joint == JointType::Pin ? 1 : 2;
+    if (e.has("angles_deg") && e.has("angles")) e.fail("angles", "cannot be given with angles_deg");
+    std::vector<double> a = e.has("angles_deg") ? e.numbers("angles_deg", n) : e.numbers("angles", n);
+    if (e.has("angles_deg"))
+      for (double& x : a) x *= kDeg;
+    for (std::size_t k = 0; k < a.size(); ++k) s.initial_angles[static_cast<int>(k)] = a[k];
+  } else if (s.joint == JointType::Ball || s.joint == JointType::Free) {
+    const Eigen::AngleAxisd aa(rotationOf(e));
+    s.initial_rotation = aa.angle() * aa.axis();
+    if (s.joint == JointType::Free) s.initial_translation = e.vec3("translation");
+  }
+  if (e.has("speeds")) {
+    const auto v = e.numbers("speeds", nu);
+    for (std::size_t k = 0; k < nu; ++k) s.initial_speeds[static_cast<int>(k)] = v[k];
+  }
+  e.finish();
+}
+
+std::size_t speedsOf(dynamics::JointType j) {
+  switch (j) {
+    case dynamics::JointType::Weld: return 0;
+    case dynamics::JointType::Pin: return 1;
+    case dynamics::JointType::Universal: return 2;
+    case dynamics::JointType::Ball: return 3;
+    case dynamics::JointType::Free: return 6;
+  }
+  return 0;
+}
+
+void readSegment(Entry& e, ModelDescription& md, Names& names) {
+  using dynamics::JointType;
+  dynamics::Segment s;
+  s.name = e.requiredText("name");
+  if (s.name == "ground") e.fail("name", "'ground' is reserved for the fixed frame");
+  if (names.segment.count(s.name)) e.fail("name", "= \"" + s.name + "\" is used by two segments");
+  s.parent = names.find(e, "parent", e.text("parent", "ground"));
+  const std::string jt = e.requiredText("joint", {"weld", "pin", "universal", "ball", "free"});
+  s.joint = jt == "weld" ? JointType::Weld : jt == "pin" ? JointType::Pin : jt == "universal" ? JointType::Universal
+          : jt == "ball" ? JointType::Ball : JointType::Free;
+  if (const toml::table* t = e.table("joint_frame")) {
+    Entry f = e.sub(*t, e.where() + ".joint_frame");
+    s.X_PF = frameOf(f);
+  }
+  if (const toml::table* t = e.table("segment_frame")) {
+    Entry f = e.sub(*t, e.where() + ".segment_frame");
+    s.X_BM = frameOf(f);
+  }
+  if (e.has("axis")) {
+    if (s.joint != JointType::Pin) e.fail("axis", "is for pin joints (the axis of rotation)");
+    const Eigen::Vector3d a = e.vec3("axis");
+    if (a.norm() < 1e-12) e.fail("axis", "must not be zero");
+    // The pin turns about z of both joint frames: map z to the axis in both.
+    s.X_PF.linear() = s.X_PF.linear() * zTo(a);
+    s.X_BM.linear() = s.X_BM.linear() * zTo(a);
+  }
+  // Mass properties: solid = {...}, or mass, com and inertia.
+  if (const toml::table* t = e.table("solid")) {
+    if (e.has("mass") || e.has("inertia") || e.has("com")) e.fail("solid", "cannot be combined with mass, com or inertia");
+    Entry so = e.sub(*t, e.where() + ".solid");
+    readSolid(so, s);
+  } else {
+    s.mass = e.required("mass", 0, 1e6, true, "kg");
+    s.com = e.vec3("com");
+    const toml::node* in = e.node("inertia");
+    if (!in) e.fail("inertia", "is required (or give solid = {...})");
+    const toml::array* a = in->as_array();
+    if (!a || (a->size() != 3 && a->size() != 6))
+      e.fail("inertia", "must be [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg·m², about the centre of mass)");
+    const auto v = e.numbersOf(*in, "inertia", a->size(), -1e6, 1e6);
+    s.inertia.setZero();
+    s.inertia.diagonal() << v[0], v[1], v[2];
+    if (v.size() == 6) {
+      s.inertia(0, 1) = s.inertia(1, 0) = v[3];
+      s.inertia(0, 2) = s.inertia(2, 0) = v[4];
+      s.inertia(1, 2) = s.inertia(2, 1) = v[5];
+    }
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(s.inertia).eigenvalues();
+    if (ev.minCoeff() < 0) e.fail("inertia", "is not positive semi-definite (eigenvalues " + std::to_string(ev[0]) + ", ...)");
+    const double tr = ev.sum();
+    if (ev.maxCoeff() > 0.5 * tr * (1 + 1e-9)) e.fail("inertia", "violates the triangle inequality of a rigid body's principal moments");
+  }
+  if (const toml::table* t = e.table("initial")) {
+    Entry in = e.sub(*t, e.where() + ".initial");
+    readInitial(in, s, speedsOf(s.joint));
+  }
+  if (const toml::table* t = e.table("limits")) {
+    Entry l = e.sub(*t, e.where() + ".limits");
+    readLimits(l, s);
+  }
+  if (const toml::array* a = e.tables("spring")) {
+    for (const auto& n : *a) {
+      Entry sp = e.sub(*n.as_table(), e.where() + ".spring");
+      dynamics::JointSpring js;
+      js.coordinate = static_cast<int>(sp.integer("coordinate", 0, 0, 1));
+      if (s.joint != JointType::Pin && s.joint != JointType::Universal) sp.fail("", "joint springs are for pin and universal joints");
+      if (static_cast<std::size_t>(js.coordinate) >= speedsOf(s.joint)) sp.fail("coordinate", "is beyond the joint's coordinates");
+      js.stiffness = sp.number("stiffness", 0, 0, 1e12, false, "N·m/rad");
+      js.rest = sp.number("rest_deg", 0, -360, 360) * kDeg;
+      js.damping = sp.number("damping", 0, 0, 1e12, false, "N·m·s/rad");
+      sp.finish();
+      s.springs.push_back(js);
+    }
+  }
+  e.finish();
+  names.segment[s.name] = static_cast<int>(md.body.segments.size());
+  md.body.segments.push_back(s);
+}
+
+MusclePointDesc readPoint(Entry& e, const Names& names) {
+  MusclePointDesc p;
+  p.segment = names.find(e, "segment", e.requiredText("segment"));
+  if (!e.has("position")) e.fail("position", "is required");
+  p.position = e.vec3("position");
+  e.finish();
+  return p;
+}
+
+// The segments from a segment up to ground (the segment first).
+std::vector<int> ancestry(const dynamics::BodyDescription& body, int seg) {
+  std::vector<int> up;
+  for (int s = seg; s >= 0; s = body.segments[static_cast<std::size_t>(s)].parent) up.push_back(s);
+  up.push_back(-1);
+  return up;
+}
+
+void readMuscle(Entry& e, ModelDescription& md, const Names& names, std::set<std::string>& seen) {
+  MuscleDesc m;
+  m.name = e.requiredText("name");
+  if (!seen.insert(m.name).second) e.fail("name", "= \"" + m.name + "\" is used by two muscles");
+  m.side = e.text("side", "none", {"left", "right", "none"});
+  if (e.has("f_max") == e.has("pcsa_cm2")) e.fail("", "needs exactly one of f_max (N) and pcsa_cm2");
+  m.f_max = e.has("f_max") ? e.number("f_max", 0, 0, 1e6, true, "N") : 9.8 * 6.3 * e.number("pcsa_cm2", 0, 0, 1e4, true, "cm^2");
+  const toml::node* l0 = e.node("l0");
+  if (l0 && l0->is_string()) {
+    if (l0->as_string()->get() != "initial") e.fail("l0", "must be a length in m or \"initial\" (the path length in the initial posture)");
+  } else if (l0) {
+    m.l0 = e.numberOf(*l0, "l0", 0, 1e3, true, "m");
+  }
+  const toml::table* o = e.table("origin");
+  const toml::table* ins = e.table("insertion");
+  if (!o) e.fail("origin", "is required: { segment = \"...\", position = [x, y, z] }");
+  if (!ins) e.fail("insertion", "is required: { segment = \"...\", position = [x, y, z] }");
+  Entry oe = e.sub(*o, e.where() + ".origin");
+  m.path.push_back(readPoint(oe, names));
+  if (const toml::array* via = e.tables("via")) {
+    for (const auto& n : *via) {
+      Entry ve = e.sub(*n.as_table(), e.where() + ".via");
+      m.path.push_back(readPoint(ve, names));
+    }
+  }
+  Entry ie = e.sub(*ins, e.where() + ".insertion");
+  m.path.push_back(readPoint(ie, names));
+  // Via points must lie on the tree path between the origin's and the insertion's segments.
+  const int so = m.path.front().segment, si = m.path.back().segment;
+  if (so == si) e.fail("insertion", "is on the origin's segment: the muscle would cross no joint");
+  const auto ao = ancestry(md.body, so), ai = ancestry(md.body, si);
+  std::set<int> on_path;
+  int common = -1;
+  for (int s : ao)
+    if (std::find(ai.begin(), ai.end(), s) != ai.end()) {
+      common = s;
+      break;
+    }
+  for (int s : ao) {
+    on_path.insert(s);
+    if (s == common) break;
+  }
+  for (int s : ai) {
+    on_path.insert(s);
+    if (s == common) break;
+  }
+  for (std::size_t k = 1; k + 1 < m.path.size(); ++k)
+    if (!on_path.count(m.path[k].segment)) e.fail("via", "has a point on a segment that is not on the path from the origin's segment to the insertion's");
+  e.finish();
+  md.muscles.push_back(m);
+}
+
+void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir) {
+  SkinDesc sk;
+  sk.segment = names.find(e, "segment", e.requiredText("segment"));
+  if (sk.segment < 0) e.fail("segment", "must be a moving segment, not ground");
+  for (const auto& other : md.skins)
+    if (other.segment == sk.segment) e.fail("segment", "already has a skin");
+  const std::string shape = e.requiredText("shape", {"cylinder"});
+  const std::string region = e.text("region", "skin");
+  if (shape == "cylinder") {
+    // Side and one end disc of a cylinder along +z from z = 0 to length (open at z = 0, where
+    // the segment joins its parent).
+    const double r = e.required("radius", 0, 1e3, true, "m"), l = e.required("length", 0, 1e3, true, "m");
+    const int around = static_cast<int>(e.integer("around", 24, 3, 100000));
+    const int along = static_cast<int>(e.integer("along", 6, 1, 100000));
+    const int rings = static_cast<int>(e.integer("rings", 4, 1, 100000));
+    const std::string end_region = e.text("end_region", "top");
+    sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
+    const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
+    sk.mesh.regions = {region, end_region};
+    sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
+    std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
+  }
+  (void)base_dir;
+  e.finish();
+  md.skins.push_back(std::move(sk));
+}
+
+void readTactile(Entry& e, ModelDescription& md, const Names& names) {
+  if (const toml::node* pn = e.node("points")) {
+    const toml::array* a = pn->as_array();
+    if (!a) e.fail("points", "must be a list of { segment, position, region, ring } tables");
+    for (const auto& n : *a) {
+      if (!n.as_table()) e.fail("points", "must be a list of { segment, position, region, ring } tables");
+      Entry p = e.sub(*n.as_table(), e.where() + ".points");
+      TactileDesc t;
+      t.segment = names.find(p, "segment", p.requiredText("segment"));
+      if (!p.has("position")) p.fail("position", "is required");
+      t.position = p.vec3("position");
+      t.region = p.requiredText("region");
+      t.ring = static_cast<int>(p.integer("ring", 0, 0, 1000000));
+      p.finish();
+      md.tactile.push_back(t);
+    }
+  }
+  e.finish();
+}
+
+void readCircuit(Entry& e, CircuitDesc& c) {
+  c.ia_to_s0 = e.number("ia_to_s0", c.ia_to_s0, -100, 100);
+  c.ia_to_alpha = e.number("ia_to_alpha", c.ia_to_alpha, -100, 100);
+  c.ib_to_alpha = e.number("ib_to_alpha", c.ib_to_alpha, -100, 100);
+  c.muscle_to_alpha = e.flag("muscle_to_alpha", c.muscle_to_alpha);
+  c.alpha_to_gamma = e.number("alpha_to_gamma", c.alpha_to_gamma, -100, 100);
+  c.alpha_fusimotor = e.number("alpha_fusimotor", c.alpha_fusimotor, -100, 100);
+  c.gamma_fusimotor = e.number("gamma_fusimotor", c.gamma_fusimotor, -100, 100);
+  c.s0_to_no = e.number("s0_to_no", c.s0_to_no, -1000, 1000);
+  c.muscle_offset = e.number("muscle_offset", c.muscle_offset, -1000, 1000);
+  c.afferent_delay = e.number("afferent_delay", c.afferent_delay, 0, 10, true, "s");
+  c.efferent_delay = e.number("efferent_delay", c.efferent_delay, 0, 10, true, "s");
+  e.finish();
+}
+
+ModelDescription describe(const toml::table& t, const std::string& origin, const std::string& base_dir) {
+  ModelDescription md;
+  md.origin = origin;
+  Entry top(t, origin, "model file");
+  Names names;
+  names.segment["ground"] = -1;
+  if (const toml::table* m = top.table("model")) {
+    Entry me = top.sub(*m, "[model]");
+    md.name = me.text("name", fs::path(origin).stem().string());
+    md.body.gravity = me.vec3("gravity");
+    me.finish();
+  } else {
+    md.name = fs::path(origin).stem().string();
+  }
+  if (const toml::array* a = top.tables("segment")) {
+    for (const auto& n : *a) {
+      const auto nm = n.as_table()->get_as<std::string>("name");
+      Entry e = top.sub(*n.as_table(), "[[segment]] '" + (nm ? nm->get() : std::string("?")) + "'");
+      readSegment(e, md, names);
+    }
+  }
+  if (md.body.segments.empty()) top.fail("segment", "is required: a model needs at least one [[segment]]");
+  std::set<std::string> site_names;
+  if (const toml::array* a = top.tables("site")) {
+    for (const auto& n : *a) {
+      Entry e = top.sub(*n.as_table(), "[[site]]");
+      SiteDesc s;
+      s.name = e.requiredText("name");
+      if (!site_names.insert(s.name).second) e.fail("name", "= \"" + s.name + "\" is used by two sites");
+      s.segment = names.find(e, "segment", e.requiredText("segment"));
+      s.position = e.vec3("position");
+      e.finish();
+      md.sites.push_back(s);
+    }
+  }
+  if (const toml::array* a = top.tables("skin")) {
+    for (const auto& n : *a) {
+      Entry e = top.sub(*n.as_table(), "[[skin]]");
+      readSkin(e, md, names, base_dir);
+    }
+  }
+  if (const toml::table* u = top.table("uterus")) {
+    Entry e = top.sub(*u, "[uterus]");
+    md.uterus.enabled = true;
+    md.uterus.radius = e.required("radius", 0, 100, true, "m");
+    md.uterus.centre = e.vec3("centre");
+    e.finish();
+  }
+  if (const toml::table* tt = top.table("tactile")) {
+    Entry e = top.sub(*tt, "[tactile]");
+    readTactile(e, md, names);
+  }
+  std::set<std::string> muscle_names;
+  if (const toml::array* a = top.tables("muscle")) {
+    for (const auto& n : *a) {
+      const auto nm = n.as_table()->get_as<std::string>("name");
+      Entry e = top.sub(*n.as_table(), "[[muscle]] '" + (nm ? nm->get() : std::string("?")) + "'");
+      readMuscle(e, md, names, muscle_names);
+    }
+  }
+  if (const toml::table* c = top.table("circuit")) {
+    Entry e = top.sub(*c, "[circuit]");
+    readCircuit(e, md.circuit);
+  }
+  top.finish();
+  // Cross-checks: tactile points on skinned segments, in regions their skin has.
+  for (std::size_t k = 0; k < md.tactile.size(); ++k) {
+    const TactileDesc& tp = md.tactile[k];
+    const SkinDesc* sk = nullptr;
+    for (const auto& s : md.skins)
+      if (s.segment == tp.segment) sk = &s;
+    const std::string seg = md.body.segments[static_cast<std::size_t>(tp.segment)].name;
+    if (!sk) throw InputError(origin + ": [tactile] point " + std::to_string(k) + " is on segment '" + seg + "', which has no [[skin]]");
+    if (std::find(sk->mesh.regions.begin(), sk->mesh.regions.end(), tp.region) == sk->mesh.regions.end())
+      throw InputError(origin + ": [tactile] point " + std::to_string(k) + ": region '" + tp.region +
+                       "' is not a region of segment '" + seg + "''s skin");
+  }
+  if (!md.tactile.empty() && !md.uterus.enabled && md.skins.empty())
+    throw InputError(origin + ": [tactile] points need a [[skin]]");
+  return md;
+}
+
+}  // namespace
+
+ModelDescription readModelText(const std::string& text, const std::string& origin, const std::string& base_dir) {
+  toml::table t;
+  try {
+    t = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
+    throw InputError(os.str());
+  }
+  if (t.get("extends")) throw InputError(origin + ": 'extends' needs a model file, not text");
+  return describe(t, origin, base_dir);
+}
+
+ModelDescription readModelFile(const std::string& path, const std::string& keyframe) {
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".xml" || ext == ".XML") throw InputError(path + ": MJCF files are not read yet");
+  if (!keyframe.empty()) throw InputError(path + ": 'model.keyframe' is for MJCF files");
+  std::vector<std::string> chain;
+  const toml::table t = loadWithBases(path, chain);
+  return describe(t, path, fs::path(path).parent_path().string());
+}
+
+}  // namespace fetalsim::scenarios
