@@ -8,6 +8,7 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc
@@ -20,6 +21,7 @@ doctest_discover_tests(fetalsim_tests)
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
+add_test(NAME cli.bad_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_model.sh ${FETALSIM_BIN})
 add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Bad model files: each must exit 2 with one line naming the model file and the place (line,
+# table, key), and leave no run folder behind.
+set -u
+FETALSIM="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+expect() {  # expect NAME PATTERN MODEL_FILE
+  local name="$1" pattern="$2" model="$3" out rc
+  printf '[model]\nfile = "%s"\n[run]\nduration = 0.1\n' "$model" > "$tmp/$name.scenario.toml"
+  out=$("$FETALSIM" run "$tmp/$name.scenario.toml" --out "$tmp/run_$name" 2>&1 >/dev/null)
+  rc=$?
+  if [ "$rc" -ne 2 ]; then echo "FAIL $name: exit $rc, expected 2 ($out)"; fail=1; return; fi
+  if ! grep -q -- "$pattern" <<<"$out"; then echo "FAIL $name: message '$out' lacks '$pattern'"; fail=1; return; fi
+  if [ "$(wc -l <<<"$out")" -ne 1 ]; then echo "FAIL $name: message is not one line: $out"; fail=1; return; fi
+  if [ -e "$tmp/run_$name" ]; then echo "FAIL $name: the rejected run left a folder"; fail=1; return; fi
+  echo "ok   $name: $out"
+}
+seg='[[segment]]\nname = "arm"\njoint = "ball"\n'
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\ncolour = "red"\n' > "$tmp/unknown_key.toml"
+printf "$seg"'parent = "torso"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n' > "$tmp/unknown_segment.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n'"$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n' > "$tmp/duplicate.toml"
+printf "$seg"'mass = -1.0\ninertia = [0.1, 0.1, 0.1]\n' > "$tmp/negative_mass.toml"
+printf "$seg"'mass = 1.0\ninertia = [1.0, 1.0, -1.0]\n' > "$tmp/inertia.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[muscle]]\nname = "m"\nf_max = 5.0\norigin = { segment = "ground", position = [0, 0, 0] }\ninsertion = { segment = "leg", position = [0, 0, 1] }\n' > "$tmp/muscle.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1,\n' > "$tmp/malformed.toml"
+expect unknown_key     "unknown_key.toml:6: \[\[segment\]\] 'arm': key 'colour' is unknown" "$tmp/unknown_key.toml"
+expect unknown_segment "unknown_segment.toml:4: \[\[segment\]\] 'arm': key 'parent' names segment 'torso', which does not exist" "$tmp/unknown_segment.toml"
+expect duplicate       "duplicate.toml:7: \[\[segment\]\] 'arm': key 'name' = \"arm\" is used by two segments" "$tmp/duplicate.toml"
+expect negative_mass   "negative_mass.toml:4: \[\[segment\]\] 'arm': key 'mass' = -1 is out of range" "$tmp/negative_mass.toml"
+expect inertia         "inertia.toml:5: \[\[segment\]\] 'arm': key 'inertia' is not positive semi-definite" "$tmp/inertia.toml"
+expect muscle_segment  "muscle.toml:[0-9]*: \[\[muscle\]\] 'm'.insertion: key 'segment' names segment 'leg'" "$tmp/muscle.toml"
+expect malformed       "malformed.toml:[0-9]*:[0-9]*: malformed TOML" "$tmp/malformed.toml"
+expect missing_file    "nope.toml: cannot open the model file" "$tmp/nope.toml"
+exit $fail

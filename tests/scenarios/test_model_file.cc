@@ -1,0 +1,285 @@
+// Model files: what a description builds (frames, mass properties, initial rotations, sites),
+// `extends`, and every kind of bad input as an InputError naming the file, the place and the
+// key. The sites output group against forward kinematics and finite differences.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <Eigen/Geometry>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/multibody.h"
+#include "dynamics/simulation.h"
+#include "scenarios/model_file.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+using scenarios::InputError;
+using scenarios::readModelFile;
+using scenarios::readModelText;
+
+namespace {
+
+const std::string kModels = FETALSIM_MODEL_DIR;
+
+std::string errorOfText(const std::string& toml) {
+  try {
+    readModelText(toml, "bad_model.toml", ".");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// A one-segment model with the given segment keys.
+std::string oneSegment(const std::string& keys) {
+  return "[[segment]]\nname = \"a\"\njoint = \"ball\"\n" + keys + "\n";
+}
+
+const char* kSegment = "mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n";
+
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    std::random_device rd;
+    path = std::filesystem::temp_directory_path() / ("fetalsim_model_test_" + std::to_string(rd()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() { std::filesystem::remove_all(path); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path / name) << text;
+    return (path / name).string();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("model file errors name the file, the line, the table and the key") {
+  // Unknown key.
+  std::string e = errorOfText(oneSegment(std::string(kSegment) + "colour = \"red\""));
+  CHECK(contains(e, "bad_model.toml:6"));
+  CHECK(contains(e, "[[segment]] 'a'"));
+  CHECK(contains(e, "'colour' is unknown"));
+  // Unknown segment (a parent, a muscle's point).
+  e = errorOfText(oneSegment(std::string(kSegment) + "parent = \"torso\""));
+  CHECK(contains(e, "'parent' names segment 'torso', which does not exist"));
+  e = errorOfText(oneSegment(kSegment) +
+                  "[[muscle]]\nname = \"m\"\nf_max = 1.0\norigin = { segment = \"ground\", position = [0, 0, 0] }\n"
+                  "insertion = { segment = \"b\", position = [0, 0, 1] }\n");
+  CHECK(contains(e, "[[muscle]] 'm'.insertion"));
+  CHECK(contains(e, "segment 'b', which does not exist"));
+  // Duplicate names.
+  e = errorOfText(oneSegment(kSegment) + "[[segment]]\nname = \"a\"\njoint = \"pin\"\n" + kSegment);
+  CHECK(contains(e, "used by two segments"));
+  e = errorOfText(oneSegment(kSegment) + "[[site]]\nname = \"s\"\nsegment = \"a\"\n[[site]]\nname = \"s\"\nsegment = \"a\"\n");
+  CHECK(contains(e, "used by two sites"));
+  // Out-of-range and ill-formed values.
+  e = errorOfText(oneSegment("mass = -1.0\ninertia = [0.1, 0.1, 0.1]"));
+  CHECK(contains(e, "bad_model.toml:4"));
+  CHECK(contains(e, "'mass' = -1 is out of range"));
+  e = errorOfText(oneSegment("mass = 1.0\ninertia = [1.0, 1.0, -0.5]"));
+  CHECK(contains(e, "'inertia' is not positive semi-definite"));
+  e = errorOfText(oneSegment("mass = 1.0\ninertia = [1.0, 1.0, 5.0]"));
+  CHECK(contains(e, "triangle inequality"));
+  e = errorOfText(oneSegment("mass = 1.0\ninertia = [0.1, 0.1]"));
+  CHECK(contains(e, "'inertia' must be [Ixx, Iyy, Izz]"));
+  e = errorOfText(oneSegment(std::string(kSegment) + "limits = { stiffness = 10.0, twist_deg = [30.0, -30.0] }"));
+  CHECK(contains(e, "lower bound above its upper bound"));
+  e = errorOfText(oneSegment(std::string(kSegment) + "limits = { stiffness = 10.0, euler_xyz_deg = [[-10, 10], [-95, 10], [-10, 10]] }"));
+  CHECK(contains(e, "(-90, 90)"));
+  e = errorOfText("[[segment]]\nname = \"a\"\njoint = \"hinge\"\n");
+  CHECK(contains(e, "'joint' = \"hinge\" must be one of"));
+  e = errorOfText(oneSegment(std::string(kSegment) + "initial = { quat = [0, 0, 0, 0] }"));
+  CHECK(contains(e, "'quat' must not be zero"));
+  e = errorOfText("[model]\ngravity = [0, 0]\n" + oneSegment(kSegment));
+  CHECK(contains(e, "[model]: key 'gravity' must be a list of 3 numbers"));
+  CHECK(contains(errorOfText("[model]\nname = \"x\"\n"), "needs at least one [[segment]]"));
+  CHECK(contains(errorOfText("[[segment]\nname = 1\n"), "bad_model.toml:1:"));  // malformed TOML
+}
+
+TEST_CASE("a muscle's via point must lie on a segment between its origin and insertion") {
+  const std::string tree = "[[segment]]\nname = \"a\"\njoint = \"pin\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+                           "[[segment]]\nname = \"b\"\nparent = \"a\"\njoint = \"pin\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+                           "[[segment]]\nname = \"c\"\njoint = \"pin\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n";
+  auto muscle = [&](const std::string& via) {
+    return tree + "[[muscle]]\nname = \"m\"\nf_max = 10.0\norigin = { segment = \"ground\", position = [0, 0, 0] }\n" + via +
+           "insertion = { segment = \"b\", position = [0, 0, 1] }\n";
+  };
+  CHECK(errorOfText(muscle("via = [{ segment = \"a\", position = [0, 0, 0.5] }]\n")).empty());
+  CHECK(contains(errorOfText(muscle("via = [{ segment = \"c\", position = [0, 0, 0.5] }]\n")),
+                 "not on the path from the origin's segment"));
+  CHECK(contains(errorOfText(tree + "[[muscle]]\nname = \"m\"\nf_max = 10.0\norigin = { segment = \"b\", position = [0, 0, 0] }\n"
+                                    "insertion = { segment = \"b\", position = [0, 0, 1] }\n"),
+                 "would cross no joint"));
+}
+
+TEST_CASE("extends lays a file over its base: tables by key, named entries by name") {
+  TempDir dir;
+  dir.write("base.toml", "[model]\nname = \"base\"\ngravity = [0, 0, -9.81]\n" + oneSegment(kSegment) +
+                             "[[site]]\nname = \"tip\"\nsegment = \"a\"\nposition = [0, 0, 1]\n");
+  const std::string child = dir.write("child.toml", "extends = \"base.toml\"\n[model]\nname = \"child\"\n"
+                                                    "[[segment]]\nname = \"a\"\nmass = 2.0\n"
+                                                    "[[site]]\nname = \"mid\"\nsegment = \"a\"\nposition = [0, 0, 0.5]\n");
+  const auto md = readModelFile(child);
+  CHECK(md.name == "child");
+  CHECK(md.body.gravity.z() == -9.81);
+  REQUIRE(md.body.segments.size() == 1);
+  CHECK(md.body.segments[0].mass == 2.0);               // changed by the child
+  CHECK(md.body.segments[0].inertia(0, 0) == 0.1);      // kept from the base
+  REQUIRE(md.sites.size() == 2);
+  CHECK(md.sites[0].name == "tip");
+  CHECK(md.sites[1].name == "mid");
+  // A child's error names the child's file and line.
+  const std::string bad = dir.write("bad.toml", "extends = \"base.toml\"\n[[segment]]\nname = \"a\"\nmas = 2.0\n");
+  try {
+    readModelFile(bad);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(contains(e.what(), "bad.toml:4"));
+    CHECK(contains(e.what(), "'mas' is unknown"));
+  }
+  dir.write("loop_a.toml", "extends = \"loop_b.toml\"\n");
+  const std::string loop = dir.write("loop_b.toml", "extends = \"loop_a.toml\"\n");
+  CHECK_THROWS_WITH_AS(readModelFile(loop), doctest::Contains("'extends' forms a loop"), InputError);
+  CHECK_THROWS_WITH_AS(readModelFile((dir.path / "missing.toml").string()), doctest::Contains("cannot open the model file"),
+                       InputError);
+}
+
+TEST_CASE("a user's chain: given masses, inertias and initial rotations build that tree") {
+  const auto md = readModelFile(kModels + "/validation/chain_free.toml");
+  REQUIRE(md.body.segments.size() == 5);
+  for (const auto& s : md.body.segments) {
+    CHECK(s.mass == 0.1);
+    CHECK(s.inertia(0, 0) == doctest::Approx(0.1 * (3 * 0.01 * 0.01 + 0.1 * 0.1) / 12).epsilon(1e-15));
+    CHECK(s.inertia(2, 2) == doctest::Approx(0.1 * 0.01 * 0.01 / 2).epsilon(1e-15));
+  }
+  // The initial quaternions are those of the files' axis-angle rotations.
+  dynamics::Multibody mb(md.body);
+  std::vector<double> q(mb.nq()), u(mb.nu());
+  mb.initialState(q.data(), u.data());
+  const double tilts[5] = {20, 35, 15, 40, 25}, azimuths[5] = {30, 110, 200, 290, 45};
+  Eigen::Matrix3d R_W = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 5; ++i) {
+    CAPTURE(i);
+    const double az = azimuths[i] * M_PI / 180;
+    const Eigen::Vector3d axis = Eigen::Vector3d(std::round(std::cos(az) * 1e6) / 1e6, std::round(std::sin(az) * 1e6) / 1e6, 0).normalized();
+    const Eigen::Quaterniond expect(Eigen::AngleAxisd(tilts[i] * M_PI / 180, axis));
+    const Eigen::Quaterniond got(q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]);
+    CHECK(std::abs(std::abs(got.dot(expect)) - 1.0) < 1e-14);
+    if (i > 0) p_W += R_W * Eigen::Vector3d(0, 0, -0.1);
+    R_W = R_W * expect.toRotationMatrix();
+  }
+  const Eigen::Vector3d end_W = p_W + R_W * Eigen::Vector3d(0, 0, -0.1);
+  // The end site's sampled position is that forward kinematics.
+  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + kModels + "/validation/chain_free.toml\"\n", "test");
+  sc.set("run.duration=0.2");
+  sc.set("output.sites.rate=2000");
+  sc.set("solver.rtol=1e-11");
+  sc.set("solver.atol=1e-13");
+  sc.set("output.checkpoint_interval=0");
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const std::size_t g = 3;
+  REQUIRE(cm.engine->outputGroups()[g].name == "sites");
+  REQUIRE(cm.engine->outputGroups()[g].columns.size() == 9);
+  CHECK(cm.engine->outputGroups()[g].columns[0] == "end.px");
+  for (int k = 0; k < 3; ++k) CHECK(sink.at(g, 0, static_cast<std::size_t>(k)) == doctest::Approx(end_W[k]).epsilon(1e-14));
+  // Velocity and acceleration against central differences of the samples: the differences'
+  // error is h²/6·|d³/dt³| (second order), so halving h (1 ms → 0.5 ms) must cut it about 4×;
+  // a wrong velocity or acceleration would leave an error that does not fall.
+  const std::size_t n = sink.times(g).size();
+  REQUIRE(n == 401);
+  auto worst = [&](std::size_t stride, std::size_t col) {
+    const double h = 0.5e-3 * static_cast<double>(stride);
+    double err = 0, scale = 0;
+    for (std::size_t r = 2; r + 2 < n; r += 2)
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double d = (sink.at(g, r + stride, col + k) - sink.at(g, r - stride, col + k)) / (2 * h);
+        err = std::max(err, std::abs(d - sink.at(g, r, col + 3 + k)));
+        scale = std::max(scale, std::abs(sink.at(g, r, col + 3 + k)));
+      }
+    return std::make_pair(err, scale);
+  };
+  for (std::size_t col : {0, 3}) {  // position → velocity, velocity → acceleration
+    CAPTURE(col);
+    const auto coarse = worst(2, col), fine = worst(1, col);
+    CHECK(coarse.second > 0.1);
+    CHECK(fine.first < 1e-3 * fine.second);
+    CHECK(coarse.first / fine.first == doctest::Approx(4.0).epsilon(0.1));
+  }
+}
+
+TEST_CASE("Euler-angle limits of a ball joint: the force is the potential's gradient, energy is conserved") {
+  // One segment on a ball joint with tight x-y-z limits, rotated past all three.
+  const std::string text = oneSegment("mass = 1.0\ncom = [0.0, 0.0, 0.3]\ninertia = [0.02, 0.03, 0.01]\n"
+                                      "initial = { euler_xyz_deg = [25.0, -20.0, 40.0], speeds = [0.3, -0.2, 0.5] }\n"
+                                      "limits = { stiffness = 30.0, damping = 0.0, euler_xyz_deg = [[-10, 10], [-15, 30], [-20, 20]] }");
+  const auto md = readModelText(text, "euler.toml", ".");
+  dynamics::Multibody mb(md.body);
+  std::vector<double> q(mb.nq()), u(mb.nu(), 0.0);
+  mb.initialState(q.data(), u.data());
+  dynamics::ForceBuffer fb("limits", mb.nu(), mb.segments());
+  mb.limitForces(q.data(), u.data(), fb);
+  // Generalized force τ (in F) against −dV/dθ for small rotations dθ about each axis of F.
+  for (int k = 0; k < 3; ++k) {
+    CAPTURE(k);
+    const double h = 1e-6;
+    auto rotated = [&](double s) {
+      const Eigen::Quaterniond q0(q[0], q[1], q[2], q[3]);
+      const Eigen::Quaterniond q1 = Eigen::Quaterniond(Eigen::AngleAxisd(s, Eigen::Vector3d::Unit(k))) * q0;
+      std::vector<double> v = {q1.w(), q1.x(), q1.y(), q1.z()};
+      return mb.limitPotential(v.data());
+    };
+    const double dVdtheta = (rotated(h) - rotated(-h)) / (2 * h);
+    CHECK(std::abs(fb.mobility[static_cast<std::size_t>(k)]) > 0.01);
+    CHECK(fb.mobility[static_cast<std::size_t>(k)] == doctest::Approx(-dVdtheta).epsilon(1e-6));
+  }
+  // Undamped limits conserve kinetic + limit energy over a run that bounces off them.
+  TempDir dir;
+  const std::string file = dir.write("euler.toml", text);
+  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
+  for (const char* s : {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.checkpoint_interval=0",
+                        "output.energy.rate=100"})
+    sc.set(s);
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const double E0 = sink.at(2, 0, 4);
+  double drift = 0, limit_max = 0;
+  for (std::size_t r = 0; r < sink.times(2).size(); ++r) {
+    drift = std::max(drift, std::abs(sink.at(2, r, 4) - E0));
+    limit_max = std::max(limit_max, sink.at(2, r, 2));
+  }
+  CHECK(limit_max > 0.1 * E0);  // the limits are hit
+  CHECK(drift < 1e-7 * E0);
+}
+
+TEST_CASE("the one-joint model from its files: 12 muscles, 109 points, the skin regions") {
+  for (const char* layout : {"uniform", "uneven"}) {
+    CAPTURE(layout);
+    const auto md = readModelFile(kModels + "/simple/" + layout + ".toml");
+    CHECK(md.muscles.size() == 12);
+    CHECK(md.tactile.size() == 109);
+    int top = 0;
+    for (const auto& t : md.tactile) top += t.region == "top" ? 1 : 0;
+    CHECK(top == 49);
+    REQUIRE(md.skins.size() == 1);
+    CHECK(md.skins[0].mesh.regions == std::vector<std::string>{"side", "top"});
+    CHECK(md.uterus.enabled);
+    CHECK(md.uterus.radius == 0.065);
+  }
+  const auto het = readModelFile(kModels + "/simple/heterogeneous_uneven.toml");
+  for (std::size_t j = 0; j < het.muscles.size(); ++j) CHECK(het.muscles[j].l0 == (j % 4 == 0 ? 0.07 : 0.0));
+}
