@@ -60,6 +60,7 @@ add_subdirectory(neuro)
 add_subdirectory(contact)
 add_subdirectory(scenarios)
 add_subdirectory(validation)
+add_subdirectory(cli)
 add_subdirectory(bench)
 
 enable_testing()

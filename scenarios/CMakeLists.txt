@@ -1,4 +1,4 @@
-# Scenario files, the model compiler, the HDF5 writer, run folders and the CLI.
+# Scenario and model files and their readers, the model compiler, the HDF5 writer, run folders.
 add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
   model_file.cc
@@ -14,11 +14,3 @@ target_compile_definitions(fetalsim_scenarios PRIVATE
   FETALSIM_VERSION="${PROJECT_VERSION}"
   FETALSIM_SIMBODY_VERSION="${Simbody_VERSION}"
   FETALSIM_FCL_VERSION="${fcl_VERSION}")
-
-add_executable(fetalsim main.cc)
-target_link_libraries(fetalsim PRIVATE fetalsim_validation fetalsim_scenarios CLI11::CLI11)
-target_compile_definitions(fetalsim PRIVATE
-  FETALSIM_VERSION="${PROJECT_VERSION}"
-  FETALSIM_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
-set_target_properties(fetalsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-fetalsim_link_engine(fetalsim)

@@ -6,6 +6,8 @@
 
 #include <limits>
 
+#include <Eigen/Eigenvalues>
+
 #include "contact/skin.h"
 #include "dynamics/linear_delay_block.h"
 #include "dynamics/muscle_bank_block.h"
@@ -25,6 +27,58 @@ std::size_t regionIndex(std::vector<std::string>& names, const std::string& regi
     if (names[i] == region) return i;
   names.push_back(region);
   return names.size() - 1;
+}
+
+std::string segmentName(const ModelDescription& md, int s) {
+  return s < 0 ? "ground" : md.body.segments[static_cast<std::size_t>(s)].name;
+}
+
+// What a model description built, for `fetalsim info`: its segments, sites, skins, tactile
+// points and muscles (with the natural lengths taken from the initial posture).
+std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp) {
+  static const char* joints[] = {"weld", "pin", "universal", "ball", "free"};
+  std::ostringstream os;
+  char line[512];
+  os << "segments (mass kg, centre of mass and principal moments in the segment frame):\n";
+  for (const auto& s : md.body.segments) {
+    const Eigen::Vector3d I = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(s.inertia).eigenvalues();
+    const double angle = s.initial_rotation.norm() * 180 / M_PI;
+    std::snprintf(line, sizeof line, "  %-14s on %-14s %-9s m %-9.4g com (%.4g, %.4g, %.4g)  I (%.3g, %.3g, %.3g)%s%s\n",
+                  s.name.c_str(), segmentName(md, s.parent).c_str(), joints[static_cast<int>(s.joint)], s.mass, s.com.x(),
+                  s.com.y(), s.com.z(), I[0], I[1], I[2], s.limits.enabled ? "  limits" : "",
+                  angle > 0 ? ("  initial rotation " + std::to_string(angle) + " deg").c_str() : "");
+    os << line;
+  }
+  os << "gravity: (" << md.body.gravity.x() << ", " << md.body.gravity.y() << ", " << md.body.gravity.z() << ") m/s^2\n";
+  for (const auto& st : md.sites) {
+    std::snprintf(line, sizeof line, "site %-12s on %-14s at (%.4g, %.4g, %.4g)\n", st.name.c_str(),
+                  segmentName(md, st.segment).c_str(), st.position.x(), st.position.y(), st.position.z());
+    os << line;
+  }
+  for (const auto& sk : md.skins) {
+    os << "skin of " << segmentName(md, sk.segment) << ": " << sk.mesh.triangles.size() << " faces, "
+       << sk.mesh.area() * 1e4 << " cm^2; regions";
+    for (std::size_t r = 0; r < sk.mesh.regions.size(); ++r) {
+      std::size_t faces = 0;
+      int points = 0;
+      for (int fr : sk.mesh.face_region) faces += fr == static_cast<int>(r) ? 1 : 0;
+      for (const auto& t : md.tactile) points += (t.segment == sk.segment && t.region == sk.mesh.regions[r]) ? 1 : 0;
+      os << " " << sk.mesh.regions[r] << " (" << faces << " faces, " << points << " tactile points)";
+    }
+    os << "\n";
+  }
+  if (md.uterus.enabled)
+    os << "uterus: sphere of radius " << md.uterus.radius << " m at (" << md.uterus.centre.x() << ", "
+       << md.uterus.centre.y() << ", " << md.uterus.centre.z() << ")\n";
+  for (std::size_t j = 0; j < mp.muscles.size(); ++j) {
+    const MuscleDesc& m = md.muscles[j];
+    std::string path = segmentName(md, m.path.front().segment);
+    for (std::size_t k = 1; k < m.path.size(); ++k) path += " -> " + segmentName(md, m.path[k].segment);
+    std::snprintf(line, sizeof line, "muscle %-10s %-5s Fmax %-8.4g N  L0 %.5g m%s  %s\n", m.name.c_str(), m.side.c_str(),
+                  m.f_max, mp.muscles[j].params.l0, m.l0 > 0 ? "" : " (initial posture)", path.c_str());
+    os << line;
+  }
+  return os.str();
 }
 
 // A model description compiled into the engine: the Simbody tree and its sites, then (as the
@@ -155,6 +209,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cm.engine->addBlock(std::make_unique<SpinalCircuitBlock>(cp));
   }
   if (!md.skins.empty()) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
+  cm.report = describeBuilt(md, mp);
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)

@@ -26,6 +26,7 @@ struct CompiledModel {
   dynamics::RunSettings settings;
   std::uint64_t seed = 1;
   std::string description;  ///< one line, for `fetalsim info`
+  std::string report;       ///< what the model description built, table by table, for `fetalsim info`
 };
 
 /// Throws InputError for a scenario that cannot be built (naming the key).

@@ -42,6 +42,7 @@ void printInfo(const Scenario& sc) {
   const dynamics::Engine& e = *cm.engine;
   std::printf("scenario: %s\nmodel: %s\n", sc.origin().c_str(), cm.description.c_str());
   if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
+  std::printf("%s", cm.report.c_str());
   std::printf("state: %zu values\n", e.stateSize());
   if (e.hasMultibody())
     std::printf("  %-24s offset %6zu  size %6zu\n  %-24s offset %6zu  size %6zu\n", "multibody q",
@@ -87,8 +88,10 @@ void printKeys() {
     } else if (std::holds_alternative<double>(k.default_value) || std::holds_alternative<std::int64_t>(k.default_value)) {
       range = std::string(k.min_open ? "(" : "[") + scenarios::formatValue(k.min) + ", " +
               scenarios::formatValue(k.max) + "]";
-    } else {
+    } else if (std::holds_alternative<bool>(k.default_value)) {
       range = "true|false";
+    } else {
+      range = "a string";
     }
     std::printf("%-28s = %-10s %-22s %s%s\n", k.key.c_str(), scenarios::formatValue(k.default_value).c_str(),
                 range.c_str(), k.doc.c_str(), k.unit.empty() ? "" : (" [" + k.unit + "]").c_str());
