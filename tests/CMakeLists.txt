@@ -16,6 +16,15 @@ target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamic
 fetalsim_link_engine(fetalsim_tests)
 doctest_discover_tests(fetalsim_tests)
 
+# The contact leaf alone (plain C++ and Eigen): its own executable, so it builds and runs
+# without the engine.
+add_executable(fetalsim_contact_tests
+  main.cc
+  contact/test_mass_properties.cc
+)
+target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
+doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
+
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
