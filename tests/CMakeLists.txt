@@ -21,6 +21,8 @@ doctest_discover_tests(fetalsim_tests)
 add_executable(fetalsim_contact_tests
   main.cc
   contact/test_mass_properties.cc
+  contact/test_mesh_io.cc
+  contact/test_shapes.cc
 )
 target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
 doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")

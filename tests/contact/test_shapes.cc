@@ -1,0 +1,130 @@
+// Procedural skin shapes: closed, outward, one region; bad sizes and resolutions rejected.
+
+#include <doctest/doctest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "contact/mass_properties.h"
+#include "contact/mesh_io.h"
+#include "contact/shapes.h"
+
+using namespace fetalsim::contact;
+
+namespace {
+
+struct NamedShape {
+  std::string name;
+  SkinMesh mesh;
+};
+
+std::vector<NamedShape> allShapes() {
+  return {{"capsule", capsuleSkin(0.03, 0.1, 12, 4, 3, "arm")},
+          {"capsule minimal", capsuleSkin(1, 1, 3, 1, 1, "arm")},
+          {"ellipsoid", ellipsoidSkin(0.05, 0.07, 0.09, 16, 8, "head")},
+          {"ellipsoid minimal", ellipsoidSkin(1, 2, 3, 3, 2, "head")},
+          {"superellipsoid boxy", superellipsoidSkin(0.04, 0.02, 0.08, 0.3, 0.4, 16, 10, "hand")},
+          {"superellipsoid concave", superellipsoidSkin(1, 1, 1, 2.5, 3, 12, 8, "hand")},
+          {"box", boxSkin(0.1, 0.2, 0.3, 3, "torso")},
+          {"box n=1", boxSkin(1, 1, 1, 1, "torso")}};
+}
+
+}  // namespace
+
+TEST_CASE("shapes: every generated shape is closed, outward and has one region") {
+  for (const auto& s : allShapes()) {
+    CAPTURE(s.name);
+    CHECK(closedMeshProblem(s.mesh) == "");
+    CHECK(meshMassProperties(s.mesh, 1.0).volume > 0);
+    REQUIRE(s.mesh.regions.size() == 1);
+    CHECK(s.mesh.face_region == std::vector<int>(s.mesh.triangles.size(), 0));
+    CHECK(s.mesh.faces.size() == s.mesh.triangles.size());
+    // Outward at every face: the normal points away from the centre (all these shapes are
+    // star-shaped about the origin).
+    int inward = 0;
+    for (const auto& f : s.mesh.faces) inward += f.normal.dot(f.centroid) <= 0;
+    CHECK(inward == 0);
+  }
+}
+
+TEST_CASE("shapes: triangle and vertex counts follow the resolutions") {
+  const SkinMesh c = capsuleSkin(1, 2, 10, 3, 4, "a");  // rings: 2·4 + 3 − 1 = 10, plus 2 poles
+  CHECK(c.vertices.size() == 10 * 10 + 2);
+  CHECK(c.triangles.size() == 2 * 10 * 10);  // 2 fans of 10 and 9 bands of 2·10
+  const SkinMesh e = ellipsoidSkin(1, 1, 1, 8, 6, "a");
+  CHECK(e.vertices.size() == 5 * 8 + 2);
+  CHECK(e.triangles.size() == 2 * 8 * 5);
+  const SkinMesh b = boxSkin(1, 1, 1, 4, "a");
+  CHECK(b.vertices.size() == 5 * 5 * 5 - 3 * 3 * 3);
+  CHECK(b.triangles.size() == 6 * 4 * 4 * 2);
+}
+
+TEST_CASE("shapes: the vertices lie on the analytic surfaces") {
+  const double r = 0.03, L = 0.1;
+  for (const auto& v : capsuleSkin(r, L, 12, 4, 3, "a").vertices) {
+    const double z_axis = std::clamp(v.z(), -L / 2, L / 2);  // nearest point on the axis segment
+    CHECK((v - Eigen::Vector3d(0, 0, z_axis)).norm() == doctest::Approx(r).epsilon(1e-14));
+  }
+  for (const auto& v : ellipsoidSkin(2, 3, 5, 12, 7, "a").vertices)
+    CHECK(std::pow(v.x() / 2, 2) + std::pow(v.y() / 3, 2) + std::pow(v.z() / 5, 2) ==
+          doctest::Approx(1).epsilon(1e-14));
+  const double e1 = 0.5, e2 = 0.7;
+  for (const auto& v : superellipsoidSkin(2, 3, 5, e1, e2, 12, 7, "a").vertices) {
+    // Barr's implicit form: ((x/a)^(2/e2) + (y/b)^(2/e2))^(e2/e1) + (z/c)^(2/e1) = 1.
+    const double xy = std::pow(std::abs(v.x() / 2), 2 / e2) + std::pow(std::abs(v.y() / 3), 2 / e2);
+    CHECK(std::pow(xy, e2 / e1) + std::pow(std::abs(v.z() / 5), 2 / e1) == doctest::Approx(1).epsilon(1e-12));
+  }
+  for (const auto& v : boxSkin(1, 2, 3, 3, "a").vertices)
+    CHECK(std::max({std::abs(v.x()) / 1, std::abs(v.y()) / 2, std::abs(v.z()) / 3}) == 1.0);
+}
+
+TEST_CASE("shapes: superellipsoid with e1 = e2 = 1 is the ellipsoid, bit for bit") {
+  const SkinMesh s = superellipsoidSkin(1, 2, 3, 1, 1, 10, 6, "a");
+  const SkinMesh e = ellipsoidSkin(1, 2, 3, 10, 6, "a");
+  CHECK(s.vertices == e.vertices);
+  CHECK(s.triangles == e.triangles);
+}
+
+TEST_CASE("shapes: transformMesh moves vertices and faces") {
+  SkinMesh m = boxSkin(1, 2, 3, 2, "a");
+  const SkinMesh before = m;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d p(0.5, -1, 2);
+  transformMesh(m, R, p, 2.0);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    CHECK((m.vertices[i] - (R * (2.0 * before.vertices[i]) + p)).norm() < 1e-14);
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    CHECK((m.faces[f].normal - R * before.faces[f].normal).norm() < 1e-14);
+    CHECK(m.faces[f].area == doctest::Approx(4 * before.faces[f].area).epsilon(1e-14));
+  }
+  CHECK_THROWS_AS(transformMesh(m, -R, p), std::invalid_argument);  // det −1: a mirror
+  CHECK_THROWS_AS(transformMesh(m, 2 * R, p), std::invalid_argument);
+  CHECK_THROWS_AS(transformMesh(m, R, p, 0.0), std::invalid_argument);
+}
+
+TEST_CASE("shapes: non-positive sizes and too-low resolutions are rejected, naming the argument") {
+  auto message = [](auto&& make) {
+    try {
+      make();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  CHECK(message([] { capsuleSkin(0, 1, 8, 2, 2, "a"); }).find("radius") != std::string::npos);
+  CHECK(message([] { capsuleSkin(1, -1, 8, 2, 2, "a"); }).find("length") != std::string::npos);
+  CHECK(message([] { capsuleSkin(1, 1, 2, 2, 2, "a"); }).find("around must be at least 3") !=
+        std::string::npos);
+  CHECK(message([] { capsuleSkin(1, 1, 8, 0, 2, "a"); }).find("along") != std::string::npos);
+  CHECK(message([] { capsuleSkin(1, 1, 8, 2, 0, "a"); }).find("cap_rings") != std::string::npos);
+  CHECK(message([] { ellipsoidSkin(1, 0, 1, 8, 4, "a"); }).find("ellipsoidSkin: b") != std::string::npos);
+  CHECK(message([] { ellipsoidSkin(1, 1, 1, 8, 1, "a"); }).find("along must be at least 2") !=
+        std::string::npos);
+  CHECK(message([] { superellipsoidSkin(1, 1, 1, 0, 1, 8, 4, "a"); }).find("e1") != std::string::npos);
+  CHECK(message([] { superellipsoidSkin(1, 1, 1, 1, NAN, 8, 4, "a"); }).find("e2") != std::string::npos);
+  CHECK(message([] { boxSkin(1, 1, -2, 1, "a"); }).find("hz") != std::string::npos);
+  CHECK(message([] { boxSkin(1, 1, 1, 0, "a"); }).find("n must be at least 1") != std::string::npos);
+}
