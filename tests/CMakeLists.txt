@@ -23,6 +23,7 @@ add_executable(fetalsim_contact_tests
   contact/test_mass_properties.cc
   contact/test_mesh_io.cc
   contact/test_shapes.cc
+  contact/test_tactile_placement.cc
 )
 target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
 doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
