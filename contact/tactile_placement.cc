@@ -100,6 +100,13 @@ Cell cellOf(const Eigen::Vector3d& p, double size) {
           static_cast<long long>(std::floor(p.z() / size))};
 }
 
+// Yuksel (2015) §3-4: w = (1 − d̂/d_max)^α with α = 8 and d̂ = max(d, d_min) (weight
+// limiting); the power by multiplication, so it does not depend on the library's pow.
+double weight(double d, double d_min, double d_max) {
+  const double x = 1 - std::max(d, d_min) / d_max, x2 = x * x, x4 = x2 * x2;
+  return x4 * x4;
+}
+
 struct Neighbour {
   int index;
   double weight;
@@ -122,7 +129,7 @@ std::vector<std::vector<Neighbour>> neighbourWeights(const std::vector<PlacedPoi
             const int j = it->second;
             const double d = (c[i].position - c[j].position).norm();
             if (j == i || d >= d_max) continue;
-            out[i].push_back({j, std::pow(1 - std::max(d, d_min) / d_max, 8)});  // Yuksel 2015 eq. 1, α = 8
+            out[i].push_back({j, weight(d, d_min, d_max)});
           }
         }
     std::sort(out[i].begin(), out[i].end(),
