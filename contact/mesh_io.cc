@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <iterator>
 #include <map>
 #include <sstream>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -46,10 +48,16 @@ std::vector<std::string> tokens(const std::string& line) {
                                   std::istream_iterator<std::string>());
 }
 
+// std::from_chars: exact and independent of the C locale (strtod would read "0,5" in a German
+// LC_NUMERIC). It takes no leading '+', which OBJ writers sometimes emit.
 double parseCoordinate(const std::string& token, const std::string& where) {
-  char* end = nullptr;
-  const double x = std::strtod(token.c_str(), &end);
-  if (token.empty() || *end != '\0') fail(where, "non-numeric coordinate '" + token + "'");
+  const char* first = token.data();
+  const char* const last = first + token.size();
+  if (last - first > 1 && first[0] == '+' && first[1] != '-') ++first;
+  double x = 0;
+  const auto [end, ec] = std::from_chars(first, last, x);
+  if (ec == std::errc::result_out_of_range) fail(where, "coordinate out of range '" + token + "'");
+  if (ec != std::errc() || end != last) fail(where, "non-numeric coordinate '" + token + "'");
   if (!std::isfinite(x)) fail(where, "non-finite coordinate '" + token + "'");
   return x;
 }
@@ -228,6 +236,13 @@ SkinMesh readStl(const std::string& path) {
   return looksLikeAsciiStl(bytes) ? readAsciiStl(path, bytes) : readBinaryStl(path, bytes);
 }
 
+// %.17g without the C locale: 17 significant digits read back to the same double.
+std::string g17(double x) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17);
+  return std::string(buf, end);
+}
+
 }  // namespace
 
 SkinMesh loadMesh(const std::string& path) {
@@ -242,7 +257,8 @@ void writeObj(const SkinMesh& mesh, const std::string& path) {
   if (!f) fail(path, "cannot open for writing");
   std::fprintf(f, "# fetalsim skin mesh: %zu vertices, %zu triangles\n", mesh.vertices.size(),
                mesh.triangles.size());
-  for (const auto& v : mesh.vertices) std::fprintf(f, "v %.17g %.17g %.17g\n", v.x(), v.y(), v.z());
+  for (const auto& v : mesh.vertices)
+    std::fprintf(f, "v %s %s %s\n", g17(v.x()).c_str(), g17(v.y()).c_str(), g17(v.z()).c_str());
   int current = -1;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const int r = mesh.face_region.empty() ? 0 : mesh.face_region[t];

@@ -129,6 +129,8 @@ TEST_CASE("mesh io: OBJ index forms, negative indices, quads, groups and ignored
   const SkinMesh m = loadMesh(path);
   REQUIRE(m.vertices.size() == 8);
   CHECK(m.vertices[6] == Eigen::Vector3d(1, 1, 1));
+  CHECK(loadMesh(dir.file("plus.obj", "v +0.5 -0 1e-3\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).vertices[0] ==
+        Eigen::Vector3d(0.5, 0, 0.001));
   const std::vector<Eigen::Vector3i> tris = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}, {4, 6, 7}, {0, 2, 3}};
   CHECK(m.triangles == tris);
   CHECK(m.regions == std::vector<std::string>{"palm", "back of hand"});
@@ -173,6 +175,10 @@ TEST_CASE("mesh io: bad OBJ input names the file and the line") {
   CHECK(loadError(p) == p + ":1: a vertex needs 3 coordinates");
   p = obj("nan.obj", "v nan 0 0\n");
   CHECK(loadError(p) == p + ":1: non-finite coordinate 'nan'");
+  p = obj("huge.obj", "v 1e999 0 0\n");
+  CHECK(loadError(p) == p + ":1: coordinate out of range '1e999'");
+  p = obj("comma.obj", "v 0,5 0 0\n");
+  CHECK(loadError(p) == p + ":1: non-numeric coordinate '0,5'");
   p = obj("range.obj", v3 + "f 1 2 5\n");
   CHECK(loadError(p) == p + ":4: vertex index 5 out of range (3 vertices so far)");
   p = obj("relative.obj", v3 + "f -1 -2 -4\n");
