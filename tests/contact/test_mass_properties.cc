@@ -129,21 +129,33 @@ TEST_CASE(
   CHECK(e32 / e64 == doctest::Approx(4).epsilon(0.1));
 }
 
+// Tolerances: measured 4e-16 (volume), 2e-16 m (com) and 1e-15 (inertia) for the near move;
+// the asserted 1e-13 leaves room for the ~600-triangle sums' rounding on another compiler.
+// The far move (|p| = 5000 sizes) checks the integration about the vertex mean: measured 4e-14
+// with it and 8e-5 without it (about the frame origin, (|p|/size)²·ε of cancellation); the
+// vertex coordinates themselves round to ulp(500 m) ≈ 1e-13 m, 1e-12 of the size, hence 1e-11.
 TEST_CASE("mass properties: a moved mesh has com R·s·c + p and inertia s⁵·R·I·Rᵀ") {
-  SkinMesh m = superellipsoidSkin(0.04, 0.06, 0.1, 0.6, 0.8, 24, 12, "a");
-  transformMesh(m, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.01, 0.02, -0.03));  // com off the origin
-  const MassProperties before = meshMassProperties(m, 1000);
+  SkinMesh m0 = superellipsoidSkin(0.04, 0.06, 0.1, 0.6, 0.8, 24, 12, "a");
+  transformMesh(m0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.01, 0.02, -0.03));  // com off the origin
+  const MassProperties before = meshMassProperties(m0, 1000);
   const Eigen::Matrix3d R =
       Eigen::AngleAxisd(1.1, Eigen::Vector3d(-1, 2, 0.5).normalized()).toRotationMatrix();
-  const Eigen::Vector3d p(3, -2, 5);  // far compared with the size: cancellation would show
   const double s = 1.5;
-  transformMesh(m, R, p, s);
-  const MassProperties after = meshMassProperties(m, 1000);
-  CHECK(after.volume == doctest::Approx(s * s * s * before.volume).epsilon(1e-12));
-  CHECK((after.com - (R * (s * before.com) + p)).norm() < 1e-12 * p.norm());
-  CHECK(relativeError(after.inertia, std::pow(s, 5) * R * before.inertia * R.transpose()) < 1e-10);
-  // Not diagonal any more, so the rotation was really tested.
-  CHECK(std::abs(after.inertia(0, 1)) > 1e-3 * after.inertia.norm());
+  struct Move {
+    Eigen::Vector3d p;
+    double tolerance;
+  };
+  for (const Move& move : {Move{{3, -2, 5}, 1e-13}, Move{{300, -200, 500}, 1e-11}}) {
+    CAPTURE(move.p.transpose());
+    SkinMesh m = m0;
+    transformMesh(m, R, move.p, s);
+    const MassProperties after = meshMassProperties(m, 1000);
+    CHECK(after.volume == doctest::Approx(s * s * s * before.volume).epsilon(move.tolerance));
+    CHECK((after.com - (R * (s * before.com) + move.p)).norm() < move.tolerance * 0.1);  // size ~0.1 m
+    CHECK(relativeError(after.inertia, std::pow(s, 5) * R * before.inertia * R.transpose()) < move.tolerance);
+    // Not diagonal any more, so the rotation was really tested.
+    CHECK(std::abs(after.inertia(0, 1)) > 1e-3 * after.inertia.norm());
+  }
 }
 
 TEST_CASE("mass properties: massFromVolume uses density = mass / volume") {
