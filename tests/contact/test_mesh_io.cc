@@ -44,6 +44,13 @@ std::string loadError(const std::string& path) {
   return "no error";
 }
 
+// Write `content` to `name` in a fresh directory; loading it must fail with "path" + `expected`.
+void checkLoadError(const std::string& name, const std::string& content, const std::string& expected) {
+  TempDir dir;
+  const std::string path = dir.file(name, content);
+  CHECK(loadError(path) == path + expected);
+}
+
 bool sameBits(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Eigen::Vector3d)) == 0;
 }
@@ -165,62 +172,104 @@ TEST_CASE("mesh io: unknown extension and unreadable file name the file") {
         (dir.path / "missing.stl").string() + ": cannot open");
 }
 
-TEST_CASE("mesh io: bad OBJ input names the file and the line") {
-  TempDir dir;
-  const std::string v3 = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
-  auto obj = [&](const std::string& name, const std::string& text) { return dir.file(name, text); };
-  std::string p = obj("coord.obj", "v 0 0 0\nv 1 x 0\n");
-  CHECK(loadError(p) == p + ":2: non-numeric coordinate 'x'");
-  p = obj("short.obj", "v 0 0\n");
-  CHECK(loadError(p) == p + ":1: a vertex needs 3 coordinates");
-  p = obj("nan.obj", "v nan 0 0\n");
-  CHECK(loadError(p) == p + ":1: non-finite coordinate 'nan'");
-  p = obj("huge.obj", "v 1e999 0 0\n");
-  CHECK(loadError(p) == p + ":1: coordinate out of range '1e999'");
-  p = obj("comma.obj", "v 0,5 0 0\n");
-  CHECK(loadError(p) == p + ":1: non-numeric coordinate '0,5'");
-  p = obj("range.obj", v3 + "f 1 2 5\n");
-  CHECK(loadError(p) == p + ":4: vertex index 5 out of range (3 vertices so far)");
-  p = obj("relative.obj", v3 + "f -1 -2 -4\n");
-  CHECK(loadError(p) == p + ":4: vertex index -4 out of range (3 vertices so far)");
-  p = obj("zero.obj", v3 + "f 0 1 2\n");
-  CHECK(loadError(p) == p + ":4: vertex index 0 (OBJ indices start at 1)");
-  p = obj("word.obj", v3 + "f 1 2 three\n");
-  CHECK(loadError(p) == p + ":4: bad vertex index 'three'");
-  p = obj("two.obj", v3 + "\n# comment\nf 1 2\n");
-  CHECK(loadError(p) == p + ":6: a face needs at least 3 vertices, this one has 2");
-  p = obj("noface.obj", v3);
-  CHECK(loadError(p) == p + ": no faces");
-  p = obj("degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
-  CHECK(loadError(p) == p + ":4: degenerate (zero-area) triangle");
-  p = obj("repeated.obj", v3 + "f 1 2 2\n");
-  CHECK(loadError(p) == p + ":4: degenerate (zero-area) triangle");
+TEST_CASE("mesh io: OBJ non-numeric coordinate: the message names the file and line") {
+  checkLoadError("coord.obj", "v 0 0 0\nv 1 x 0\n", ":2: non-numeric coordinate 'x'");
 }
 
-TEST_CASE("mesh io: bad STL input names the file (and the line for ASCII)") {
-  TempDir dir;
-  const std::string good = kTetraAsciiStl;
-  std::string bad = good;
+TEST_CASE("mesh io: OBJ vertex with 2 coordinates: the message names the file and line") {
+  checkLoadError("short.obj", "v 0 0\n", ":1: a vertex needs 3 coordinates");
+}
+
+TEST_CASE("mesh io: OBJ non-finite coordinate: the message names the file and line") {
+  checkLoadError("nan.obj", "v nan 0 0\n", ":1: non-finite coordinate 'nan'");
+}
+
+TEST_CASE("mesh io: OBJ out-of-range coordinate: the message names the file and line") {
+  checkLoadError("huge.obj", "v 1e999 0 0\n", ":1: coordinate out of range '1e999'");
+}
+
+TEST_CASE("mesh io: OBJ decimal comma: the message names the file and line") {
+  checkLoadError("comma.obj", "v 0,5 0 0\n", ":1: non-numeric coordinate '0,5'");
+}
+
+TEST_CASE("mesh io: OBJ index out of range: the message names the file and line") {
+  checkLoadError("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 5\n",
+                 ":4: vertex index 5 out of range (3 vertices so far)");
+}
+
+TEST_CASE("mesh io: OBJ relative index out of range: the message names the file and line") {
+  checkLoadError("relative.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+                 ":4: vertex index -4 out of range (3 vertices so far)");
+}
+
+TEST_CASE("mesh io: OBJ index 0: the message names the file and line") {
+  checkLoadError("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+                 ":4: vertex index 0 (OBJ indices start at 1)");
+}
+
+TEST_CASE("mesh io: OBJ non-numeric index: the message names the file and line") {
+  checkLoadError("word.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 three\n", ":4: bad vertex index 'three'");
+}
+
+TEST_CASE("mesh io: OBJ face with 2 vertices: the message names the file and line") {
+  checkLoadError("two.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n\n# comment\nf 1 2\n",
+                 ":6: a face needs at least 3 vertices, this one has 2");
+}
+
+TEST_CASE("mesh io: OBJ without faces: the message names the file and line") {
+  checkLoadError("noface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", ": no faces");
+}
+
+TEST_CASE("mesh io: OBJ collinear triangle: the message names the file and line") {
+  checkLoadError("degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+                 ":4: degenerate (zero-area) triangle");
+}
+
+TEST_CASE("mesh io: OBJ triangle repeating a vertex: the message names the file and line") {
+  checkLoadError("repeated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2\n",
+                 ":4: degenerate (zero-area) triangle");
+}
+
+TEST_CASE("mesh io: ASCII STL non-numeric coordinate: the message names the file and line") {
+  std::string bad = kTetraAsciiStl;
   bad.replace(bad.find("vertex 0 1 0"), 12, "vertex 0 one 0");
-  std::string p = dir.file("coord.stl", bad);
-  CHECK(loadError(p) == p + ":5: non-numeric coordinate 'one'");
-  bad = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n";
-  p = dir.file("two.stl", bad);
-  CHECK(loadError(p) == p + ":7: a face needs at least 3 vertices, this one has 2");
-  bad =
-      "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 "
-      "0\nendloop\nendfacet\n";
-  p = dir.file("degenerate.stl", bad);
-  CHECK(loadError(p) == p + ":8: degenerate (zero-area) triangle");
-  p = dir.file("empty.stl", "solid nothing\nendsolid nothing\n");
-  CHECK(loadError(p) == p + ": no faces");
-  p = dir.file("typo.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertx 0 0 0\n");
-  CHECK(loadError(p) == p + ":4: unexpected 'vertx' in an ASCII STL");
+  checkLoadError("coord.stl", bad, ":5: non-numeric coordinate 'one'");
+}
+
+TEST_CASE("mesh io: ASCII STL facet with 2 vertices: the message names the file and line") {
+  checkLoadError(
+      "two.stl",
+      "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n",
+      ":7: a face needs at least 3 vertices, this one has 2");
+}
+
+TEST_CASE("mesh io: ASCII STL collinear facet: the message names the file and line") {
+  checkLoadError("degenerate.stl",
+                 "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 "
+                 "0\nendloop\nendfacet\n",
+                 ":8: degenerate (zero-area) triangle");
+}
+
+TEST_CASE("mesh io: ASCII STL without facets: the message names the file") {
+  checkLoadError("empty.stl", "solid nothing\nendsolid nothing\n", ": no faces");
+}
+
+TEST_CASE("mesh io: ASCII STL unknown keyword: the message names the file and line") {
+  checkLoadError("typo.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertx 0 0 0\n",
+                 ":4: unexpected 'vertx' in an ASCII STL");
+}
+
+TEST_CASE("mesh io: truncated binary STL: the message names the file and the sizes") {
   const std::string bin = tetraBinaryStl();
-  p = dir.file("truncated.stl", bin.substr(0, bin.size() - 10));
-  CHECK(loadError(p) == p + ": truncated binary STL: 4 triangles need 284 bytes, the file has 274");
-  p = dir.file("header.stl", bin.substr(0, 83));  // the count's bytes are not text
-  CHECK(loadError(p) == p + ": truncated binary STL (83 bytes, the header alone is 84)");
+  checkLoadError("truncated.stl", bin.substr(0, bin.size() - 10),
+                 ": truncated binary STL: 4 triangles need 284 bytes, the file has 274");
+  checkLoadError("header.stl", bin.substr(0, 83),  // the count's bytes are not text, so binary
+                 ": truncated binary STL (83 bytes, the header alone is 84)");
+}
+
+TEST_CASE("mesh io: binary STL longer than its triangle count: the message names the file") {
+  checkLoadError("long.stl", tetraBinaryStl() + std::string(7, '\0'),
+                 ": binary STL too long: 4 triangles need 284 bytes, the file has 291");
 }
 
 TEST_CASE("mesh io: writeObj to an unwritable path throws MeshError naming it") {
