@@ -62,6 +62,9 @@ TEST_CASE("shapes: triangle and vertex counts follow the resolutions") {
   CHECK(b.triangles.size() == 6 * 4 * 4 * 2);
 }
 
+// Tolerances: the vertices come from one sin/cos (or pow) each, a few ulps; 1e-14 relative is
+// ~50 ulps. Barr's implicit form raises coordinates to powers up to 2/e = 4, which multiplies
+// their relative rounding by up to 4 and adds pow's own: 1e-12. Box vertices are exact at ±h.
 TEST_CASE("shapes: the vertices lie on the analytic surfaces") {
   const double r = 0.03, L = 0.1;
   for (const auto& v : capsuleSkin(r, L, 12, 4, 3, "a").vertices) {
@@ -88,6 +91,8 @@ TEST_CASE("shapes: superellipsoid with e1 = e2 = 1 is the ellipsoid, bit for bit
   CHECK(s.triangles == e.triangles);
 }
 
+// Tolerances: coordinates of size ~7 after the move, ulp ~1e-15; 1e-14 is a few roundings of
+// the 3×3 product. Normals and areas are recomputed from the moved vertices: same order.
 TEST_CASE("shapes: transformMesh moves vertices and faces") {
   SkinMesh m = boxSkin(1, 2, 3, 2, "a");
   const SkinMesh before = m;
