@@ -1,10 +1,11 @@
 #include "contact/mass_properties.h"
 
-#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include <Eigen/Geometry>
 
 namespace fetalsim::contact {
 namespace {

@@ -1,6 +1,5 @@
 #include "contact/mesh_io.h"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -17,6 +16,8 @@
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 namespace fetalsim::contact {
 namespace {

@@ -1,9 +1,13 @@
 #include "contact/shapes.h"
 
-#include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 namespace fetalsim::contact {
 namespace {

@@ -4,8 +4,9 @@
 // meshes (counter-clockwise seen from outside), centred at the origin of their frame, with one
 // region label each. Sizes in metres (or any unit: nothing here assumes one).
 
-#include <Eigen/Core>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "contact/skin.h"
 

@@ -2,11 +2,12 @@
 // Deterministic placement of tactile points on a skin mesh by region (MODEL.md §3: "place
 // points by region ... with blue-noise (Poisson-disk) sampling"). Build-time code.
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "contact/skin.h"
 

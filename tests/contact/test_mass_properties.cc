@@ -3,10 +3,11 @@
 
 #include <doctest/doctest.h>
 
-#include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "contact/mass_properties.h"
 #include "contact/shapes.h"

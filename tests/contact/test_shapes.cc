@@ -2,11 +2,12 @@
 
 #include <doctest/doctest.h>
 
-#include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "contact/mass_properties.h"
 #include "contact/mesh_io.h"
