@@ -232,9 +232,15 @@ SkinMesh readAsciiStl(const std::string& path, const std::string& text) {
   return b.finish(path);
 }
 
+// Binary when the size matches the header's triangle count (an ASCII file's bytes 80-83 are
+// text, a count above 500 million); else ASCII when it is text starting with "solid"; else a
+// binary file of the wrong size, reported as such (binary headers often start with "solid").
 SkinMesh readStl(const std::string& path) {
   const std::string bytes = readFile(path);
-  return looksLikeAsciiStl(bytes) ? readAsciiStl(path, bytes) : readBinaryStl(path, bytes);
+  const bool binary_size =
+      bytes.size() >= 84 && bytes.size() == 84 + 50 * std::uint64_t{littleEndian32(bytes, 80)};
+  if (!binary_size && looksLikeAsciiStl(bytes)) return readAsciiStl(path, bytes);
+  return readBinaryStl(path, bytes);
 }
 
 // %.17g without the C locale: 17 significant digits read back to the same double.

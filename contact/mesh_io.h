@@ -24,24 +24,27 @@ class MeshError : public std::runtime_error {
 ///   has been seen) labels the faces that follow; faces before any label are in region "skin".
 ///   Regions are listed in order of their first face. `#` comments, `vt`, `vn`, `vp`, `s`,
 ///   `l`, `mtllib`, `usemtl` and other statements are ignored.
-/// - `.stl`: binary if the size is 84 + 50·n bytes for the triangle count n in its header,
-///   otherwise ASCII (`solid`, `facet`, `outer loop`, `vertex`, ...); vertices with identical
-///   coordinates are merged; the facet normals are ignored (orientation comes from the vertex
-///   order, counter-clockwise from outside); one region "skin".
+/// - `.stl`: binary if the size is 84 + 50·n bytes for the triangle count n in its header;
+///   otherwise ASCII (`solid`, `facet`, `outer loop`, `vertex`, ...) if the file is text
+///   starting with `solid`, else a binary file of the wrong size (an error). Vertices with
+///   identical coordinates are merged; the facet normals are ignored (the orientation comes from
+///   the vertex order, counter-clockwise from outside); one region "skin".
 /// Coordinates are read with std::from_chars (exact, locale-independent; a leading '+' is
-/// accepted) and taken as they are (the file's units; fetalsim expects metres).
-/// face_region is filled for every triangle, and computeFaces() is called on the result.
+/// accepted) and taken as they are (the file's units; fetalsim expects metres). face_region is
+/// filled for every triangle, and computeFaces() is called on the result.
 /// @throws MeshError naming the file (and line) for: an unknown extension, a file that cannot
-///   be opened, a missing, non-numeric, out-of-range or non-finite coordinate, an index that is 0 or out of
-///   range, a face with fewer than 3 vertices, a truncated binary STL, a degenerate triangle
+///   be opened, a missing, non-numeric, out-of-range or non-finite coordinate, a vertex index
+///   that is 0 or out of range, a face with fewer than 3 vertices, a binary STL shorter or
+///   longer than its triangle count, an unknown ASCII STL keyword, a degenerate triangle
 ///   (|(b − a) × (c − a)| ≤ 1e-14·|b − a|·|c − a|: zero area to rounding), no faces at all.
 SkinMesh loadMesh(const std::string& path);
 
-/// Write `mesh` as OBJ: `v` lines with %.17g coordinates (std::to_chars, so no locale can put
-/// commas in them; reading them back gives the same doubles), then the triangles in order as 1-based `f a b
-/// c` lines, with a `g region` line wherever the region changes (none if the mesh has no region names).
-/// loadMesh() of the file gives back the same vertices, triangles and labels, bit for bit, when every region
-/// has faces and the regions are listed in order of their first face (as in every generated mesh).
+/// Write `mesh` as OBJ: `v` lines with %.17g coordinates (by std::to_chars, so no locale puts
+/// commas in them; reading them back gives the same doubles), then the triangles in order as
+/// 1-based `f a b c` lines, with a `g region` line wherever the region changes (none if the mesh
+/// has no region names). loadMesh() of the file gives back the same vertices, triangles and
+/// labels, bit for bit, when every region has faces and the regions are listed in order of
+/// their first face (as in every generated mesh).
 /// @throws MeshError if the file cannot be written.
 void writeObj(const SkinMesh& mesh, const std::string& path);
 

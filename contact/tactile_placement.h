@@ -31,11 +31,12 @@ struct PlacedPoint {
 /// 3. the heaviest candidate is removed and its neighbours' weights lowered, until count remain.
 /// Distances are Euclidean in the mesh frame (not geodesic: points on the two sides of a part
 /// thinner than d_max repel each other), and each region is placed on its own (points of two
-/// neighbouring regions can be closer than that spacing along their common border). Each region draws from
-/// its own std::mt19937_64 seeded by (seed, region name), with the uniform mapping (x >> 11)·2⁻⁵³, so the
-/// same mesh, counts and seed give the same points, bit for bit, whatever the standard library's
-/// distributions, and one region's points do not change when another region's count does. Output: the regions
-/// in the order of `counts`, each region's points in the order of their candidates.
+/// neighbouring regions can be closer than that spacing along their common border).
+/// Each region draws from its own std::mt19937_64 seeded by (seed, region name), with the
+/// uniform mapping (x >> 11)·2⁻⁵³, so the same mesh, counts and seed give the same points, bit
+/// for bit, whatever the standard library's distributions, and one region's points do not change
+/// when another region's count does. Output: the regions in the order of `counts`, each
+/// region's points in the order of their candidates.
 /// @throws std::invalid_argument for a region name the mesh does not have, a region listed
 ///   twice, a negative count or one above 10⁷, a count > 0 on a region of zero area, or a mesh
 ///   whose faces or labels are inconsistent (call computeFaces(); face_region empty or one per
@@ -52,6 +53,7 @@ std::vector<PlacedPoint> placeByDensity(const SkinMesh& m,
                                         std::uint64_t seed);
 
 /// The area of each region (m²), in the order of m.regions.
+/// @throws std::invalid_argument for inconsistent faces or labels, as placeByCount().
 std::vector<double> regionAreas(const SkinMesh& m);
 
 }  // namespace fetalsim::contact
