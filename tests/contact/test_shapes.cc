@@ -2,6 +2,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -48,6 +49,14 @@ TEST_CASE("shapes: every generated shape is closed, outward and has one region")
     int inward = 0;
     for (const auto& f : s.mesh.faces) inward += f.normal.dot(f.centroid) <= 0;
     CHECK(inward == 0);
+    // No sliver that loadMesh() would call degenerate: the sine of a corner angle above 1e-6.
+    double min_sine = 1;
+    for (const auto& t : s.mesh.triangles) {
+      const Eigen::Vector3d e1 = s.mesh.vertices[t[1]] - s.mesh.vertices[t[0]];
+      const Eigen::Vector3d e2 = s.mesh.vertices[t[2]] - s.mesh.vertices[t[0]];
+      min_sine = std::min(min_sine, e1.cross(e2).norm() / (e1.norm() * e2.norm()));
+    }
+    CHECK(min_sine > 1e-6);
   }
 }
 
