@@ -38,7 +38,7 @@ enum class TactileRegion { Side, Top };
 
 struct TactilePoint {
   Eigen::Vector3d position;  ///< segment frame
-  int face = -1;             ///< skin face it lies on (nearest centroid)
+  int face = -1;             ///< skin face it lies on (the nearest triangle)
   TactileRegion region = TactileRegion::Side;
   int ring = 0;              ///< side: ring index from the joint; top: ring from the centre
 };
@@ -52,7 +52,8 @@ struct TactilePoint {
 /// around the same azimuths (24 and 25 points).
 std::vector<TactilePoint> simpleModelTactilePoints(double radius, double length, bool uniform);
 
-/// Assign each point to the face with the nearest centroid.
+/// Assign each point to the face nearest to it (the least distance to the triangle itself, so a
+/// point on the skin gets the face it lies on).
 void attachToFaces(const SkinMesh& mesh, std::vector<TactilePoint>& points);
 
 }  // namespace fetalsim::contact

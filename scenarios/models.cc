@@ -142,6 +142,17 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
       part.points.push_back(pt);
     }
     contact::attachToFaces(part.mesh, part.points);
+    // Each point reads the pressure of its own face: two points on one face would be one
+    // sensor twice. The skin's resolution must separate them (checked here, once).
+    std::vector<long> owner(part.mesh.faces.size(), -1);
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      long& o = owner[static_cast<std::size_t>(part.points[i].face)];
+      if (o >= 0)
+        throw InputError(md.origin + ": [tactile] points " + std::to_string(o) + " and " + std::to_string(i) + " on segment '" +
+                         md.body.segments[part.segment].name + "' fall on the same skin face " + std::to_string(part.points[i].face) +
+                         ": refine that segment's [[skin]] so that every tactile point has a face of its own");
+      o = static_cast<long>(i);
+    }
     std::size_t k = 0;
     for (const TactileDesc& t : md.tactile) {
       if (t.segment != sk.segment) continue;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 
 #include <Eigen/Geometry>
 
@@ -282,4 +283,25 @@ TEST_CASE("the one-joint model from its files: 12 muscles, 109 points, the skin 
   }
   const auto het = readModelFile(kModels + "/simple/heterogeneous_uneven.toml");
   for (std::size_t j = 0; j < het.muscles.size(); ++j) CHECK(het.muscles[j].l0 == (j % 4 == 0 ? 0.07 : 0.0));
+}
+
+TEST_CASE("two tactile points on one skin face are refused; the one-joint skins give each its own") {
+  TempDir dir;
+  // The one-joint model's former skin (24 x 6 x 4 facets) put the uneven layout's 109 points on 81 faces.
+  const std::string coarse = dir.write("coarse.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n"
+                                                      "[[skin]]\nsegment = \"upper\"\naround = 24\nalong = 6\nrings = 4\n");
+  auto compileModel = [](const std::string& file) {
+    auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
+    return scenarios::compile(sc);
+  };
+  CHECK_THROWS_WITH_AS(compileModel(coarse), doctest::Contains("fall on the same skin face"), InputError);
+  for (const char* layout : {"uniform", "uneven"}) {
+    CAPTURE(layout);
+    const auto cm = compileModel(kModels + "/simple/" + layout + ".toml");
+    const auto& tp = cm.statics.at(1);
+    REQUIRE(tp.name == "tactile_points");
+    std::set<double> faces;
+    for (std::size_t r = 0; r < 109; ++r) faces.insert(tp.data[r * tp.columns.size() + 5]);
+    CHECK(faces.size() == 109);
+  }
 }
