@@ -105,12 +105,21 @@ void Engine::finalize() {
   }
   first_block_group_ = groups_.size();
   for (const auto& b : blocks_) groups_.push_back({b->name(), b->stateNames()});
-  // Discrete parameters (learned weights) of the blocks that have them: "<block>_params".
+  // Discrete parameters (learned weights) of the blocks that have them: "<block>_params", a
+  // matrix group shaped as the block declares.
   for (std::size_t i = 0; i < blocks_.size(); ++i) {
     if (blocks_[i]->paramSize() == 0) continue;
-    std::vector<std::string> cols;
-    for (std::size_t k = 0; k < blocks_[i]->paramSize(); ++k) cols.push_back("p" + std::to_string(k));
-    groups_.push_back({blocks_[i]->name() + "_params", cols});
+    OutputGroupSpec g{blocks_[i]->name() + "_params", {}, blocks_[i]->paramMatrices()};
+    if (g.matrices.empty()) g.matrices.push_back({"params", 1, blocks_[i]->paramSize(), {}, {}});
+    for (const auto& m : g.matrices)
+      if (m.rows == 0 || m.cols == 0 || m.name.empty() || m.name == "time")
+        throw std::invalid_argument("block '" + blocks_[i]->name() + "': parameter matrix '" + m.name +
+                                    "' needs a name other than 'time' and rows, cols > 0");
+    if (g.width() != blocks_[i]->paramSize())
+      throw std::invalid_argument("block '" + blocks_[i]->name() + "': its parameter matrices hold " +
+                                  std::to_string(g.width()) + " values, not paramSize() = " +
+                                  std::to_string(blocks_[i]->paramSize()));
+    groups_.push_back(std::move(g));
     param_group_block_.push_back(i);
   }
   finalized_ = true;

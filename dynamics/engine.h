@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynamics/delay_bank.h"
@@ -24,10 +25,30 @@ struct Slice {
   std::size_t size = 0;
 };
 
-/// A time series the engine can sample: q, u, energy, or one block's states.
+/// A time series the engine can sample: q, u, energy, one block's states, or one block's
+/// discrete parameters (learned weights).
+///
+/// A plain group names each column of its rows. A matrix group instead splits each row into
+/// the block's named matrices (paramMatrices()), one after another, each row-major; its rows
+/// are too wide to name column by column (the fetal model's weights: 2 × 198 × 1542).
 struct OutputGroupSpec {
+  OutputGroupSpec() = default;
+  OutputGroupSpec(std::string name_, std::vector<std::string> columns_,
+                  std::vector<MatrixShape> matrices_ = {})
+      : name(std::move(name_)), columns(std::move(columns_)), matrices(std::move(matrices_)) {}
+
   std::string name;
-  std::vector<std::string> columns;
+  std::vector<std::string> columns;   ///< plain group: one name per column
+  std::vector<MatrixShape> matrices;  ///< matrix group: the row's partition (columns empty)
+
+  bool isMatrixGroup() const { return !matrices.empty(); }
+  /// Values per row.
+  std::size_t width() const {
+    if (matrices.empty()) return columns.size();
+    std::size_t w = 0;
+    for (const auto& m : matrices) w += m.rows * m.cols;
+    return w;
+  }
 };
 
 /// Scratch buffers of one RHS evaluation, sized at build time; nothing in the RHS allocates.

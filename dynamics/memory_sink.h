@@ -11,7 +11,7 @@ namespace fetalsim::dynamics {
 class MemorySink : public OutputSink {
  public:
   explicit MemorySink(const std::vector<OutputGroupSpec>& groups) {
-    for (const auto& g : groups) groups_.push_back({g.columns.size(), {}, {}});
+    for (const auto& g : groups) groups_.push_back({g.width(), {}, {}});
   }
   void append(std::size_t g, double t, const double* row) override {
     groups_[g].times.push_back(t);
@@ -30,7 +30,7 @@ class MemorySink : public OutputSink {
     }
   }
   const std::vector<double>& times(std::size_t g) const { return groups_[g].times; }
-  /// Column c of row r of group g.
+  /// Value c of row r of group g (in a matrix group, matrix after matrix, each row-major).
   double at(std::size_t g, std::size_t r, std::size_t c) const {
     return groups_[g].data[r * groups_[g].width + c];
   }

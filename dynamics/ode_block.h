@@ -26,6 +26,14 @@ struct DelayedRead {
   double delay = 0;
 };
 
+/// A named rows × cols matrix within a block's parameters, stored row-major. Labels are
+/// optional (empty: none) and meant for short axes only.
+struct MatrixShape {
+  std::string name;
+  std::size_t rows = 0, cols = 0;
+  std::vector<std::string> row_labels, col_labels;
+};
+
 struct EvalContext {
   double t = 0;
   const double* signals_now = nullptr;  ///< every signal at t, engine order (from stage 6b on)
@@ -75,6 +83,10 @@ class OdeBlock {
   virtual std::size_t paramSize() const { return 0; }
   virtual std::size_t updateStateSize() const { return 0; }
   virtual void initialParams(std::mt19937_64& rng, double* params, double* update_state) const {}
+  /// How the parameters split into named matrices, in storage order; their sizes sum to
+  /// paramSize(). Empty (the default): one 1 × paramSize() matrix named "params". The output
+  /// group "<block>_params" stores one dataset per matrix.
+  virtual std::vector<MatrixShape> paramMatrices() const { return {}; }
   /// Seconds between updates (0: none). The update runs at t = k·interval with the context of
   /// an RHS evaluation at (t, y) and may change the parameters and its own state.
   virtual double updateInterval() const { return 0.0; }

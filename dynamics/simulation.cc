@@ -52,9 +52,9 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
     throw std::invalid_argument("Simulation: one sampling setting per output group expected");
   samplers_.resize(settings_.sampling.size());
   for (std::size_t g = 0; g < samplers_.size(); ++g)
-    samplers_[g].sum.assign(engine.outputGroups()[g].columns.size(), 0.0);
+    samplers_[g].sum.assign(engine.outputGroups()[g].width(), 0.0);
   std::size_t width = 0;
-  for (const auto& g : engine.outputGroups()) width = std::max(width, g.columns.size());
+  for (const auto& g : engine.outputGroups()) width = std::max(width, g.width());
   row_.assign(width, 0.0);
   yi_.assign(engine.stateSize(), 0.0);
   ydot_.assign(engine.stateSize(), 0.0);
@@ -119,7 +119,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
     const GroupSampling& gs = settings_.sampling[g];
     if (gs.rate <= 0) continue;
     Sampler& s = samplers_[g];
-    const std::size_t width = groups[g].columns.size();
+    const std::size_t width = groups[g].width();
     for (double ts = static_cast<double>(s.next) / gs.rate; ts <= t_to;
          ts = static_cast<double>(s.next) / gs.rate) {
       if (ts == t_)

@@ -64,6 +64,10 @@ class SpinalCircuitBlock : public OdeBlock {
   std::size_t paramSize() const override { return 2 * p_.units * p_.tactile; }
   std::size_t updateStateSize() const override;
   void initialParams(std::mt19937_64& rng, double* params, double* update_state) const override;
+  /// "W_alpha" then "W_no", each units × tactile (row j: unit j; column k: tactile point k).
+  std::vector<MatrixShape> paramMatrices() const override {
+    return {{"W_alpha", p_.units, p_.tactile, {}, {}}, {"W_no", p_.units, p_.tactile, {}, {}}};
+  }
   double updateInterval() const override { return (p_.learn && p_.tactile > 0) ? p_.interval : 0.0; }
   void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const override;
 

@@ -63,6 +63,53 @@ void createDataset(hid_t parent, const char* name, std::size_t width, const std:
               "H5Dcreate2", path), H5Dclose);
 }
 
+// An extendible dataset of snapshots (N, rows, cols), one snapshot per chunk.
+void createMatrixDataset(hid_t parent, const dynamics::MatrixShape& m, const std::string& path) {
+  hsize_t dims[3] = {0, m.rows, m.cols}, maxdims[3] = {H5S_UNLIMITED, m.rows, m.cols};
+  hsize_t chunk[3] = {1, m.rows, m.cols};
+  Hid space(okid(H5Screate_simple(3, dims, maxdims), "H5Screate_simple", path), H5Sclose);
+  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  ok(H5Pset_chunk(dcpl, 3, chunk), "H5Pset_chunk", path);
+  ok(H5Pset_shuffle(dcpl), "H5Pset_shuffle", path);
+  ok(H5Pset_deflate(dcpl, 4), "H5Pset_deflate", path);
+  ok(H5Pset_obj_track_times(dcpl, 0), "H5Pset_obj_track_times", path);
+  Hid ds(okid(H5Dcreate2(parent, m.name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+              "H5Dcreate2", path), H5Dclose);
+  // Axis labels only when short: a label per tactile point would be a large attribute.
+  constexpr std::size_t kMaxLabels = 256;
+  if (!m.row_labels.empty() && m.row_labels.size() <= kMaxLabels)
+    writeStringsAttr(ds, "row_labels", m.row_labels, path);
+  if (!m.col_labels.empty() && m.col_labels.size() <= kMaxLabels)
+    writeStringsAttr(ds, "col_labels", m.col_labels, path);
+}
+
+// Append `snapshots` snapshots of matrix m at index `at`. `data` holds the buffered rows of the
+// group, `width` values each; m's values are those at [offset, offset + rows·cols) of each row.
+void appendMatrix(hid_t parent, const dynamics::MatrixShape& m, std::uint64_t at, const double* data,
+                  std::size_t snapshots, std::size_t width, std::size_t offset, const std::string& path) {
+  if (snapshots == 0) return;
+  Hid ds(okid(H5Dopen2(parent, m.name.c_str(), H5P_DEFAULT), "H5Dopen2", path), H5Dclose);
+  hsize_t newdims[3] = {at + snapshots, m.rows, m.cols};
+  ok(H5Dset_extent(ds, newdims), "H5Dset_extent", path);
+  Hid fspace(H5Dget_space(ds), H5Sclose);
+  hsize_t fstart[3] = {at, 0, 0}, fcount[3] = {snapshots, m.rows, m.cols};
+  ok(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, fstart, nullptr, fcount, nullptr), "H5Sselect_hyperslab",
+     path);
+  // The buffer as (snapshots, width): select this matrix's columns of every buffered row.
+  hsize_t mdims[2] = {snapshots, width}, mstart[2] = {0, offset}, mcount[2] = {snapshots, m.rows * m.cols};
+  Hid mspace(okid(H5Screate_simple(2, mdims, nullptr), "H5Screate_simple", path), H5Sclose);
+  ok(H5Sselect_hyperslab(mspace, H5S_SELECT_SET, mstart, nullptr, mcount, nullptr), "H5Sselect_hyperslab",
+     path);
+  ok(H5Dwrite(ds, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, data), "H5Dwrite", path);
+}
+
+void cutMatrix(hid_t parent, const dynamics::MatrixShape& m, std::uint64_t snapshots,
+               const std::string& path) {
+  Hid ds(okid(H5Dopen2(parent, m.name.c_str(), H5P_DEFAULT), "H5Dopen2", path), H5Dclose);
+  hsize_t dims[3] = {snapshots, m.rows, m.cols};
+  ok(H5Dset_extent(ds, dims), "H5Dset_extent", path);
+}
+
 // Append `rows` rows (rank 1 when width == 0) at row `at`.
 void appendRows(hid_t parent, const char* name, std::size_t width, std::uint64_t at,
                 const double* data, std::size_t rows, const std::string& path) {
@@ -113,7 +160,8 @@ Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGr
   for (std::size_t g = 0; g < groups.size(); ++g) {
     Group gr;
     gr.name = groups[g].name;
-    gr.width = groups[g].columns.size();
+    gr.width = groups[g].width();
+    gr.matrices = groups[g].matrices;
     gr.enabled = sampling[g].rate > 0;
     groups_.push_back(gr);
   }
@@ -126,8 +174,17 @@ Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGr
       if (!groups_[g].enabled) continue;
       Hid grp(okid(H5Gcreate2(file, groups[g].name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), "H5Gcreate2", path), H5Gclose);
       createDataset(grp, "time", 0, path);
-      createDataset(grp, "data", groups_[g].width, path);
-      writeStringsAttr(grp, "columns", groups[g].columns, path);
+      if (groups[g].isMatrixGroup()) {
+        std::vector<std::string> names;
+        for (const auto& m : groups[g].matrices) {
+          createMatrixDataset(grp, m, path);
+          names.push_back(m.name);
+        }
+        writeStringsAttr(grp, "matrices", names, path);
+      } else {
+        createDataset(grp, "data", groups_[g].width, path);
+        writeStringsAttr(grp, "columns", groups[g].columns, path);
+      }
       writeDoubleAttr(grp, "rate_hz", sampling[g].rate, path);
       writeDoubleAttr(grp, "window_s", sampling[g].window, path);
     }
@@ -179,7 +236,15 @@ void Hdf5Sink::flush(double t, const dynamics::SolverStats& s) {
     if (!g.enabled || g.times.empty()) continue;
     Hid grp(okid(H5Gopen2(file, g.name.c_str(), H5P_DEFAULT), "open group " + g.name, path_), H5Gclose);
     appendRows(grp, "time", 0, g.rows_on_disk, g.times.data(), g.times.size(), path_);
-    appendRows(grp, "data", g.width, g.rows_on_disk, g.data.data(), g.times.size(), path_);
+    if (g.matrices.empty()) {
+      appendRows(grp, "data", g.width, g.rows_on_disk, g.data.data(), g.times.size(), path_);
+    } else {
+      std::size_t offset = 0;
+      for (const auto& m : g.matrices) {
+        appendMatrix(grp, m, g.rows_on_disk, g.data.data(), g.times.size(), g.width, offset, path_);
+        offset += m.rows * m.cols;
+      }
+    }
     g.rows_on_disk += g.times.size();
     g.times.clear();
     g.data.clear();
@@ -220,7 +285,10 @@ void Hdf5Sink::truncate(const std::vector<std::uint64_t>& rows) {
       throw std::runtime_error(path_ + ": group '" + g.name + "' has fewer rows than the checkpoint expects");
     Hid grp(okid(H5Gopen2(file, g.name.c_str(), H5P_DEFAULT), "open group " + g.name, path_), H5Gclose);
     cutRows(grp, "time", 0, rows[i], path_);
-    cutRows(grp, "data", g.width, rows[i], path_);
+    if (g.matrices.empty())
+      cutRows(grp, "data", g.width, rows[i], path_);
+    else
+      for (const auto& m : g.matrices) cutMatrix(grp, m, rows[i], path_);
     g.rows_on_disk = rows[i];
   }
   Hid solver(okid(H5Gopen2(file, "solver", H5P_DEFAULT), "open group solver", path_), H5Gclose);

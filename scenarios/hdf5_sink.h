@@ -1,7 +1,10 @@
 #pragma once
-// results.h5: one HDF5 group per output group, each with `time` (N) and `data` (N × columns)
-// datasets (chunked, shuffle + deflate, extendible), attributes `columns`, `rate_hz` and
-// `window_s`; and /solver/stats, one row per flush (t and CVODE's cumulative counters).
+// results.h5: one HDF5 group per output group, each with a `time` dataset (N) and attributes
+// `rate_hz` and `window_s`. A plain group adds `data` (N × columns) and the attribute
+// `columns`; a matrix group (learned weights) adds one dataset per matrix, (N, rows, cols) with
+// one snapshot per chunk, and the attribute `matrices` (their names, in row order). Every
+// dataset is extendible, chunked and compressed (shuffle + deflate). /solver/stats has one row
+// per flush (t and CVODE's cumulative counters).
 //
 // Rows are buffered in memory and appended at each flush (at every checkpoint and at the end);
 // the file is open only during a flush, so a run killed between checkpoints leaves a complete,
@@ -37,6 +40,7 @@ class Hdf5Sink : public dynamics::OutputSink {
   struct Group {
     std::string name;
     std::size_t width = 0;
+    std::vector<dynamics::MatrixShape> matrices;  // empty: a plain group
     bool enabled = false;
     std::uint64_t rows_on_disk = 0;
     std::vector<double> times, data;  // buffered rows

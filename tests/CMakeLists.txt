@@ -8,11 +8,14 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  scenarios/test_hdf5_sink.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc
 )
-target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
+target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest
+  ${HDF5_C_LIBRARIES})
+target_include_directories(fetalsim_tests PRIVATE ${HDF5_INCLUDE_DIRS})  # results.h5 read back
 fetalsim_link_engine(fetalsim_tests)
 doctest_discover_tests(fetalsim_tests)
 

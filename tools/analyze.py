@@ -33,6 +33,22 @@ def columns(group):
     return [c.decode() if isinstance(c, bytes) else str(c) for c in group.attrs["columns"]]
 
 
+def weight_matrix(f, name, index=slice(None), group="circuit_params"):
+    """Snapshots `index` of the learned matrix `name` ("W_alpha" or "W_no"), shape (..., n, K).
+
+    results.h5 stores each matrix as its own dataset (N, n, K); files written before that
+    have one `data` row per snapshot (W_alpha then W_no, row-major), which is reshaped here.
+    """
+    g = f[group]
+    if name in g:
+        return g[name][index]
+    K = f["model/tactile_points"].shape[0]
+    P = g["data"][index]
+    n = P.shape[-1] // (2 * K)
+    W = P[..., : n * K] if name == "W_alpha" else P[..., n * K :]
+    return W.reshape(P.shape[:-1] + (n, K))
+
+
 def link_axis(q):
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     n = np.sqrt(w * w + x * x + y * y + z * z)
@@ -96,11 +112,9 @@ def analyze(run_dir, t0, t1, bins):
         have_w = "circuit_params" in f and len(f["circuit_params/time"]) > 0 and "model" in f
         if have_w:
             tp = f["model/tactile_points"][:]
-            params = f["circuit_params/data"][-1]
+            W_no = weight_matrix(f, "W_no", -1)
             t_w = f["circuit_params/time"][-1]
-            K = tp.shape[0]
-            n = params.size // (2 * K)
-            W_no = params[n * K:].reshape(n, K)
+            n = W_no.shape[0]
             top = int(tp[tp[:, 3] == 0, 4].max())
             idx = np.where((tp[:, 3] == 0) & (tp[:, 4] == top))[0]
             az = np.degrees(np.arctan2(tp[idx, 1], tp[idx, 0])) % 360

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Figures of a fetalsim run folder: one PNG per output group of results.h5 (time series of
-up to 12 columns) and, when the run has an energy group, the relative energy drift.
+up to 12 columns; for a group of weight matrices, each matrix's RMS change since the first
+snapshot) and, when the run has an energy group, the relative energy drift.
 
 usage: tools/plot_run.py RUN_DIR            writes RUN_DIR/figures/*.png
 """
@@ -15,6 +16,28 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def plot_matrices(run_dir, out, name, grp, t):
+    """RMS change of each matrix since the first snapshot, read one snapshot at a time (a
+    snapshot of the fetal model's weights is megabytes)."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for m in grp.attrs["matrices"]:
+        m = m.decode() if isinstance(m, bytes) else str(m)
+        ds = grp[m]
+        w0 = ds[0]
+        rms = [np.sqrt(np.mean((ds[i] - w0) ** 2)) for i in range(len(t))]
+        ax.plot(t, rms, lw=0.9, marker=".", label=f"{m} ({ds.shape[1]}x{ds.shape[2]})")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("RMS change since the first snapshot")
+    ax.set_title(f"{os.path.basename(os.path.normpath(run_dir))}: {name}")
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    p = os.path.join(out, f"{name}.png")
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
 def main(run_dir):
     path = os.path.join(run_dir, "results.h5")
     if not os.path.exists(path):
@@ -27,6 +50,10 @@ def main(run_dir):
             if name == "solver" or "time" not in grp:
                 continue
             t = grp["time"][:]
+            if "matrices" in grp.attrs:
+                if len(t) > 0:
+                    written.append(plot_matrices(run_dir, out, name, grp, t))
+                continue
             data = grp["data"][:]
             cols = [c.decode() if isinstance(c, bytes) else str(c) for c in grp.attrs["columns"]]
             if len(t) == 0:

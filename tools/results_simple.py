@@ -47,11 +47,9 @@ spec.loader.exec_module(an)
 def weights(run):
     with h5py.File(os.path.join(run, "results.h5"), "r") as f:
         tp = f["model/tactile_points"][:]
-        P = f["circuit_params/data"][:]
+        W_no = an.weight_matrix(f, "W_no")
         t = f["circuit_params/time"][:]
-    K = tp.shape[0]
-    n = P.shape[1] // (2 * K)
-    return t, P[:, n * K:].reshape(len(t), n, K), tp
+    return t, W_no, tp
 
 
 def directions(run, t0, t1):
