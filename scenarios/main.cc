@@ -64,18 +64,27 @@ void printInfo(const Scenario& sc) {
                     : (s.solver.precondition_block > 0 ? "Newton, SPGMR, mechanics preconditioner" : "Newton, SPGMR");
   std::printf("solver: %s (%s), rtol %g, atol %g, max step %s\n", method, iteration.c_str(), s.solver.rtol,
               s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
-  std::printf("output groups (uncompressed bytes per simulated second):\n");
+  std::printf(
+      "output groups (uncompressed bytes per simulated second; the compressed size depends on the data):\n");
   double total = 0;
   const auto& groups = e.outputGroups();
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const double rate = s.sampling[g].rate, window = s.sampling[g].window;
     const double rows_per_s = rate <= 0 ? 0 : (window > 0 ? 1.0 / window : rate);
-    const double bytes = rows_per_s * 8.0 * static_cast<double>(groups[g].columns.size() + 1);
+    // A row is its values plus its time stamp, 8 bytes each.
+    const double bytes = rows_per_s * 8.0 * static_cast<double>(groups[g].width() + 1);
     total += bytes;
-    std::printf("  %-10s %4zu columns  %8g Hz%s  %10.0f B/s\n", groups[g].name.c_str(), groups[g].columns.size(),
+    std::string shape = std::to_string(groups[g].width()) + " columns";
+    if (groups[g].isMatrixGroup()) {
+      shape.clear();
+      for (const auto& m : groups[g].matrices)
+        shape += (shape.empty() ? "" : ", ") + m.name + " " + std::to_string(m.rows) + "x" +
+                 std::to_string(m.cols);
+    }
+    std::printf("  %-14s %-28s %8g Hz%s  %12.0f B/s uncompressed\n", groups[g].name.c_str(), shape.c_str(),
                 rate, window > 0 ? (" (means over " + std::to_string(window) + " s)").c_str() : "", bytes);
   }
-  std::printf("  total %.0f B per simulated second, %.3g MB for this run's %g s (before compression)\n", total,
+  std::printf("  total %.0f B per simulated second uncompressed, %.3g MB for this run's %g s\n", total,
               total * s.duration / 1e6, s.duration);
 }
 
