@@ -90,7 +90,10 @@ bool exists(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAU
 TEST_CASE("circuit_params in results.h5: one dataset per weight matrix, equal to the run's weights") {
   // 0.6 s at 20 snapshots per second with a flush every 0.2 s: 13 snapshots over 3 flushes;
   // a fast learning rate so that the weights differ from snapshot to snapshot.
-  auto sc = scenarios::Scenario::fromString("[model]\nkind = \"simple\"\n", "test");
+  // The quick-start scenario (the one-joint model, uneven touch), found beside this file.
+  const auto scenario = std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() /
+                        "scenarios" / "default.toml";
+  auto sc = scenarios::Scenario::fromFile(scenario.string());
   for (const char* s : {"run.duration=0.6", "output.checkpoint_interval=0.2", "output.circuit_params.rate=20",
                         "learning.eta=0.5"})
     sc.set(s);
