@@ -8,12 +8,15 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  scenarios/test_hdf5_sink.cc
   scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc
 )
-target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
+target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest
+  ${HDF5_C_LIBRARIES})
+target_include_directories(fetalsim_tests PRIVATE ${HDF5_INCLUDE_DIRS})  # results.h5 read back
 fetalsim_link_engine(fetalsim_tests)
 target_compile_definitions(fetalsim_tests PRIVATE FETALSIM_MODEL_DIR="${CMAKE_SOURCE_DIR}/models")
 doctest_discover_tests(fetalsim_tests)
@@ -38,6 +41,8 @@ add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deter
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
+add_test(NAME cli.resume_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_weights.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
 add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
