@@ -64,52 +64,6 @@ SkinMesh cylinderSkin(double radius, double length, int around, int along, int r
   return m;
 }
 
-std::vector<TactilePoint> simpleModelTactilePoints(double radius, double length, bool uniform) {
-  std::vector<TactilePoint> pts;
-  const double deg = M_PI / 180.0;
-  auto side_point = [&](double azimuth, int ring) {
-    TactilePoint p;
-    const double z = length * (ring + 0.5) / 5.0;
-    p.position = Eigen::Vector3d(radius * std::cos(azimuth), radius * std::sin(azimuth), z);
-    p.region = TactileRegion::Side;
-    p.ring = ring;
-    return p;
-  };
-  auto top_point = [&](double azimuth, double rfrac, int ring) {
-    TactilePoint p;
-    p.position = Eigen::Vector3d(radius * rfrac * std::cos(azimuth), radius * rfrac * std::sin(azimuth), length);
-    p.region = TactileRegion::Top;
-    p.ring = ring;
-    return p;
-  };
-  if (uniform) {
-    for (int ring = 0; ring < 5; ++ring)
-      for (int k = 0; k < 12; ++k) pts.push_back(side_point((15.0 + 30.0 * k) * deg, ring));
-    const int counts[] = {1, 6, 12, 12, 18};
-    const double radii[] = {0.0, 0.3, 0.55, 0.75, 0.93};
-    for (int r = 0; r < 5; ++r)
-      for (int k = 0; k < counts[r]; ++k)
-        pts.push_back(top_point((360.0 * k / counts[r] + (r % 2 ? 15.0 : 0.0)) * deg, radii[r], r));
-  } else {
-    // Two opposite side patches, 5 rings × 6 azimuths within ±25° of 0° and 180°.
-    for (int patch = 0; patch < 2; ++patch)
-      for (int ring = 0; ring < 5; ++ring)
-        for (int k = 0; k < 6; ++k) pts.push_back(side_point((180.0 * patch - 25.0 + 10.0 * k) * deg, ring));
-    // Two opposite top sectors of ±30°: rings at 0.3..0.93 of the radius; 24 and 25 points.
-    const double radii[] = {0.3, 0.55, 0.75, 0.93};
-    const int per_ring[2][4] = {{4, 6, 6, 8}, {4, 6, 7, 8}};
-    for (int sector = 0; sector < 2; ++sector)
-      for (int r = 0; r < 4; ++r) {
-        const int n = per_ring[sector][r];
-        for (int k = 0; k < n; ++k) {
-          const double a = 180.0 * sector - 30.0 + 60.0 * (k + 0.5) / n;
-          pts.push_back(top_point(a * deg, radii[r], r + 1));
-        }
-      }
-  }
-  return pts;
-}
-
 namespace {
 // Squared distance from p to the triangle (a, b, c): the closest point by the Voronoi regions
 // of its vertices, edges and face (Ericson, Real-Time Collision Detection, 2005, §5.1.5).

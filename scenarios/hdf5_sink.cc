@@ -205,7 +205,7 @@ Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGr
 }
 
 void Hdf5Sink::writeStatic(const std::string& name, const std::vector<std::string>& columns,
-                           const std::vector<double>& data) {
+                           const std::vector<double>& data, const std::vector<std::string>& labels) {
   Hid file(openFile(path_), H5Fclose);
   Hid gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
   ok(H5Pset_obj_track_times(gcpl, 0), "H5Pset_obj_track_times", path_);
@@ -221,6 +221,7 @@ void Hdf5Sink::writeStatic(const std::string& name, const std::vector<std::strin
          H5Dclose);
   ok(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "H5Dwrite", path_);
   writeStringsAttr(ds, "columns", columns, path_);
+  if (!labels.empty()) writeStringsAttr(ds, "labels", labels, path_);
 }
 
 void Hdf5Sink::append(std::size_t group, double t, const double* row) {

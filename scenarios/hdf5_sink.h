@@ -34,7 +34,10 @@ class Hdf5Sink : public dynamics::OutputSink {
 
   const std::string& path() const { return path_; }
   /// Write a constant table /model/<name> (rows × columns, attribute `columns`).
-  void writeStatic(const std::string& name, const std::vector<std::string>& columns, const std::vector<double>& data);
+  /// A constant table under /model/<name>, with its column names and, if given, the names that
+  /// a column of indices refers to (attribute "labels", e.g. the region names).
+  void writeStatic(const std::string& name, const std::vector<std::string>& columns, const std::vector<double>& data,
+                   const std::vector<std::string>& labels = {});
 
  private:
   struct Group {

@@ -11,6 +11,10 @@
 #include <Eigen/Geometry>
 #include <toml++/toml.h>
 
+#include "contact/mass_properties.h"
+#include "contact/mesh_io.h"
+#include "contact/shapes.h"
+#include "contact/tactile_placement.h"
 #include "scenarios/scenario.h"
 
 namespace fetalsim::scenarios {
@@ -42,6 +46,8 @@ class Entry {
     throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + key + "'") + " " + what);
   }
   const std::string& where() const { return where_; }
+  /// "file:line: table" of this table, for messages about it as a whole.
+  std::string here() const { return placeOf(&t_, origin_) + ": " + where_; }
   const std::string& origin() const { return origin_; }
 
   bool has(const std::string& key) const { return t_.get(key) != nullptr; }
@@ -300,8 +306,23 @@ Eigen::Matrix3d cylinderInertia(double m, double r, double l) {
 
 // solid = { shape = "cylinder" | "box" | "sphere" | "ellipsoid", sizes, centre, rotation keys,
 // density or mass }: mass, centre of mass and inertia of a homogeneous solid.
-void readSolid(Entry& e, dynamics::Segment& s) {
-  const std::string shape = e.requiredText("shape", {"cylinder", "box", "sphere", "ellipsoid"});
+// Segments whose mass properties come from their skin (solid = { shape = "skin", ... }),
+// computed once the skins are read.
+struct FromSkin {
+  std::size_t segment;
+  double density = 0, mass = 0;
+  std::string place;
+};
+
+void readSolid(Entry& e, dynamics::Segment& s, std::size_t index, std::vector<FromSkin>& from_skin) {
+  const std::string shape = e.requiredText("shape", {"cylinder", "box", "sphere", "ellipsoid", "skin"});
+  if (shape == "skin") {
+    if (e.has("density") == e.has("mass")) e.fail("", "needs exactly one of density and mass");
+    from_skin.push_back({index, e.number("density", 0, 0, 1e6, true, "kg/m^3"), e.number("mass", 0, 0, 1e6, true, "kg"),
+                         e.here()});
+    e.finish();
+    return;
+  }
   double r = 0, l = 0, volume = 0;
   Eigen::Matrix3d I_unit;  // inertia per unit mass about the centre, shape axes
   if (shape == "cylinder") {  // axis z
@@ -436,7 +457,7 @@ std::size_t speedsOf(dynamics::JointType j) {
   return 0;
 }
 
-void readSegment(Entry& e, ModelDescription& md, Names& names) {
+void readSegment(Entry& e, ModelDescription& md, Names& names, std::vector<FromSkin>& from_skin) {
   using dynamics::JointType;
   dynamics::Segment s;
   s.name = e.requiredText("name");
@@ -466,7 +487,7 @@ void readSegment(Entry& e, ModelDescription& md, Names& names) {
   if (const toml::table* t = e.table("solid")) {
     if (e.has("mass") || e.has("inertia") || e.has("com")) e.fail("solid", "cannot be combined with mass, com or inertia");
     Entry so = e.sub(*t, e.where() + ".solid");
-    readSolid(so, s);
+    readSolid(so, s, md.body.segments.size(), from_skin);
   } else {
     s.mass = e.required("mass", 0, 1e6, true, "kg");
     s.com = e.vec3("com");
@@ -584,29 +605,68 @@ void readMuscle(Entry& e, ModelDescription& md, const Names& names, std::set<std
   md.muscles.push_back(m);
 }
 
+// [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
+// position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
+// region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
+// groups name a mesh's regions.
 void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir) {
   SkinDesc sk;
   sk.segment = names.find(e, "segment", e.requiredText("segment"));
   if (sk.segment < 0) e.fail("segment", "must be a moving segment, not ground");
   for (const auto& other : md.skins)
     if (other.segment == sk.segment) e.fail("segment", "already has a skin");
-  const std::string shape = e.requiredText("shape", {"cylinder"});
+  const std::string shape =
+      e.requiredText("shape", {"cylinder", "capsule", "ellipsoid", "superellipsoid", "box", "mesh"});
   const std::string region = e.text("region", "skin");
-  if (shape == "cylinder") {
-    // Side and one end disc of a cylinder along +z from z = 0 to length (open at z = 0, where
-    // the segment joins its parent).
-    const double r = e.required("radius", 0, 1e3, true, "m"), l = e.required("length", 0, 1e3, true, "m");
-    const int around = static_cast<int>(e.integer("around", 24, 3, 100000));
-    const int along = static_cast<int>(e.integer("along", 6, 1, 100000));
-    const int rings = static_cast<int>(e.integer("rings", 4, 1, 100000));
-    const std::string end_region = e.text("end_region", "top");
-    sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
-    const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
-    sk.mesh.regions = {region, end_region};
-    sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
-    std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
+  auto res = [&](const char* key, long def, long lo) { return static_cast<int>(e.integer(key, def, lo, 100000)); };
+  auto length = [&](const char* key) { return e.required(key, 0, 1e3, true, "m"); };
+  try {
+    if (shape == "cylinder") {
+      // Side and one end disc of a cylinder along +z from z = 0 to length (open at z = 0, where
+      // the segment joins its parent).
+      const double r = length("radius"), l = length("length");
+      const int around = res("around", 24, 3), along = res("along", 6, 1), rings = res("rings", 4, 1);
+      const std::string end_region = e.text("end_region", "top");
+      sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
+      const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
+      sk.mesh.regions = {region, end_region};
+      sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
+      std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
+    } else if (shape == "capsule") {
+      sk.mesh = contact::capsuleSkin(length("radius"), length("length"), res("around", 24, 3), res("along", 4, 1),
+                                     res("cap_rings", 6, 1), region);
+    } else if (shape == "ellipsoid" || shape == "superellipsoid") {
+      const auto a = e.numbers("semi_axes", 3, 0, 1e3);
+      if (a.empty()) e.fail("semi_axes", "is required");
+      const int around = res("around", 32, 3), along = res("along", 16, 2);
+      sk.mesh = shape == "ellipsoid"
+                    ? contact::ellipsoidSkin(a[0], a[1], a[2], around, along, region)
+                    : contact::superellipsoidSkin(a[0], a[1], a[2], e.required("e1", 0, 10, true), e.required("e2", 0, 10, true),
+                                                  around, along, region);
+    } else if (shape == "box") {
+      const auto h = e.numbers("half_sizes", 3, 0, 1e3);
+      if (h.empty()) e.fail("half_sizes", "is required");
+      sk.mesh = contact::boxSkin(h[0], h[1], h[2], res("divisions", 4, 1), region);
+    } else {
+      const std::string file = e.requiredText("file");
+      const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
+      sk.mesh = contact::loadMesh(path.string());
+      if (e.has("region")) {  // one region for the whole mesh, whatever its groups
+        sk.mesh.regions = {region};
+        sk.mesh.face_region.assign(sk.mesh.triangles.size(), 0);
+      }
+    }
+    const double scale = shape == "mesh" ? e.number("scale", 1.0, 0, 1e6, true) : 1.0;
+    const Eigen::Matrix3d R = rotationOf(e).toRotationMatrix();
+    const Eigen::Vector3d p = e.vec3("position");
+    if (scale != 1.0 || p.squaredNorm() > 0 || !R.isIdentity(0)) contact::transformMesh(sk.mesh, R, p, scale);
+  } catch (const contact::MeshError& err) {
+    e.fail("file", std::string("cannot be used: ") + err.what());
+  } catch (const std::invalid_argument& err) {
+    e.fail("", std::string("cannot be built: ") + err.what());
   }
-  (void)base_dir;
+  if (sk.mesh.face_region.empty()) sk.mesh.face_region.assign(sk.mesh.triangles.size(), 0);
+  if (sk.mesh.regions.empty()) sk.mesh.regions = {region};
   e.finish();
   md.skins.push_back(std::move(sk));
 }
@@ -626,6 +686,47 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       t.ring = static_cast<int>(p.integer("ring", 0, 0, 1000000));
       p.finish();
       md.tactile.push_back(t);
+    }
+  }
+  // Placement rules: per segment, counts or densities per region of its skin, blue noise,
+  // deterministic for the rule's seed (so that runs of any seed share one body).
+  if (const toml::array* rules = e.tables("rule")) {
+    for (const auto& n : *rules) {
+      Entry r = e.sub(*n.as_table(), e.where() + ".rule");
+      const int seg = names.find(r, "segment", r.requiredText("segment"));
+      const SkinDesc* sk = nullptr;
+      for (const auto& s : md.skins)
+        if (s.segment == seg) sk = &s;
+      if (!sk) r.fail("segment", "has no [[skin]] to place points on");
+      const std::uint64_t seed = static_cast<std::uint64_t>(r.integer("seed", 1, 0, 1L << 62));
+      if (r.has("counts") == r.has("per_cm2")) r.fail("", "needs exactly one of counts = { region = n, ... } and per_cm2 = { region = density, ... }");
+      std::vector<contact::PlacedPoint> placed;
+      try {
+        if (r.has("counts")) {
+          std::vector<std::pair<std::string, int>> counts;
+          for (const auto& [k, v] : *r.table("counts")) {
+            auto i = v.as_integer();
+            if (!i || i->get() < 0) r.fail("counts", "must give a count >= 0 for each region");
+            counts.emplace_back(std::string(k.str()), static_cast<int>(i->get()));
+          }
+          placed = contact::placeByCount(sk->mesh, counts, seed);
+        } else {
+          std::vector<std::pair<std::string, double>> dens;
+          for (const auto& [k, v] : *r.table("per_cm2"))
+            dens.emplace_back(std::string(k.str()), 1e4 * r.numberOf(v, "per_cm2", 0, 1e6, false, "points/cm^2"));
+          placed = contact::placeByDensity(sk->mesh, dens, seed);
+        }
+      } catch (const std::invalid_argument& err) {
+        r.fail("", std::string("cannot place the points: ") + err.what());
+      }
+      r.finish();
+      for (const auto& pp : placed) {
+        TactileDesc t;
+        t.segment = seg;
+        t.position = pp.position;
+        t.region = sk->mesh.regions[static_cast<std::size_t>(pp.region)];
+        md.tactile.push_back(t);
+      }
     }
   }
   e.finish();
@@ -652,6 +753,7 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
   Entry top(t, origin, "model file");
   Names names;
   names.segment["ground"] = -1;
+  std::vector<FromSkin> from_skin;
   if (const toml::table* m = top.table("model")) {
     Entry me = top.sub(*m, "[model]");
     md.name = me.text("name", fs::path(origin).stem().string());
@@ -664,7 +766,7 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
     for (const auto& n : *a) {
       const auto nm = n.as_table()->get_as<std::string>("name");
       Entry e = top.sub(*n.as_table(), "[[segment]] '" + (nm ? nm->get() : std::string("?")) + "'");
-      readSegment(e, md, names);
+      readSegment(e, md, names, from_skin);
     }
   }
   if (md.body.segments.empty()) top.fail("segment", "is required: a model needs at least one [[segment]]");
@@ -685,6 +787,27 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
     for (const auto& n : *a) {
       Entry e = top.sub(*n.as_table(), "[[skin]]");
       readSkin(e, md, names, base_dir);
+    }
+  }
+  // Mass properties from closed skins: the volume at the given density (or the density that
+  // gives the given mass), by the divergence theorem (contact/mass_properties.h).
+  for (const FromSkin& fs_ : from_skin) {
+    dynamics::Segment& seg = md.body.segments[fs_.segment];
+    const SkinDesc* sk = nullptr;
+    for (const auto& k : md.skins)
+      if (k.segment == static_cast<int>(fs_.segment)) sk = &k;
+    if (!sk) throw InputError(fs_.place + ".solid: shape \"skin\" needs a [[skin]] on segment '" + seg.name + "'");
+    const std::string problem = contact::closedMeshProblem(sk->mesh);
+    if (!problem.empty())
+      throw InputError(fs_.place + ": shape \"skin\" needs a closed skin, and segment '" + seg.name + "''s is not: " + problem);
+    try {
+      const contact::MassProperties mp = fs_.density > 0 ? contact::meshMassProperties(sk->mesh, fs_.density)
+                                                         : contact::massFromVolume(sk->mesh, fs_.mass);
+      seg.mass = mp.mass;
+      seg.com = mp.com;
+      seg.inertia = mp.inertia;
+    } catch (const std::invalid_argument& err) {
+      throw InputError(fs_.place + ": " + err.what());
     }
   }
   if (const toml::table* u = top.table("uterus")) {

@@ -113,7 +113,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     mp.efferent_delay = md.circuit.efferent_delay;
     mp.alpha_fusimotor = md.circuit.alpha_fusimotor;
     mp.gamma_fusimotor = md.circuit.gamma_fusimotor;
-    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z"}, {}};
+    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z"}, {}, {}};
     for (std::size_t j = 0; j < n_muscles; ++j) {
       const MusclePointDesc& ins = md.muscles[j].path.back();
       double az = std::atan2(ins.position.y(), ins.position.x()) * 180.0 / M_PI;
@@ -127,8 +127,11 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   // Skin: each skinned segment's mesh with the tactile points on it (each reads its nearest
   // face), the uterine wall and the fluid.
   SkinParams skp;
+  // Region indices refer to the regions of all skins, in the order the skins list them.
   std::vector<std::string> region_names;
-  StaticTable tp{"tactile_points", {"x", "y", "z", "region", "ring", "face", "segment"}, {}};
+  for (const SkinDesc& sk : md.skins)
+    for (const auto& r : sk.mesh.regions) regionIndex(region_names, r);
+  StaticTable tp{"tactile_points", {"x", "y", "z", "region", "ring", "face", "segment"}, {}, {}};
   for (const SkinDesc& sk : md.skins) {
     SkinPart part;
     part.segment = static_cast<std::size_t>(sk.segment);
@@ -137,8 +140,6 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
       if (t.segment != sk.segment) continue;
       contact::TactilePoint pt;
       pt.position = t.position;
-      pt.region = t.region == "top" ? contact::TactileRegion::Top : contact::TactileRegion::Side;
-      pt.ring = t.ring;
       part.points.push_back(pt);
     }
     contact::attachToFaces(part.mesh, part.points);
@@ -158,11 +159,12 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
       if (t.segment != sk.segment) continue;
       const contact::TactilePoint& pt = part.points[k++];
       const double region = static_cast<double>(regionIndex(region_names, t.region));
-      tp.data.insert(tp.data.end(), {pt.position.x(), pt.position.y(), pt.position.z(), region, static_cast<double>(pt.ring),
+      tp.data.insert(tp.data.end(), {pt.position.x(), pt.position.y(), pt.position.z(), region, static_cast<double>(t.ring),
                                      static_cast<double>(pt.face), static_cast<double>(sk.segment)});
     }
     skp.parts.push_back(std::move(part));
   }
+  tp.labels = region_names;
   if (n_tactile > 0) cm.statics.push_back(tp);
   skp.wall.radius = md.uterus.enabled ? md.uterus.radius : std::numeric_limits<double>::infinity();
   skp.wall.stiffness = sc.number("wall.stiffness");

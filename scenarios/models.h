@@ -18,6 +18,7 @@ struct StaticTable {
   std::string name;
   std::vector<std::string> columns;
   std::vector<double> data;  ///< row-major
+  std::vector<std::string> labels;  ///< names that an index column refers to (tactile_points: the regions)
 };
 
 struct CompiledModel {

@@ -185,7 +185,7 @@ int runInto(const Scenario& sc, const std::string& dir_name, const RunOptions& o
   writeText(dir / "provenance.toml", prov.str());
   cm.settings.abort_after_checkpoint = opt.abort_after_checkpoint;
   Hdf5Sink sink((dir / "results.h5").string(), cm.engine->outputGroups(), cm.settings.sampling, true);
-  for (const auto& st : cm.statics) sink.writeStatic(st.name, st.columns, st.data);
+  for (const auto& st : cm.statics) sink.writeStatic(st.name, st.columns, st.data, st.labels);
   dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
   sim.start();
   std::printf("run: %s -> %s\nmodel: %s\n", sc.origin().c_str(), dir_name.c_str(), cm.description.c_str());

@@ -32,5 +32,10 @@ expect negative_mass   "negative_mass.toml:4: \[\[segment\]\] 'arm': key 'mass' 
 expect inertia         "inertia.toml:5: \[\[segment\]\] 'arm': key 'inertia' is not positive semi-definite" "$tmp/inertia.toml"
 expect muscle_segment  "muscle.toml:[0-9]*: \[\[muscle\]\] 'm'.insertion: key 'segment' names segment 'leg'" "$tmp/muscle.toml"
 expect malformed       "malformed.toml:[0-9]*:[0-9]*: malformed TOML" "$tmp/malformed.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = "arm"\nshape = "mesh"\nfile = "arm.stl"\n' > "$tmp/no_mesh.toml"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n' > "$tmp/arm.obj"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = "arm"\nshape = "mesh"\nfile = "arm.obj"\n' > "$tmp/bad_mesh.toml"
+expect missing_mesh    "no_mesh.toml:[0-9]*: \[\[skin\]\]: key 'file' cannot be used: .*arm.stl" "$tmp/no_mesh.toml"
+expect malformed_mesh  "bad_mesh.toml:[0-9]*: \[\[skin\]\]: key 'file' cannot be used: .*arm.obj:4" "$tmp/bad_mesh.toml"
 expect missing_file    "nope.toml: cannot open the model file" "$tmp/nope.toml"
 exit $fail

@@ -305,3 +305,62 @@ TEST_CASE("two tactile points on one skin face are refused; the one-joint skins 
     CHECK(faces.size() == 109);
   }
 }
+
+TEST_CASE("skins from shapes and mesh files, mass from the skin, tactile points placed by rule") {
+  TempDir dir;
+  // A capsule arm whose mass properties come from its closed skin at 1000 kg/m³, and a hand
+  // whose skin is an OBJ file with two groups (regions), with points placed by count.
+  dir.write("hand.obj",
+            "v -0.01 -0.01 -0.01\nv 0.01 -0.01 -0.01\nv 0.01 0.01 -0.01\nv -0.01 0.01 -0.01\n"
+            "v -0.01 -0.01 0.01\nv 0.01 -0.01 0.01\nv 0.01 0.01 0.01\nv -0.01 0.01 0.01\n"
+            "g palm\nf 1 4 3 2\nf 5 6 7 8\ng back\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+  const std::string file = dir.write(
+      "arm.toml",
+      "[[segment]]\nname = \"arm\"\njoint = \"ball\"\nsolid = { shape = \"skin\", density = 1000.0 }\n"
+      "[[segment]]\nname = \"hand\"\nparent = \"arm\"\njoint = \"pin\"\njoint_frame = { position = [0.0, 0.0, 0.1] }\n"
+      "solid = { shape = \"skin\", mass = 0.008 }\n"
+      "[[skin]]\nsegment = \"arm\"\nshape = \"capsule\"\nradius = 0.01\nlength = 0.08\naround = 64\nalong = 8\ncap_rings = 16\n"
+      "position = [0.0, 0.0, 0.05]\nregion = \"forearm\"\n"
+      "[[skin]]\nsegment = \"hand\"\nshape = \"mesh\"\nfile = \"hand.obj\"\n"
+      "[tactile]\nrule = [{ segment = \"hand\", counts = { palm = 5, back = 3 }, seed = 7 },\n"
+      "        { segment = \"arm\", per_cm2 = { forearm = 0.5 } }]\n");
+  const auto md = readModelFile(file);
+  const auto& arm = md.body.segments[0];
+  // The capsule's volume is π r² l + 4/3 π r³; its mesh is within 1 % at this resolution.
+  const double V = M_PI * 0.01 * 0.01 * 0.08 + 4.0 / 3.0 * M_PI * 1e-6;
+  CHECK(arm.mass == doctest::Approx(1000 * V).epsilon(0.01));
+  CHECK(arm.com.z() == doctest::Approx(0.05).epsilon(1e-9));
+  CHECK(std::abs(arm.com.x()) < 1e-12);
+  const auto& hand = md.body.segments[1];
+  CHECK(hand.mass == doctest::Approx(0.008).epsilon(1e-12));
+  CHECK(hand.inertia(0, 0) == doctest::Approx(0.008 * (0.02 * 0.02 + 0.02 * 0.02) / 12).epsilon(1e-9));  // a cube
+  REQUIRE(md.skins.size() == 2);
+  CHECK(md.skins[1].mesh.regions == std::vector<std::string>{"palm", "back"});
+  CHECK(md.skins[1].mesh.triangles.size() == 12);
+  int palm = 0, back = 0, forearm = 0;
+  for (const auto& t : md.tactile) {
+    palm += t.region == "palm";
+    back += t.region == "back";
+    forearm += t.region == "forearm";
+  }
+  CHECK(palm == 5);
+  CHECK(back == 3);
+  // The capsule's area is 2π r l + 4π r²: 0.5 points per cm² gives round(0.5 · 62.8) = 31.
+  CHECK(forearm == doctest::Approx(0.5 * (2 * M_PI * 1.0 * 8.0 + 4 * M_PI * 1.0)).epsilon(0.03));
+  // Deterministic: the same file gives the same points, bit for bit.
+  const auto again = readModelFile(file);
+  REQUIRE(again.tactile.size() == md.tactile.size());
+  for (std::size_t k = 0; k < md.tactile.size(); ++k) CHECK(again.tactile[k].position == md.tactile[k].position);
+  // A missing or malformed mesh names the model file, the table and the mesh file.
+  const std::string missing = dir.write("missing.toml", "[[segment]]\nname = \"a\"\njoint = \"ball\"\nmass = 1.0\n"
+                                                        "inertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = \"a\"\nshape = \"mesh\"\nfile = \"nope.stl\"\n");
+  CHECK_THROWS_WITH_AS(readModelFile(missing), doctest::Contains("missing.toml:9: [[skin]]: key 'file' cannot be used"), InputError);
+  dir.write("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+  const std::string malformed = dir.write("malformed.toml", "[[segment]]\nname = \"a\"\njoint = \"ball\"\nmass = 1.0\n"
+                                                            "inertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = \"a\"\nshape = \"mesh\"\nfile = \"bad.obj\"\n");
+  CHECK_THROWS_WITH_AS(readModelFile(malformed), doctest::Contains("bad.obj:3"), InputError);
+  // A mass from an open skin is refused.
+  const std::string open = dir.write("open.toml", "[[segment]]\nname = \"a\"\njoint = \"ball\"\nsolid = { shape = \"skin\", density = 1.0 }\n"
+                                                  "[[skin]]\nsegment = \"a\"\nshape = \"cylinder\"\nradius = 0.01\nlength = 0.1\n");
+  CHECK_THROWS_WITH_AS(readModelFile(open), doctest::Contains("needs a closed skin"), InputError);
+}
