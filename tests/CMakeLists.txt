@@ -37,6 +37,7 @@ doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
 add_test(NAME cli.bad_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_model.sh ${FETALSIM_BIN})
+add_test(NAME cli.example_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/example_model.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
