@@ -82,6 +82,12 @@ void eulerXyz(const double* q, double* angles, double g[3][3]) {
     for (int j = 0; j < 3; ++j) g[i][j] = rows[i][j];
 }
 
+// The unit quaternion of a ball joint's q (Simbody normalises it when it uses it).
+void unitQuaternion(const double* q, double* qn) {
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  for (int k = 0; k < 4; ++k) qn[k] = q[k] / norm;
+}
+
 struct Coordinates {
   std::size_t q0 = 0, nq = 0, u0 = 0, nu = 0;
 };
@@ -346,9 +352,7 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
       }
     } else if (seg.joint == JointType::Ball && L.euler) {
       double qn[4], ang[3], G[3][3];
-      const double* qq = q + c.q0;
-      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
-      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      unitQuaternion(q + c.q0, qn);
       eulerXyz(qn, ang, G);
       const double* w = u + c.u0;
       for (int a = 0; a < 3; ++a) {
@@ -360,9 +364,7 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
       }
     } else if (seg.joint == JointType::Ball) {
       double qn[4];
-      const double* qq = q + c.q0;
-      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
-      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      unitQuaternion(q + c.q0, qn);
       const double* w = u + c.u0;
       double g[3];
       const double phi = swingAngle(qn, g);
@@ -400,9 +402,7 @@ double Multibody::limitPotential(const double* q) const {
       }
     } else if (seg.joint == JointType::Ball && L.euler) {
       double qn[4], ang[3], G[3][3];
-      const double* qq = q + c.q0;
-      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
-      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      unitQuaternion(q + c.q0, qn);
       eulerXyz(qn, ang, G);
       for (int a = 0; a < 3; ++a) {
         if (ang[a] > L.euler_upper[a]) pe += cube(ang[a] - L.euler_upper[a], L.stiffness);
@@ -410,9 +410,7 @@ double Multibody::limitPotential(const double* q) const {
       }
     } else if (seg.joint == JointType::Ball) {
       double qn[4], g[3], psi;
-      const double* qq = q + c.q0;
-      const double norm = std::sqrt(qq[0] * qq[0] + qq[1] * qq[1] + qq[2] * qq[2] + qq[3] * qq[3]);
-      for (int k = 0; k < 4; ++k) qn[k] = qq[k] / norm;
+      unitQuaternion(q + c.q0, qn);
       const double phi = swingAngle(qn, g);
       if (phi > L.max_swing) pe += cube(phi - L.max_swing, L.stiffness);
       if (twistAngle(qn, &psi, g)) {
