@@ -1,6 +1,9 @@
 # Scenario files, the model compiler, the HDF5 writer, run folders and the CLI.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
+  mjcf_reader.cc
   models.cc
   run_folder.cc
   scenario.cc
@@ -8,7 +11,7 @@ add_library(fetalsim_scenarios STATIC
 target_include_directories(fetalsim_scenarios PUBLIC ${CMAKE_SOURCE_DIR} PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(fetalsim_scenarios
   PUBLIC fetalsim_dynamics tomlplusplus::tomlplusplus fetalsim_revision
-  PRIVATE ${HDF5_C_LIBRARIES})
+  PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::TINYXML2)
 target_compile_definitions(fetalsim_scenarios PRIVATE
   FETALSIM_VERSION="${PROJECT_VERSION}"
   FETALSIM_SIMBODY_VERSION="${Simbody_VERSION}"

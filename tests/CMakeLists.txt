@@ -14,7 +14,25 @@ add_executable(fetalsim_tests
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
 fetalsim_link_engine(fetalsim_tests)
+target_compile_definitions(fetalsim_tests PRIVATE FETALSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 doctest_discover_tests(fetalsim_tests)
+
+# MJCF files against MuJoCo itself (libmujoco-dev, a test-only dependency): a separate
+# executable, so the main tests and the engine never link MuJoCo.
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+find_library(MUJOCO_LIBRARY mujoco)
+if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
+  add_executable(fetalsim_mujoco_tests main.cc scenarios/test_mjcf_mujoco.cc)
+  target_include_directories(fetalsim_mujoco_tests PRIVATE ${MUJOCO_INCLUDE_DIR})
+  target_link_libraries(fetalsim_mujoco_tests PRIVATE fetalsim_scenarios fetalsim_dynamics doctest::doctest
+                        ${MUJOCO_LIBRARY})
+  target_compile_definitions(fetalsim_mujoco_tests PRIVATE FETALSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                             FETALSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+  fetalsim_link_engine(fetalsim_mujoco_tests)
+  doctest_discover_tests(fetalsim_mujoco_tests)
+else()
+  message(STATUS "MuJoCo not found: the MJCF comparison with MuJoCo (fetalsim_mujoco_tests) is not built")
+endif()
 
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
