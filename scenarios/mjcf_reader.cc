@@ -422,11 +422,16 @@ void readJoint(Reader& r, const JointRead& j, dynamics::Segment& seg, const Eige
   for (const char* a : {"armature", "frictionloss", "margin"})
     if (number(r, e, a, 0) != 0) fail(r, e, a, "non-zero values are not supported (fetalsim has no joint " + std::string(a) + ")");
   const auto range = numbers(r, e, "range", 2, 2);
-  const std::string limited = text(r, e, "limited", r.autolimits ? "auto" : "false");
+  // MuJoCo 2.2: limited defaults to "auto", which means "limited if it has a range" only with
+  // compiler autolimits="true" (default false); a range with neither is an error.
+  const std::string limited = text(r, e, "limited", "auto");
   bool has_limits = false;
   if (limited == "true") has_limits = true;
-  else if (limited == "auto") has_limits = !range.empty();
-  else if (limited != "false") fail(r, e, "limited", "expects true, false or auto, got '" + limited + "'");
+  else if (limited == "auto") {
+    if (!range.empty() && !r.autolimits)
+      fail(r, e, "range", "a range but no limited=\"true\" or \"false\" (or compiler autolimits=\"true\")");
+    has_limits = !range.empty();
+  } else if (limited != "false") fail(r, e, "limited", "expects true, false or auto, got '" + limited + "'");
   if (has_limits && range.empty()) fail(r, e, "range", "limited=\"true\" needs a range");
   const Vec3 pos = vec3(r, e, "pos", Vec3::Zero());
 

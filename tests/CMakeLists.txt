@@ -8,6 +8,7 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  scenarios/test_mjcf_reader.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc

@@ -1,0 +1,218 @@
+// The MJCF reader: every kind of bad input is an InputError whose one-line message names the
+// file, the element (its name or line) and the attribute; a small model's mass properties and
+// joint frames against values computed by hand. The comparison with MuJoCo itself is in
+// test_mjcf_mujoco.cc (a separate executable).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "dynamics/multibody.h"
+#include "scenarios/mjcf_reader.h"
+#include "scenarios/scenario.h"
+
+using namespace fetalsim;
+using scenarios::InputError;
+using scenarios::readMjcfString;
+
+namespace {
+std::string errorOf(const std::string& xml, const std::string& keyframe = "") {
+  scenarios::MjcfOptions o;
+  o.keyframe = keyframe;
+  try {
+    readMjcfString(xml, "bad.xml", o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+/// A valid one-body model with `body` as the body's content and `extra` after the worldbody.
+std::string model(const std::string& body, const std::string& extra = "", const std::string& body_attrs = "") {
+  return "<mujoco model=\"m\">\n<worldbody>\n<body name=\"b\"" + body_attrs + ">\n" + body +
+         "\n</body>\n</worldbody>\n" + extra + "</mujoco>\n";
+}
+const std::string kGeom = "<geom type=\"sphere\" size=\"0.1\"/>";
+}  // namespace
+
+TEST_CASE("MJCF: a valid model reads") {
+  const auto d = readMjcfString(model("<joint name=\"j\" type=\"ball\"/>" + kGeom), "ok.xml");
+  REQUIRE(d.body.segments.size() == 1);
+  CHECK(d.body.segments[0].joint == dynamics::JointType::Ball);
+  CHECK(d.body.gravity.isApprox(Eigen::Vector3d(0, 0, -9.81)));
+  CHECK(d.name == "m");
+}
+
+TEST_CASE("MJCF: malformed XML names the file and the line") {
+  const std::string e = errorOf("<mujoco>\n<worldbody>\n<body name=\"b\">\n</worldbody>\n</mujoco>\n");
+  CHECK(contains(e, "bad.xml:"));
+  CHECK(contains(e, "malformed XML"));
+  // Through a file: the path is named.
+  const std::string path = std::string(FETALSIM_TEST_DATA) + "/mjcf/../mjcf/does_not_exist.xml";
+  try {
+    scenarios::readMjcf(path);
+    FAIL("no error");
+  } catch (const InputError& ex) {
+    CHECK(contains(ex.what(), path));
+  }
+}
+
+TEST_CASE("MJCF: an unknown element is refused, naming it") {
+  std::string e = errorOf(model(kGeom, "<tendon/>\n"));
+  CHECK(contains(e, "bad.xml:7: <tendon>"));
+  CHECK(contains(e, "not supported"));
+  e = errorOf(model(kGeom + "<composite/>"));
+  CHECK(contains(e, "bad.xml:4: <composite>"));
+  CHECK(contains(e, "in <body> is not supported"));
+}
+
+TEST_CASE("MJCF: an unknown attribute is refused, naming the element and the attribute") {
+  const std::string e = errorOf(model(kGeom, "", " gravcomp=\"1\""));
+  CHECK(contains(e, "bad.xml:3: <body name=\"b\">: attribute 'gravcomp': not supported"));
+  const std::string c = errorOf(model("<geom class=\"arm\" size=\"0.1\"/>"));
+  CHECK(contains(c, "<geom>: attribute 'class'"));
+  CHECK(contains(c, "default classes are not supported"));
+}
+
+TEST_CASE("MJCF: an unsupported joint type (slide) is refused") {
+  const std::string e = errorOf(model("<joint name=\"j\" type=\"slide\"/>" + kGeom));
+  CHECK(contains(e, "bad.xml:4: <joint name=\"j\">: attribute 'type'"));
+  CHECK(contains(e, "'slide' joints are not supported"));
+}
+
+TEST_CASE("MJCF: two joints in one body are refused") {
+  const std::string e = errorOf(model("<joint name=\"j1\"/>\n<joint name=\"j2\" axis=\"1 0 0\"/>" + kGeom));
+  CHECK(contains(e, "bad.xml:5: <joint name=\"j2\">"));
+  CHECK(contains(e, "two or more joints in one body are not supported"));
+}
+
+TEST_CASE("MJCF: joints in worldbody, mesh geoms, ball damping and a range without limited are refused") {
+  CHECK(contains(errorOf("<mujoco><worldbody><joint name=\"w\"/></worldbody></mujoco>"),
+                 "<joint name=\"w\">: joints in <worldbody> are not supported"));
+  CHECK(contains(errorOf(model("<geom type=\"mesh\" mesh=\"m\"/>")), "attribute 'type': mesh geoms are read in a later step"));
+  CHECK(contains(errorOf(model("<joint name=\"j\" type=\"ball\" damping=\"0.1\"/>" + kGeom)),
+                 "<joint name=\"j\">: attribute 'damping'"));
+  CHECK(contains(errorOf(model("<joint name=\"j\" range=\"-10 10\"/>" + kGeom)),
+                 "<joint name=\"j\">: attribute 'range': a range but no limited"));
+  CHECK(contains(errorOf(model("<joint name=\"j\" armature=\"0.01\"/>" + kGeom)), "attribute 'armature'"));
+}
+
+TEST_CASE("MJCF: a keyframe name that no key has is refused, naming it") {
+  const std::string keys = "<keyframe><key name=\"a\" qpos=\"1 0 0 0\"/></keyframe>\n";
+  const std::string e = errorOf(model("<joint type=\"ball\"/>" + kGeom, keys), "b");
+  CHECK(contains(e, "bad.xml"));
+  CHECK(contains(e, "keyframe 'b' not found"));
+  CHECK(errorOf(model("<joint type=\"ball\"/>" + kGeom, keys), "a").empty());
+  // A key of the wrong size.
+  const std::string w = errorOf(model("<joint type=\"ball\"/>" + kGeom, "<keyframe><key name=\"a\" qpos=\"1 0 0\"/></keyframe>"));
+  CHECK(contains(w, "<key name=\"a\">: attribute 'qpos': expects 4 numbers, got 3"));
+}
+
+TEST_CASE("MJCF: a bad number is refused, naming the attribute and the token") {
+  const std::string e = errorOf(model(kGeom, "", " pos=\"0 x 0\""));
+  CHECK(contains(e, "bad.xml:3: <body name=\"b\">: attribute 'pos': bad number 'x'"));
+  CHECK(contains(errorOf(model(kGeom, "", " pos=\"0 1e999 0\"")), "bad number '1e999'"));
+}
+
+TEST_CASE("MJCF: the wrong number of values is refused") {
+  const std::string e = errorOf(model(kGeom, "", " pos=\"0 0\""));
+  CHECK(contains(e, "<body name=\"b\">: attribute 'pos': expects 3 numbers, got 2"));
+  CHECK(contains(errorOf(model("<geom type=\"box\" size=\"0.1 0.2\"/>")), "attribute 'size': expects 3 numbers, got 2"));
+}
+
+TEST_CASE("MJCF: a non-positive mass is refused") {
+  const std::string e = errorOf(model("<inertial pos=\"0 0 0\" mass=\"0\" diaginertia=\"1 1 1\"/>"));
+  CHECK(contains(e, "bad.xml:4: <inertial>: attribute 'mass': must be positive"));
+  CHECK(contains(errorOf(model("<geom size=\"0.1\" mass=\"0\"/>")), "<body name=\"b\">: no mass"));
+}
+
+TEST_CASE("MJCF: an inertia that is not positive definite is refused") {
+  CHECK(contains(errorOf(model("<inertial pos=\"0 0 0\" mass=\"1\" diaginertia=\"1 1 -1\"/>")),
+                 "<inertial>: attribute 'diaginertia': inertia is not positive definite"));
+  CHECK(contains(errorOf(model("<inertial pos=\"0 0 0\" mass=\"1\" fullinertia=\"1 1 1 2 0 0\"/>")),
+                 "<inertial>: attribute 'fullinertia': inertia is not positive definite"));
+  CHECK(contains(errorOf(model("<inertial pos=\"0 0 0\" mass=\"1\" diaginertia=\"1 1 3\"/>")),
+                 "triangle inequality"));
+}
+
+TEST_CASE("MJCF: a duplicate name is refused") {
+  const std::string xml =
+      "<mujoco>\n<worldbody>\n<body name=\"b\">" + kGeom + "</body>\n<body name=\"b\">" + kGeom + "</body>\n</worldbody>\n</mujoco>\n";
+  const std::string e = errorOf(xml);
+  CHECK(contains(e, "bad.xml:4: <body name=\"b\">: attribute 'name': duplicate body name 'b'"));
+}
+
+TEST_CASE("MJCF: the top-level default applies to elements that do not set the attribute") {
+  const std::string xml =
+      "<mujoco><default><geom density=\"500\"/><joint axis=\"1 0 0\"/></default>\n"
+      "<worldbody><body><joint/><geom size=\"0.1\"/></body>"
+      "<body><geom size=\"0.1\" density=\"1000\"/></body></worldbody></mujoco>";
+  const auto d = readMjcfString(xml, "default.xml");
+  const double v = 4.0 / 3.0 * M_PI * 1e-3;
+  CHECK(d.body.segments[0].mass == doctest::Approx(500 * v).epsilon(1e-14));
+  CHECK(d.body.segments[1].mass == doctest::Approx(1000 * v).epsilon(1e-14));
+  CHECK((d.body.segments[0].X_PF.linear() * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitX(), 1e-15));
+  CHECK(contains(errorOf("<mujoco><default><default class=\"a\"/></default><worldbody/></mujoco>"),
+                 "nested default classes are not supported"));
+}
+
+TEST_CASE("MJCF: mass properties and hinge frames of a small model, against values computed by hand") {
+  // A body at (1, 2, 3) turned 90° about z; a hinge about the body's x axis through (0, 0, 0.1)
+  // with ref 30°; a sphere (r 0.1, density 1000) at (0.2, 0, 0) and a box (half sizes 0.1, 0.2,
+  // 0.3, mass 2) at the origin.
+  const std::string xml =
+      "<mujoco><worldbody><body name=\"b\" pos=\"1 2 3\" euler=\"0 0 90\">"
+      "<joint name=\"h\" axis=\"1 0 0\" pos=\"0 0 0.1\" ref=\"30\"/>"
+      "<geom type=\"sphere\" size=\"0.1\" pos=\"0.2 0 0\"/>"
+      "<geom type=\"box\" size=\"0.1 0.2 0.3\" mass=\"2\"/>"
+      "<site name=\"s\" pos=\"0 0 0.5\"/></body></worldbody></mujoco>";
+  std::vector<scenarios::MjcfGeom> geoms;
+  const auto d = readMjcfString(xml, "hand.xml", {}, &geoms);
+  const auto& s = d.body.segments.at(0);
+  const double ms = 1000 * 4.0 / 3.0 * M_PI * 0.001, mb = 2, M = ms + mb;
+  const double cx = ms * 0.2 / M;
+  const double Is = 0.4 * ms * 0.01;  // 2/5 m r²
+  const Eigen::Vector3d Ib = mb / 3.0 * Eigen::Vector3d(0.04 + 0.09, 0.01 + 0.09, 0.01 + 0.04);
+  const double ds = 0.2 - cx, db = -cx;
+  CHECK(s.mass == doctest::Approx(M).epsilon(1e-15));
+  CHECK((s.com - Eigen::Vector3d(cx, 0, 0)).norm() < 1e-15);
+  Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+  I(0, 0) = Is + Ib[0];
+  I(1, 1) = Is + ms * ds * ds + Ib[1] + mb * db * db;
+  I(2, 2) = Is + ms * ds * ds + Ib[2] + mb * db * db;
+  CHECK((s.inertia - I).norm() < 1e-15);
+  REQUIRE(geoms.size() == 2);
+  CHECK(geoms[0].mass == doctest::Approx(ms).epsilon(1e-15));
+  CHECK(geoms[1].type == scenarios::MjcfGeom::Type::Box);
+  CHECK(geoms[1].segment == 0);
+  REQUIRE(d.sites.size() == 1);
+  CHECK(d.sites[0].segment == 0);
+
+  // Joint: the pin axis (F's z) is the hinge axis, the joint point is fixed, q = ref at qpos0.
+  CHECK(s.joint == dynamics::JointType::Pin);
+  CHECK((s.X_PF.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitY()).norm() < 1e-15);
+  CHECK((s.X_BM.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm() < 1e-15);
+  CHECK((s.X_PF.translation() - Eigen::Vector3d(1, 2, 3.1)).norm() < 1e-15);
+  CHECK((s.X_BM.translation() - Eigen::Vector3d(0, 0, 0.1)).norm() < 1e-15);
+  CHECK(s.initial_angles[0] == doctest::Approx(M_PI / 6).epsilon(1e-15));
+
+  // Through Simbody: at q = ref the body is at its reference pose; at q = ref + 90° it has
+  // turned 90° about its own x axis, about the joint point.
+  dynamics::Multibody mb_(d.body);
+  auto scratch = mb_.makeScratch();
+  dynamics::BodyKinematics kin;
+  kin.resize(1);
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  double q = M_PI / 6;
+  mb_.setPositions(*scratch, 0, &q, kin);
+  CHECK((kin.R_WB(0) - Rz).norm() < 1e-15);
+  CHECK((kin.p_WB(0) - Eigen::Vector3d(1, 2, 3)).norm() < 1e-15);
+  q = M_PI / 6 + M_PI / 2;
+  mb_.setPositions(*scratch, 0, &q, kin);
+  const Eigen::Matrix3d R = Rz * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  CHECK((kin.R_WB(0) - R).norm() < 1e-15);
+  const Eigen::Vector3d joint_W(1, 2, 3.1);
+  CHECK((kin.p_WB(0) + kin.R_WB(0) * Eigen::Vector3d(0, 0, 0.1) - joint_W).norm() < 1e-15);
+}
