@@ -184,6 +184,7 @@ void checkMassProperties(const std::string& file) {
   const auto desc = scenarios::readMjcf(dataFile(file));
   MujocoModel mm(dataFile(file));
   const mjModel* m = mm.m;
+  double e_mass = 0, e_com = 0, e_moments = 0, e_full = 0;  // largest relative errors (com: m)
   REQUIRE(m->nbody == static_cast<int>(desc.body.segments.size()) + 1);
   for (int b = 1; b < m->nbody; ++b) {
     const auto& s = desc.body.segments[static_cast<std::size_t>(b - 1)];
@@ -204,7 +205,15 @@ void checkMassProperties(const std::string& file) {
     Eigen::Vector3d moments(m->body_inertia + 3 * b);
     std::sort(moments.data(), moments.data() + 3);
     CHECK((eig.eigenvalues() - moments).norm() <= 1e-12 * moments.norm());
-    CHECK((I - s.inertia).norm() <= 1e-7 * s.inertia.norm());  }
+    CHECK((I - s.inertia).norm() <= 1e-7 * s.inertia.norm());
+    e_mass = std::max(e_mass, std::abs(m->body_mass[b] - s.mass) / s.mass);
+    e_com = std::max(e_com, (ipos - s.com).norm());
+    e_moments = std::max(e_moments, (eig.eigenvalues() - moments).norm() / moments.norm());
+    e_full = std::max(e_full, (I - s.inertia).norm() / s.inertia.norm());
+  }
+  std::printf("%s mass properties against MuJoCo, largest: mass %.1e (rel), com %.1e m, principal moments %.1e "
+              "(rel), inertia matrix %.1e (rel)\n",
+              file.c_str(), e_mass, e_com, e_moments, e_full);
 }
 
 /// The description with MuJoCo's compiled inertia (its principal moments and axes) in place of
@@ -304,10 +313,11 @@ void checkMotion(const std::string& file, const std::string& site, int order, do
 TEST_CASE("MJCF mass properties agree with MuJoCo's compiler to rounding") {
   checkMassProperties("chain_ball.xml");
   checkMassProperties("chain_hinge.xml");
+  checkMassProperties("free_tumbler.xml");
 }
 
 TEST_CASE("MJCF initial poses and speeds agree with MuJoCo's: every keyframe, and qpos0 without one") {
-  for (const char* file : {"chain_ball.xml", "chain_hinge.xml"}) {
+  for (const char* file : {"chain_ball.xml", "chain_hinge.xml", "free_tumbler.xml"}) {
     INFO(file);
     // The same file without its <keyframe> section gives MuJoCo's qpos0.
     std::string text;
@@ -380,4 +390,9 @@ TEST_CASE("hinge chain (axes off z, ref, spring, euler frames, fromto): fetalsim
   // 1.2e-7 with the reader's inertia, whose difference from MuJoCo's principal axes (7e-8
   // relative, on the arm) the motion carries.
   checkMotion("chain_hinge.xml", "tip", 4, 2e-9, 1e-6);
+}
+
+TEST_CASE("free body with hinged and ball-jointed children: fetalsim and MuJoCo agree over 1 s") {
+  // Measured: 8e-11 in q, 2e-11 m at the hand, 2.4e-10 J (of 92.7 J).
+  checkMotion("free_tumbler.xml", "hand", 2, 1e-9, 1e-9);
 }
