@@ -162,6 +162,15 @@ double angleUnit(const Reader& r) { return r.degree ? M_PI / 180.0 : 1.0; }
 
 // --- frames ------------------------------------------------------------------------------------
 
+/// MuJoCo's mjuu_z2quat: the rotation taking z onto the unit vector v about the axis z × v
+/// (about x when v is ±z, so that -z is a half turn about x, as in MuJoCo).
+Quat zToVector(const Vec3& v) {
+  Vec3 axis = Vec3::UnitZ().cross(v);
+  const double s = axis.norm();
+  axis = s < 1e-10 ? Vec3::UnitX() : Vec3(axis / s);
+  return Quat(Eigen::AngleAxisd(std::atan2(s, v.z()), axis));
+}
+
 /// The orientation of an element from whichever of quat, axisangle, euler, xyaxes, zaxis it
 /// has (at most one), as MuJoCo's compiler reads them.
 Quat orientation(const Reader& r, const XMLElement* e) {
@@ -213,7 +222,7 @@ Quat orientation(const Reader& r, const XMLElement* e) {
   }
   const Vec3 z = vec3(r, e, "zaxis", Vec3::UnitZ());
   if (z.norm() < 1e-14) fail(r, e, "zaxis", "zero axis");
-  return Quat::FromTwoVectors(Vec3::UnitZ(), z.normalized());
+  return zToVector(z.normalized());
 }
 
 Eigen::Isometry3d frame(const Reader& r, const XMLElement* e) {
@@ -371,8 +380,7 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, Vec3* I_per_mass)
     if (sz.empty()) fail(r, e, "size", "required (the radius)");
     g.size = Vec3(sz[0], axis.norm() / 2.0, 0);
     g.X_BG.translation() = (a + b) / 2.0;
-    // MuJoCo's mjuu_z2quat: the smallest rotation from z onto the axis.
-    g.X_BG.linear() = Quat::FromTwoVectors(Vec3::UnitZ(), axis.normalized()).toRotationMatrix();
+    g.X_BG.linear() = zToVector(axis.normalized()).toRotationMatrix();
   } else {
     const auto sz = numbers(r, e, "size", need, 3);
     if (sz.empty()) fail(r, e, "size", "required");
@@ -442,7 +450,7 @@ void readJoint(Reader& r, const JointRead& j, dynamics::Segment& seg, const Eige
     const double ref = number(r, e, "ref", 0) * angleUnit(r);
     // Pin turns about F's z: R_A maps z onto the axis. F = body reference frame turned by
     // -ref about the axis, so that the pin angle equals MuJoCo's qpos (= ref at qpos0).
-    const Mat3 R_A = Quat::FromTwoVectors(Vec3::UnitZ(), axis).toRotationMatrix();
+    const Mat3 R_A = zToVector(axis).toRotationMatrix();
     seg.joint = dynamics::JointType::Pin;
     seg.X_PF.linear() = X_PB0.linear() * R_A * Eigen::AngleAxisd(-ref, Vec3::UnitZ()).toRotationMatrix();
     seg.X_PF.translation() = X_PB0 * pos;
@@ -570,13 +578,12 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
   MassProperties mp;
   const bool use_geoms = r.inertia_from_geom == Reader::FromGeom::True ||
                          (r.inertia_from_geom == Reader::FromGeom::Auto && !inertial);
+  if (inertial) mp = readInertial(r, inertial);  // checked even when the geoms replace it
   if (use_geoms) {
     mp = fromGeoms(geoms, I_diag);
     if (!(mp.mass > 0)) fail(r, e, "", "no mass: the body has neither an <inertial> nor geoms with mass");
     checkInertia(r, e, "", mp.inertia);
-  } else if (inertial) {
-    mp = readInertial(r, inertial);
-  } else {
+  } else if (!inertial) {
     fail(r, e, "", "no <inertial> and compiler inertiafromgeom=\"false\"");
   }
   seg.mass = mp.mass;
@@ -752,7 +759,11 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
   if (doc.Error()) {
     std::ostringstream s;
     s << r.file << ":" << doc.ErrorLineNum() << ": malformed XML: " << doc.ErrorName();
-    if (const char* t = doc.ErrorStr()) s << " (" << t << ")";
+    // tinyxml2's ErrorStr repeats the name and the line; keep only its detail after them.
+    const std::string detail = doc.ErrorStr() ? doc.ErrorStr() : "";
+    const std::size_t at = detail.find("Line number=");
+    const std::size_t colon = at == std::string::npos ? at : detail.find(": ", at);
+    if (colon != std::string::npos) s << " (" << detail.substr(colon + 2) << ")";
     throw InputError(s.str());
   }
   const XMLElement* root = doc.RootElement();

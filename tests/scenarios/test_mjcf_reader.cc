@@ -216,3 +216,33 @@ TEST_CASE("MJCF: mass properties and hinge frames of a small model, against valu
   const Eigen::Vector3d joint_W(1, 2, 3.1);
   CHECK((kin.p_WB(0) + kin.R_WB(0) * Eigen::Vector3d(0, 0, 0.1) - joint_W).norm() < 1e-15);
 }
+
+TEST_CASE("MJCF: orientations as MuJoCo composes them") {
+  auto pose = [](const std::string& compiler, const std::string& attrs) {
+    const std::string xml = "<mujoco>" + compiler + "<worldbody><body " + attrs +
+                            "><geom size=\"0.1\"/></body></worldbody></mujoco>";
+    const auto d = readMjcfString(xml, "frames.xml");
+    CHECK(d.body.segments[0].joint == dynamics::JointType::Weld);  // no joint: welded
+    return Eigen::Matrix3d(d.body.segments[0].X_PF.linear());
+  };
+  using Eigen::AngleAxisd;
+  using Eigen::Vector3d;
+  const double deg = M_PI / 180;
+  const Eigen::Matrix3d R = (AngleAxisd(30 * deg, Vector3d::UnitZ()) * AngleAxisd(20 * deg, Vector3d::UnitY()) *
+                             AngleAxisd(10 * deg, Vector3d::UnitX()))
+                                .toRotationMatrix();
+  // Moving axes z, y', x'' and fixed axes X, Y, Z with the angles reversed: the same rotation.
+  CHECK((pose("<compiler eulerseq=\"zyx\"/>", "euler=\"30 20 10\"") - R).norm() < 1e-15);
+  CHECK((pose("<compiler eulerseq=\"XYZ\"/>", "euler=\"10 20 30\"") - R).norm() < 1e-15);
+  CHECK((pose("<compiler angle=\"radian\" eulerseq=\"XYZ\"/>",
+              "euler=\"" + std::to_string(10 * deg) + " " + std::to_string(20 * deg) + " " + std::to_string(30 * deg) + "\"") -
+         R).norm() < 1e-6);  // to_string keeps 6 decimals
+  CHECK((pose("", "axisangle=\"0 0 2 90\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
+  CHECK((pose("", "xyaxes=\"0 2 0 -1 0.5 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
+  // zaxis: the rotation about z × v; -z is a half turn about x (MuJoCo's mjuu_z2quat).
+  CHECK((pose("", "zaxis=\"0 0 -1\"") - AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix()).norm() < 1e-15);
+  CHECK((pose("", "zaxis=\"1 0 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix()).norm() < 1e-15);
+  CHECK((pose("", "quat=\"2 0 0 2\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
+  CHECK(contains(errorOf("<mujoco><worldbody><body quat=\"1 0 0 0\" euler=\"0 0 0\"><geom size=\"1\"/></body></worldbody></mujoco>"),
+                 "attribute 'euler': more than one orientation"));
+}
