@@ -657,7 +657,10 @@ void readOption(Reader& r, const XMLElement* e) {
 }
 
 void readDefault(Reader& r, const XMLElement* e) {
-  checkAttributes(r, e, {});
+  // MuJoCo names the top-level default class "main"; saying so is allowed.
+  if (const char* c = e->Attribute("class"))
+    if (std::strcmp(c, "main")) fail(r, e, "class", "default classes are not supported (only the top-level <default>)");
+  checkAttributes(r, e, {"class"});
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
     if (n == "default") fail(r, c, "", "nested default classes are not supported (only the top-level <default>)");

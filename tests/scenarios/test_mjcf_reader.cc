@@ -246,3 +246,50 @@ TEST_CASE("MJCF: orientations as MuJoCo composes them") {
   CHECK(contains(errorOf("<mujoco><worldbody><body quat=\"1 0 0 0\" euler=\"0 0 0\"><geom size=\"1\"/></body></worldbody></mujoco>"),
                  "attribute 'euler': more than one orientation"));
 }
+
+TEST_CASE("MJCF: hinge and ball ranges become smooth limits; hinge stiffness a joint spring") {
+  scenarios::MjcfOptions o;
+  o.limit_stiffness = 500;
+  o.limit_damping = 3;
+  const std::string xml =
+      "<mujoco><compiler autolimits=\"true\"/><worldbody>"
+      "<body><joint name=\"h\" range=\"-30 60\" stiffness=\"2\" damping=\"0.5\" springref=\"10\"/><geom size=\"0.1\"/>"
+      "<body><joint type=\"ball\" range=\"0 45\" limited=\"true\"/><geom size=\"0.1\"/></body></body>"
+      "<body><joint range=\"-1 1\" limited=\"false\"/><geom size=\"0.1\"/></body>"
+      "</worldbody></mujoco>";
+  const auto d = readMjcfString(xml, "limits.xml", o);
+  const double deg = M_PI / 180;
+  const auto& h = d.body.segments[0].limits;
+  CHECK(h.enabled);
+  CHECK(h.lower[0] == doctest::Approx(-30 * deg).epsilon(1e-15));
+  CHECK(h.upper[0] == doctest::Approx(60 * deg).epsilon(1e-15));
+  CHECK(h.stiffness == 500);
+  CHECK(h.damping == 3);
+  REQUIRE(d.body.segments[0].springs.size() == 1);
+  CHECK(d.body.segments[0].springs[0].stiffness == 2);
+  CHECK(d.body.segments[0].springs[0].damping == 0.5);
+  CHECK(d.body.segments[0].springs[0].rest == doctest::Approx(10 * deg).epsilon(1e-15));
+  const auto& b = d.body.segments[1].limits;
+  CHECK(b.enabled);
+  CHECK(b.max_swing == doctest::Approx(45 * deg).epsilon(1e-15));
+  CHECK(b.max_twist == doctest::Approx(45 * deg).epsilon(1e-15));
+  CHECK(b.min_twist == doctest::Approx(-45 * deg).epsilon(1e-15));
+  CHECK_FALSE(d.body.segments[2].limits.enabled);
+}
+
+TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms; the default class may be called main") {
+  const std::string body =
+      "<worldbody><body><inertial pos=\"0 0 0\" mass=\"3\" diaginertia=\"1 1 1\"/>"
+      "<geom size=\"0.1\" mass=\"2\"/></body></worldbody></mujoco>";
+  CHECK(readMjcfString("<mujoco>" + body, "a.xml").body.segments[0].mass == 3);
+  CHECK(readMjcfString("<mujoco><compiler inertiafromgeom=\"true\"/>" + body, "t.xml").body.segments[0].mass == 2);
+  CHECK(readMjcfString("<mujoco><compiler inertiafromgeom=\"false\"/>" + body, "f.xml").body.segments[0].mass == 3);
+  CHECK(contains(errorOf("<mujoco><compiler inertiafromgeom=\"false\"/><worldbody><body><geom size=\"0.1\"/></body></worldbody></mujoco>"),
+                 "no <inertial> and compiler inertiafromgeom=\"false\""));
+  CHECK(readMjcfString("<mujoco><default class=\"main\"><geom mass=\"4\"/></default><worldbody><body><geom size=\"0.1\"/>"
+                       "</body></worldbody></mujoco>",
+                       "main.xml")
+            .body.segments[0]
+            .mass == 4);
+  CHECK(contains(errorOf("<mujoco><default class=\"arm\"/><worldbody/></mujoco>"), "attribute 'class'"));
+}
