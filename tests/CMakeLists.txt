@@ -9,14 +9,28 @@ add_executable(fetalsim_tests
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
   scenarios/test_mjcf_reader.cc
+  scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_neuro.cc
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest)
 fetalsim_link_engine(fetalsim_tests)
-target_compile_definitions(fetalsim_tests PRIVATE FETALSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_compile_definitions(fetalsim_tests PRIVATE FETALSIM_MODEL_DIR="${CMAKE_SOURCE_DIR}/models"
+                           FETALSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 doctest_discover_tests(fetalsim_tests)
+
+# The contact leaf alone (plain C++ and Eigen): its own executable, so it builds and runs
+# without the engine.
+add_executable(fetalsim_contact_tests
+  main.cc
+  contact/test_mass_properties.cc
+  contact/test_mesh_io.cc
+  contact/test_shapes.cc
+  contact/test_tactile_placement.cc
+)
+target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
+doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
 
 # MJCF files against MuJoCo itself (libmujoco-dev, a test-only dependency): a separate
 # executable, so the main tests and the engine never link MuJoCo.
@@ -38,6 +52,7 @@ endif()
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})
+add_test(NAME cli.bad_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_model.sh ${FETALSIM_BIN})
 add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
