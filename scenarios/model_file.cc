@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <toml++/toml.h>
 
+#include "scenarios/mjcf_reader.h"
 #include "scenarios/scenario.h"
 
 namespace fetalsim::scenarios {
@@ -745,7 +746,7 @@ ModelDescription readModelText(const std::string& text, const std::string& origi
 
 ModelDescription readModelFile(const std::string& path, const std::string& keyframe) {
   const std::string ext = fs::path(path).extension().string();
-  if (ext == ".xml" || ext == ".XML") throw InputError(path + ": MJCF files are not read yet");
+  if (ext == ".xml" || ext == ".XML") return readMjcf(path, keyframe);
   if (!keyframe.empty()) throw InputError(path + ": 'model.keyframe' is for MJCF files");
   std::vector<std::string> chain;
   const toml::table t = loadWithBases(path, chain);

@@ -6,10 +6,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
 
+#include "dynamics/memory_sink.h"
 #include "dynamics/multibody.h"
+#include "dynamics/simulation.h"
 #include "scenarios/mjcf_reader.h"
+#include "scenarios/models.h"
 #include "scenarios/scenario.h"
 
 using namespace fetalsim;
@@ -292,4 +296,39 @@ TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms; the d
             .body.segments[0]
             .mass == 4);
   CHECK(contains(errorOf("<mujoco><default class=\"arm\"/><worldbody/></mujoco>"), "attribute 'class'"));
+}
+
+TEST_CASE("MJCF: a scenario's model.file may be an MJCF file; model.keyframe picks the key") {
+  // chain_hinge.xml: the model compiler takes sites on moving segments only (chain_ball.xml has
+  // one on ground).
+  const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_hinge.xml";
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + file + "\"\nkeyframe = \"start\"\n[run]\nduration = 0.2\n[solver]\nrtol = 1e-9\natol = 1e-11\n",
+      "mjcf.toml");
+  auto cm = scenarios::compile(sc);
+  // The engine starts from the key's state.
+  const auto desc = scenarios::readMjcf(file, "start");
+  dynamics::Multibody mb(desc.body);
+  std::vector<double> q(mb.nq()), u(mb.nu());
+  mb.initialState(q.data(), u.data());
+  std::mt19937_64 rng(1);
+  std::vector<double> y0(cm.engine->stateSize());
+  cm.engine->initialState(rng, y0.data());
+  for (std::size_t i = 0; i < q.size(); ++i) CHECK(y0[i] == q[i]);
+  for (std::size_t i = 0; i < u.size(); ++i) CHECK(y0[q.size() + i] == u[i]);
+  // It runs, and the passive chain keeps its energy.
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  std::size_t g = 0;
+  while (cm.engine->outputGroups()[g].name != "energy") ++g;
+  const std::size_t rows = sink.times(g).size();
+  REQUIRE(rows > 1);
+  // MuJoCo's energy of the key; the sample at t = 0 comes from CVODE's interpolant (rtol 1e-9).
+  CHECK(sink.at(g, 0, 4) == doctest::Approx(3.794027452359826).epsilon(1e-9));
+  CHECK(std::abs(sink.at(g, rows - 1, 4) - sink.at(g, 0, 4)) < 1e-6);
+  CHECK_THROWS_AS(scenarios::compile(scenarios::Scenario::fromString(
+                      "[model]\nfile = \"" + file + "\"\nkeyframe = \"nope\"\n", "mjcf.toml")),
+                  InputError);
 }
