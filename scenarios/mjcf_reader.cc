@@ -11,12 +11,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
 
+#include "contact/mass_properties.h"
+#include "contact/mesh_io.h"
 #include "scenarios/scenario.h"
 
 namespace fetalsim::scenarios {
@@ -54,6 +57,9 @@ struct Reader {
   bool autolimits = false;
   enum class FromGeom { False, True, Auto } inertia_from_geom = FromGeom::Auto;
   std::map<std::string, const XMLElement*> defaults;  // "joint", "geom", "site"
+  std::string base_dir;                              // the file's folder
+  std::string meshdir;                               // compiler/meshdir
+  std::map<std::string, contact::SkinMesh> meshes;   // mesh assets by name
   std::set<std::string> body_names, joint_names, geom_names, site_names, key_names;
   ModelDescription desc;
   std::vector<MjcfGeom> geoms;
@@ -314,27 +320,26 @@ void solid(MjcfGeom::Type type, const Vec3& s, double* volume, Vec3* I_per_mass)
       *I_per_mass = Vec3(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]) / 3.0;
       return;
     case MjcfGeom::Type::Plane:
+    case MjcfGeom::Type::Mesh:  // contact::meshMassProperties instead
       *volume = 0;
       *I_per_mass = Vec3::Zero();
       return;
   }
 }
 
-/// The geoms' combined mass properties about their common centre of mass.
-MassProperties fromGeoms(const std::vector<MjcfGeom>& geoms, const std::vector<Vec3>& I_diag) {
+/// The parts' (mass, centre and inertia about it, body axes) combined mass properties about
+/// their common centre of mass.
+MassProperties combine(const std::vector<MassProperties>& parts) {
   MassProperties mp;
-  for (const auto& g : geoms) {
+  for (const auto& g : parts) {
     mp.mass += g.mass;
-    mp.com += g.mass * g.X_BG.translation();
+    mp.com += g.mass * g.com;
   }
   if (!(mp.mass > 0)) return mp;
   mp.com /= mp.mass;
-  for (std::size_t i = 0; i < geoms.size(); ++i) {
-    const auto& g = geoms[i];
-    const Mat3 R = g.X_BG.linear();
-    const Vec3 d = g.X_BG.translation() - mp.com;
-    mp.inertia += R * (g.mass * I_diag[i]).asDiagonal() * R.transpose() +
-                  g.mass * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
+  for (const auto& g : parts) {
+    const Vec3 d = g.com - mp.com;
+    mp.inertia += g.inertia + g.mass * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
   }
   return mp;
 }
@@ -347,7 +352,7 @@ void unique(Reader& r, const XMLElement* e, std::set<std::string>& names, const 
   if (!names.insert(n).second) fail(r, e, "name", std::string("duplicate ") + kind + " name '" + n + "'");
 }
 
-MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, Vec3* I_per_mass) {
+MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* part) {
   checkAttributes(r, e, kGeomAttrs);
   unique(r, e, r.geom_names, "geom");
   MjcfGeom g;
@@ -361,10 +366,42 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, Vec3* I_per_mass)
   else if (type == "ellipsoid") g.type = MjcfGeom::Type::Ellipsoid, need = 3;
   else if (type == "box") g.type = MjcfGeom::Type::Box, need = 3;
   else if (type == "plane") g.type = MjcfGeom::Type::Plane, need = 3;
-  else if (type == "mesh") fail(r, e, "type", "mesh geoms are read in a later step (not supported yet)");
-  else fail(r, e, "type", "geom type '" + type + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane)");
-  if (hasAttr(r, e, "mesh")) fail(r, e, "mesh", "mesh geoms are read in a later step (not supported yet)");
+  else if (type == "mesh") g.type = MjcfGeom::Type::Mesh, need = 0;
+  else fail(r, e, "type", "geom type '" + type + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane, mesh)");
   if (g.type == MjcfGeom::Type::Plane && segment >= 0) fail(r, e, "type", "a plane is allowed in worldbody only");
+  if (hasAttr(r, e, "mesh") != (g.type == MjcfGeom::Type::Mesh))
+    fail(r, e, "mesh", "type=\"mesh\" and the mesh attribute go together");
+  if (g.type == MjcfGeom::Type::Mesh) {
+    if (hasAttr(r, e, "fromto")) fail(r, e, "fromto", "not allowed for a mesh geom");
+    g.mesh_name = text(r, e, "mesh", "");
+    const auto m = r.meshes.find(g.mesh_name);
+    if (m == r.meshes.end()) fail(r, e, "mesh", "no <mesh> asset named '" + g.mesh_name + "'");
+    g.mesh = m->second;
+    g.X_BG = frame(r, e);
+    // Exact polyhedral mass properties of the closed mesh, in the geom frame.
+    contact::MassProperties mm;
+    try {
+      if (hasAttr(r, e, "mass")) {
+        const double mass = number(r, e, "mass", 0);
+        if (!(mass > 0)) fail(r, e, "mass", "a mesh geom's mass must be positive");
+        mm = contact::massFromVolume(g.mesh, mass);
+      } else {
+        const double density = number(r, e, "density", 1000.0);
+        if (!(density > 0)) fail(r, e, "density", "a mesh geom's density must be positive");
+        mm = contact::meshMassProperties(g.mesh, density);
+      }
+    } catch (const std::invalid_argument& ex) {
+      fail(r, e, "mesh", std::string("mesh '") + g.mesh_name + "': " + ex.what());
+    }
+    if (segment >= 0) {
+      g.mass = mm.mass;
+      const Mat3 R = g.X_BG.linear();
+      part->mass = mm.mass;
+      part->com = g.X_BG * mm.com;
+      part->inertia = R * mm.inertia * R.transpose();
+    }
+    return g;
+  }
 
   const bool fromto = hasAttr(r, e, "fromto");
   if (fromto) {
@@ -392,7 +429,8 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, Vec3* I_per_mass)
       fail(r, e, "size", "sizes must be positive");
 
   double volume = 0;
-  solid(g.type, g.size, &volume, I_per_mass);
+  Vec3 I_per_mass;
+  solid(g.type, g.size, &volume, &I_per_mass);
   if (segment >= 0) {
     if (hasAttr(r, e, "mass")) {
       g.mass = number(r, e, "mass", 0);
@@ -402,6 +440,10 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, Vec3* I_per_mass)
       if (density < 0) fail(r, e, "density", "must not be negative");
       g.mass = density * volume;
     }
+    const Mat3 R = g.X_BG.linear();
+    part->mass = g.mass;
+    part->com = g.X_BG.translation();
+    part->inertia = R * (g.mass * I_per_mass).asDiagonal() * R.transpose();
   }
   return g;
 }
@@ -528,7 +570,7 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
   std::vector<JointRead> joints;
   const XMLElement* inertial = nullptr;
   std::vector<MjcfGeom> geoms;
-  std::vector<Vec3> I_diag;
+  std::vector<MassProperties> parts;
   std::vector<const XMLElement*> bodies;
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
@@ -547,9 +589,9 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
       if (inertial) fail(r, c, "", "a body has at most one <inertial>");
       inertial = c;
     } else if (n == "geom") {
-      Vec3 I;
-      geoms.push_back(readGeom(r, c, index, &I));
-      I_diag.push_back(I);
+      MassProperties part;
+      geoms.push_back(readGeom(r, c, index, &part));
+      parts.push_back(part);
     } else if (n == "site") {
       readSite(r, c, index);
     } else if (n == "body") {
@@ -580,7 +622,7 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
                          (r.inertia_from_geom == Reader::FromGeom::Auto && !inertial);
   if (inertial) mp = readInertial(r, inertial);  // checked even when the geoms replace it
   if (use_geoms) {
-    mp = fromGeoms(geoms, I_diag);
+    mp = combine(parts);
     if (!(mp.mass > 0)) fail(r, e, "", "no mass: the body has neither an <inertial> nor geoms with mass");
     checkInertia(r, e, "", mp.inertia);
   } else if (!inertial) {
@@ -601,8 +643,8 @@ void readWorldbody(Reader& r, const XMLElement* e) {
     if (n == "body") {
       readBody(r, c, -1);
     } else if (n == "geom") {
-      Vec3 I;
-      r.geoms.push_back(readGeom(r, c, -1, &I));
+      MassProperties unused;
+      r.geoms.push_back(readGeom(r, c, -1, &unused));
     } else if (n == "site") {
       readSite(r, c, -1);
     } else if (n == "joint" || n == "freejoint") {
@@ -626,6 +668,7 @@ void readCompiler(Reader& r, const XMLElement* e) {
   if (r.eulerseq.size() != 3 || r.eulerseq.find_first_not_of("xyzXYZ") != std::string::npos)
     fail(r, e, "eulerseq", "expects three of x, y, z, X, Y, Z, got '" + r.eulerseq + "'");
   r.autolimits = flag(r, e, "autolimits", r.autolimits);
+  r.meshdir = text(r, e, "meshdir", "");
   const std::string ifg = text(r, e, "inertiafromgeom", "auto");
   if (ifg == "auto") r.inertia_from_geom = Reader::FromGeom::Auto;
   else if (ifg == "true") r.inertia_from_geom = Reader::FromGeom::True;
@@ -674,12 +717,47 @@ void readDefault(Reader& r, const XMLElement* e) {
   }
 }
 
+/// A mesh asset: the file (relative to meshdir, itself relative to the MJCF file's folder, as
+/// MuJoCo resolves it) read by contact::loadMesh, scaled, and checked closed.
+void readMeshAsset(Reader& r, const XMLElement* e) {
+  checkAttributes(r, e, {"name", "file", "scale"});
+  const char* file = e->Attribute("file");
+  if (!file) fail(r, e, "file", "required (inline vertex and face data are not supported)");
+  namespace fs = std::filesystem;
+  fs::path path(file);
+  if (path.is_relative()) {
+    fs::path dir(r.meshdir);
+    if (dir.is_relative()) dir = fs::path(r.base_dir) / dir;
+    path = dir / path;
+  }
+  const std::string name = e->Attribute("name") ? e->Attribute("name") : fs::path(file).stem().string();
+  if (r.meshes.count(name)) fail(r, e, "name", "duplicate mesh name '" + name + "'");
+  contact::SkinMesh mesh;
+  try {
+    mesh = contact::loadMesh(path.lexically_normal().string());
+  } catch (const contact::MeshError& ex) {
+    fail(r, e, "file", ex.what());
+  }
+  const Vec3 scale = vec3(r, e, "scale", Vec3::Ones());
+  if (!(scale.minCoeff() > 0)) fail(r, e, "scale", "must be positive");
+  if (scale != Vec3::Ones()) {
+    for (auto& v : mesh.vertices) v = v.cwiseProduct(scale);
+    mesh.computeFaces();
+  }
+  const std::string problem = contact::closedMeshProblem(mesh);
+  if (!problem.empty()) fail(r, e, "file", "the mesh is not a closed, consistently oriented surface: " + problem);
+  r.meshes[name] = std::move(mesh);
+}
+
 void readAsset(Reader& r, const XMLElement* e) {
   checkAttributes(r, e, {});
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
     if (n == "texture" || n == "material") continue;  // visual only
-    if (n == "mesh") fail(r, c, "", "mesh assets are read in a later step (not supported yet)");
+    if (n == "mesh") {
+      readMeshAsset(r, c);
+      continue;
+    }
     fail(r, c, "", "element <" + n + "> in <asset> is not supported");
   }
 }
@@ -779,13 +857,13 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
   r.desc.body.gravity = Vec3(0, 0, -9.81);
 
   // Settings first (compiler angle units, defaults), then the trees, then the keyframes.
-  std::vector<const XMLElement*> worldbodies, keys;
+  std::vector<const XMLElement*> worldbodies, keys, assets;
   for (const XMLElement* c = root->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
     if (n == "compiler") readCompiler(r, c);
     else if (n == "option") readOption(r, c);
     else if (n == "default") readDefault(r, c);
-    else if (n == "asset") readAsset(r, c);
+    else if (n == "asset") assets.push_back(c);
     else if (n == "worldbody") worldbodies.push_back(c);
     else if (n == "keyframe") {
       checkAttributes(r, c, {});
@@ -801,6 +879,7 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
     }
   }
   if (worldbodies.empty()) throw InputError(r.file + ": no <worldbody>");
+  for (const XMLElement* a : assets) readAsset(r, a);
   for (const XMLElement* w : worldbodies) readWorldbody(r, w);
   readKeyframes(r, keys);
   try {
@@ -817,6 +896,7 @@ ModelDescription readMjcfString(const std::string& xml, const std::string& origi
                                 std::vector<MjcfGeom>* geoms) {
   Reader r;
   r.file = origin;
+  r.base_dir = std::filesystem::path(origin).parent_path().string();
   r.options = options;
   tinyxml2::XMLDocument doc;
   doc.Parse(xml.c_str(), xml.size());
@@ -828,6 +908,7 @@ ModelDescription readMjcfString(const std::string& xml, const std::string& origi
 ModelDescription readMjcf(const std::string& path, const MjcfOptions& options, std::vector<MjcfGeom>* geoms) {
   Reader r;
   r.file = path;
+  r.base_dir = std::filesystem::path(path).parent_path().string();
   r.options = options;
   tinyxml2::XMLDocument doc;
   if (doc.LoadFile(path.c_str()) == tinyxml2::XML_ERROR_FILE_NOT_FOUND ||

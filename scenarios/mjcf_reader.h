@@ -18,7 +18,10 @@
 //    (linear velocity in ground, angular velocity in the body) becomes Simbody's
 //    u = (R_WB·w_B, v_W).
 //  - Mass properties without <inertial>: MuJoCo's solid formulas per geom at its density (or
-//    its mass), combined about the body's centre of mass (parallel-axis theorem).
+//    its mass), combined about the body's centre of mass (parallel-axis theorem). Mesh geoms
+//    (<asset><mesh file>, OBJ or STL through contact::loadMesh, relative to compiler/meshdir):
+//    the exact polyhedral volume and inertia of the closed mesh (contact::meshMassProperties).
+//    MuJoCo 2.2's own mesh inertia is an approximation that differs (docs/mjcf.md).
 
 #include <string>
 #include <vector>
@@ -26,22 +29,29 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "contact/skin.h"
 #include "scenarios/model_description.h"
 
 namespace fetalsim::scenarios {
 
 /// One geom of the file, kept for the skin builder (which will tessellate it).
 struct MjcfGeom {
-  enum class Type { Sphere, Capsule, Ellipsoid, Cylinder, Box, Plane };
+  enum class Type { Sphere, Capsule, Ellipsoid, Cylinder, Box, Plane, Mesh };
   std::string name;  ///< may be empty
   int segment = -1;  ///< -1: worldbody (ground)
   Type type = Type::Sphere;
   /// MuJoCo's size: sphere (r), capsule and cylinder (r, half-length), ellipsoid and box
   /// (half-lengths along x, y, z), plane (half-sizes x, y, grid spacing); unused entries 0. m.
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
-  /// Geom frame in the segment frame (capsule and cylinder axes along the geom's z).
+  /// Geom frame in the segment frame (capsule and cylinder axes along the geom's z). For a
+  /// mesh: the geom's pos and orientation as written, in which the mesh's vertices (as in its
+  /// file, times the asset's scale) are given; MuJoCo's own move of the frame to the mesh's
+  /// centre and principal axes is not applied.
   Eigen::Isometry3d X_BG = Eigen::Isometry3d::Identity();
   double mass = 0;  ///< kg, as used for the body's mass properties (0 in worldbody)
+  /// Mesh geoms: the mesh asset's name and the closed mesh (geom frame, scaled).
+  std::string mesh_name;
+  contact::SkinMesh mesh;
 };
 
 /// Reader settings that MJCF does not carry.

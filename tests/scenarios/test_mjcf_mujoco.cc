@@ -396,3 +396,33 @@ TEST_CASE("free body with hinged and ball-jointed children: fetalsim and MuJoCo 
   // Measured: 8e-11 in q, 2e-11 m at the hand, 2.4e-10 J (of 92.7 J).
   checkMotion("free_tumbler.xml", "hand", 2, 1e-9, 1e-9);
 }
+
+TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation; fetalsim's is exact (measured)") {
+  // MuJoCo 2.2 computes a mesh's mass properties with its legacy algorithm (later versions
+  // added an exact one); fetalsim integrates the closed polyhedron exactly
+  // (contact::meshMassProperties, checked by hand in test_mjcf_reader.cc). Measured here on an
+  // irregular octahedron, for docs/mjcf.md; asserted only to stay below 5 %.
+  const std::string file = std::string(FETALSIM_TEST_TMP) + "/mjcf_mesh.xml";
+  {
+    std::FILE* f = std::fopen(file.c_str(), "wb");
+    REQUIRE(f);
+    std::fprintf(f, "<mujoco><compiler meshdir=\"%s/mjcf/meshes\"/><asset><mesh file=\"octahedron.obj\"/></asset>"
+                    "<worldbody><body><freejoint/><geom type=\"mesh\" mesh=\"octahedron\"/></body></worldbody></mujoco>",
+                 FETALSIM_TEST_DATA);
+    std::fclose(f);
+  }
+  const auto desc = scenarios::readMjcf(file);
+  MujocoModel mm(file);
+  const auto& s = desc.body.segments.at(0);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(s.inertia);
+  Eigen::Vector3d moments(mm.m->body_inertia + 3);
+  std::sort(moments.data(), moments.data() + 3);
+  const double e_mass = std::abs(mm.m->body_mass[1] - s.mass) / s.mass;
+  const double e_com = (Eigen::Vector3d(mm.m->body_ipos + 3) - s.com).norm();
+  const double e_moments = (moments - eig.eigenvalues()).norm() / eig.eigenvalues().norm();
+  std::printf("octahedron.obj: mass fetalsim %.9g kg, MuJoCo %.9g kg (%.2e relative); com differs by %.2e m; principal "
+              "moments by %.2e (relative)\n",
+              s.mass, mm.m->body_mass[1], e_mass, e_com, e_moments);
+  CHECK(e_mass < 0.05);
+  CHECK(e_moments < 0.05);
+}

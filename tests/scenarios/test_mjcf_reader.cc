@@ -92,10 +92,10 @@ TEST_CASE("MJCF: two joints in one body are refused") {
   CHECK(contains(e, "two or more joints in one body are not supported"));
 }
 
-TEST_CASE("MJCF: joints in worldbody, mesh geoms, ball damping and a range without limited are refused") {
+TEST_CASE("MJCF: joints in worldbody, unknown meshes, ball damping and a range without limited are refused") {
   CHECK(contains(errorOf("<mujoco><worldbody><joint name=\"w\"/></worldbody></mujoco>"),
                  "<joint name=\"w\">: joints in <worldbody> are not supported"));
-  CHECK(contains(errorOf(model("<geom type=\"mesh\" mesh=\"m\"/>")), "attribute 'type': mesh geoms are read in a later step"));
+  CHECK(contains(errorOf(model("<geom type=\"mesh\" mesh=\"m\"/>")), "<geom>: attribute 'mesh': no <mesh> asset named 'm'"));
   CHECK(contains(errorOf(model("<joint name=\"j\" type=\"ball\" damping=\"0.1\"/>" + kGeom)),
                  "<joint name=\"j\">: attribute 'damping'"));
   CHECK(contains(errorOf(model("<joint name=\"j\" range=\"-10 10\"/>" + kGeom)),
@@ -331,4 +331,61 @@ TEST_CASE("MJCF: a scenario's model.file may be an MJCF file; model.keyframe pic
   CHECK_THROWS_AS(scenarios::compile(scenarios::Scenario::fromString(
                       "[model]\nfile = \"" + file + "\"\nkeyframe = \"nope\"\n", "mjcf.toml")),
                   InputError);
+}
+
+TEST_CASE("MJCF: a mesh geom's mass properties are the closed mesh's, exactly (an octahedron by hand)") {
+  // tests/data/mjcf/meshes/octahedron.obj: vertices c + (0.06, 0, 0), c + (-0.04, 0, 0),
+  // c + (0, 0.05, 0), c + (0, -0.03, 0), c + (0, 0, 0.08), c + (0, 0, -0.05), c = (0.01, -0.005,
+  // 0.02). Each octant is the corner tetrahedron (0, a e1, b e2, c e3) of volume abc/6, with
+  // ∫x² dV = a³bc/60 and ∫xy dV = a²b²c/120 (signs by octant) about c.
+  const std::string xml =
+      "<mujoco><compiler meshdir=\"meshes\"/><asset><mesh file=\"octahedron.obj\" scale=\"1 1 1\"/></asset>"
+      "<worldbody><body><freejoint/>"
+      "<geom type=\"mesh\" mesh=\"octahedron\" density=\"1200\" pos=\"0.1 0 0\" euler=\"0 0 90\"/>"
+      "</body></worldbody></mujoco>";
+  std::vector<scenarios::MjcfGeom> geoms;
+  const auto d = readMjcfString(xml, std::string(FETALSIM_TEST_DATA) + "/mjcf/inline.xml", {}, &geoms);
+  const double ax[2] = {0.06, -0.04}, by[2] = {0.05, -0.03}, cz[2] = {0.08, -0.05};
+  double V = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();  // ∫ r rᵀ dV about c
+  for (double a : ax)
+    for (double b : by)
+      for (double c : cz) {
+        const double v = std::abs(a * b * c) / 6;
+        V += v;
+        first += v * Eigen::Vector3d(a, b, c) / 4;
+        const double s = v * 6;  // |abc|
+        Eigen::Matrix3d m;
+        m << a * a * s / 60, a * b * s / 120, a * c * s / 120, a * b * s / 120, b * b * s / 60, b * c * s / 120,
+            a * c * s / 120, b * c * s / 120, c * c * s / 60;
+        second += m;
+      }
+  const double rho = 1200, mass = rho * V;
+  const Eigen::Vector3d c0(0.01, -0.005, 0.02), com_c = first / V;
+  const Eigen::Matrix3d S = rho * (second - V * com_c * com_c.transpose());  // about the com
+  const Eigen::Matrix3d I_G = S.trace() * Eigen::Matrix3d::Identity() - S;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto& s = d.body.segments.at(0);
+  CHECK(s.joint == dynamics::JointType::Free);
+  CHECK(s.mass == doctest::Approx(mass).epsilon(1e-13));
+  CHECK((s.com - (Eigen::Vector3d(0.1, 0, 0) + R * (c0 + com_c))).norm() < 1e-15);
+  CHECK((s.inertia - R * I_G * R.transpose()).norm() < 1e-13 * I_G.norm());
+  REQUIRE(geoms.size() == 1);
+  CHECK(geoms[0].type == scenarios::MjcfGeom::Type::Mesh);
+  CHECK(geoms[0].mesh_name == "octahedron");
+  CHECK(geoms[0].mesh.triangles.size() == 8);
+  CHECK((geoms[0].X_BG.linear() - R).norm() < 1e-15);
+  // Refusals: a missing file (named), an open mesh.
+  const std::string missing = errorOf("<mujoco><asset><mesh name=\"m\" file=\"nope.obj\"/></asset><worldbody/></mujoco>");
+  CHECK(contains(missing, "bad.xml:1: <mesh name=\"m\">: attribute 'file'"));
+  CHECK(contains(missing, "nope.obj"));
+  scenarios::MjcfOptions o;
+  try {
+    readMjcfString("<mujoco><compiler meshdir=\"meshes\"/><asset><mesh file=\"open_triangle.obj\"/></asset><worldbody/></mujoco>",
+                   std::string(FETALSIM_TEST_DATA) + "/mjcf/open.xml", o);
+    FAIL("an open mesh was accepted");
+  } catch (const InputError& e) {
+    CHECK(contains(e.what(), "open.xml:1: <mesh>: attribute 'file': the mesh is not a closed"));
+  }
 }
