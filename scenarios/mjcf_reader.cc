@@ -7,9 +7,8 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -113,11 +112,12 @@ std::vector<double> parseNumbers(const Reader& r, const XMLElement* e, const cha
   std::istringstream in(text);
   std::string tok;
   while (in >> tok) {
-    errno = 0;
-    char* end = nullptr;
-    const double x = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(x))
-      fail(r, e, name, "bad number '" + tok + "'");
+    // std::from_chars: exact and locale-independent (a leading '+' is skipped, as strtod would).
+    const char* first = tok.c_str() + (tok[0] == '+' ? 1 : 0);
+    const char* last = tok.c_str() + tok.size();
+    double x = 0;
+    const auto [end, ec] = std::from_chars(first, last, x);
+    if (ec != std::errc() || end != last || !std::isfinite(x)) fail(r, e, name, "bad number '" + tok + "'");
     v.push_back(x);
   }
   return v;
