@@ -397,7 +397,7 @@ TEST_CASE("free body with hinged and ball-jointed children: fetalsim and MuJoCo 
   checkMotion("free_tumbler.xml", "hand", 2, 1e-9, 1e-9);
 }
 
-TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation; fetalsim's is exact (measured)") {
+TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation, fetalsim's exact (measured)") {
   // MuJoCo 2.2 computes a mesh's mass properties with its legacy algorithm (later versions
   // added an exact one); fetalsim integrates the closed polyhedron exactly
   // (contact::meshMassProperties, checked by hand in test_mjcf_reader.cc). Measured here on an

@@ -251,7 +251,7 @@ TEST_CASE("MJCF: orientations as MuJoCo composes them") {
                  "attribute 'euler': more than one orientation"));
 }
 
-TEST_CASE("MJCF: hinge and ball ranges become smooth limits; hinge stiffness a joint spring") {
+TEST_CASE("MJCF: hinge and ball ranges become smooth limits, and hinge stiffness a joint spring") {
   scenarios::MjcfOptions o;
   o.limit_stiffness = 500;
   o.limit_damping = 3;
@@ -281,7 +281,7 @@ TEST_CASE("MJCF: hinge and ball ranges become smooth limits; hinge stiffness a j
   CHECK_FALSE(d.body.segments[2].limits.enabled);
 }
 
-TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms; the default class may be called main") {
+TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms, and the default class may be called main") {
   const std::string body =
       "<worldbody><body><inertial pos=\"0 0 0\" mass=\"3\" diaginertia=\"1 1 1\"/>"
       "<geom size=\"0.1\" mass=\"2\"/></body></worldbody></mujoco>";
@@ -298,7 +298,7 @@ TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms; the d
   CHECK(contains(errorOf("<mujoco><default class=\"arm\"/><worldbody/></mujoco>"), "attribute 'class'"));
 }
 
-TEST_CASE("MJCF: a scenario's model.file may be an MJCF file; model.keyframe picks the key") {
+TEST_CASE("MJCF: a scenario's model.file may be an MJCF file, and model.keyframe picks the key") {
   // chain_hinge.xml: the model compiler takes sites on moving segments only (chain_ball.xml has
   // one on ground).
   const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_hinge.xml";
