@@ -71,7 +71,8 @@ struct MjcfOptions {
 /// attribute and line) and the attribute: malformed XML, unknown or unsupported elements and
 /// attributes, bad numbers, wrong arity, non-positive mass, inertia that is not positive
 /// definite (or violates the triangle inequality, as MuJoCo checks), duplicate names, a
-/// missing keyframe. `geoms`, if not null, receives every geom in tree order.
+/// missing keyframe, a mesh file that cannot be read or is not a closed surface. `geoms`, if
+/// not null, receives every geom in tree order (worldbody geoms with segment -1).
 ModelDescription readMjcf(const std::string& path, const MjcfOptions& options,
                           std::vector<MjcfGeom>* geoms = nullptr);
 ModelDescription readMjcf(const std::string& path, const std::string& keyframe = "");
