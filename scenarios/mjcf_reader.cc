@@ -5,6 +5,7 @@
 
 #include <tinyxml2.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -14,8 +15,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-
-#include <Eigen/Eigenvalues>
 
 #include "contact/mass_properties.h"
 #include "contact/mesh_io.h"
@@ -36,14 +35,13 @@ struct AttributeSet {
 };
 
 const AttributeSet kJointAttrs = {
-    {"name", "type", "pos", "axis", "range", "limited", "ref", "springref", "stiffness", "damping", "armature",
-     "frictionloss", "margin"},
+    {"name", "type", "pos", "axis", "range", "limited", "ref", "springref", "stiffness", "damping",
+     "armature", "frictionloss", "margin"},
     {"group", "solreflimit", "solimplimit", "solreffriction", "solimpfriction"}};
-const AttributeSet kGeomAttrs = {
-    {"name", "type", "size", "fromto", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "density", "mass",
-     "mesh"},
-    {"rgba", "material", "group", "contype", "conaffinity", "condim", "friction", "solmix", "solref", "solimp",
-     "margin", "gap", "priority"}};
+const AttributeSet kGeomAttrs = {{"name", "type", "size", "fromto", "pos", "quat", "euler", "axisangle",
+                                  "xyaxes", "zaxis", "density", "mass", "mesh"},
+                                 {"rgba", "material", "group", "contype", "conaffinity", "condim", "friction",
+                                  "solmix", "solref", "solimp", "margin", "gap", "priority"}};
 const AttributeSet kSiteAttrs = {{"name", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis"},
                                  {"type", "size", "rgba", "material", "group"}};
 
@@ -56,9 +54,9 @@ struct Reader {
   bool autolimits = false;
   enum class FromGeom { False, True, Auto } inertia_from_geom = FromGeom::Auto;
   std::map<std::string, const XMLElement*> defaults;  // "joint", "geom", "site"
-  std::string base_dir;                              // the file's folder
-  std::string meshdir;                               // compiler/meshdir
-  std::map<std::string, contact::SkinMesh> meshes;   // mesh assets by name
+  std::string base_dir;                               // the file's folder
+  std::string meshdir;                                // compiler/meshdir
+  std::map<std::string, contact::SkinMesh> meshes;    // mesh assets by name
   std::set<std::string> body_names, joint_names, geom_names, site_names, key_names;
   ModelDescription desc;
   std::vector<MjcfGeom> geoms;
@@ -75,7 +73,8 @@ std::string where(const Reader& r, const XMLElement* e) {
   return s.str();
 }
 
-[[noreturn]] void fail(const Reader& r, const XMLElement* e, const std::string& attr, const std::string& msg) {
+[[noreturn]] void fail(const Reader& r, const XMLElement* e, const std::string& attr,
+                       const std::string& msg) {
   throw InputError(where(r, e) + (attr.empty() ? "" : ": attribute '" + attr + "'") + ": " + msg);
 }
 
@@ -253,11 +252,13 @@ void checkInertia(const Reader& r, const XMLElement* e, const char* name, const 
   const Vec3 d = eig.eigenvalues();
   if (!(d.minCoeff() > 0)) fail(r, e, name, "inertia is not positive definite");
   const double tol = 1e-12 * d.maxCoeff();
-  if (d[0] + d[1] < d[2] - tol) fail(r, e, name, "principal moments violate the triangle inequality A + B >= C");
+  if (d[0] + d[1] < d[2] - tol)
+    fail(r, e, name, "principal moments violate the triangle inequality A + B >= C");
 }
 
 MassProperties readInertial(const Reader& r, const XMLElement* e) {
-  checkAttributes(r, e, {"pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "mass", "diaginertia", "fullinertia"});
+  checkAttributes(
+      r, e, {"pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "mass", "diaginertia", "fullinertia"});
   MassProperties mp;
   if (!hasAttr(r, e, "pos")) fail(r, e, "pos", "required");
   if (!hasAttr(r, e, "mass")) fail(r, e, "mass", "required");
@@ -300,7 +301,8 @@ void solid(MjcfGeom::Type type, const Vec3& s, double* volume, Vec3* I_per_mass)
       *volume = M_PI * (r * r * h + 4.0 * r * r * r / 3.0);
       const double f_sphere = (4.0 * r / 3.0) / (4.0 * r / 3.0 + h);  // sphere share of the volume
       const double f_cyl = 1.0 - f_sphere;
-      const double perp = f_cyl * (3.0 * r * r + h * h) / 12.0 + f_sphere * (2.0 * r * r / 5.0 + h * (3.0 * r + 2.0 * h) / 8.0);
+      const double perp = f_cyl * (3.0 * r * r + h * h) / 12.0 +
+                          f_sphere * (2.0 * r * r / 5.0 + h * (3.0 * r + 2.0 * h) / 8.0);
       const double axial = f_cyl * r * r / 2.0 + f_sphere * 2.0 * r * r / 5.0;
       *I_per_mass = Vec3(perp, perp, axial);
       return;
@@ -313,11 +315,13 @@ void solid(MjcfGeom::Type type, const Vec3& s, double* volume, Vec3* I_per_mass)
     }
     case MjcfGeom::Type::Ellipsoid:
       *volume = 4.0 * M_PI * s[0] * s[1] * s[2] / 3.0;
-      *I_per_mass = Vec3(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]) / 5.0;
+      *I_per_mass =
+          Vec3(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]) / 5.0;
       return;
     case MjcfGeom::Type::Box:
       *volume = 8.0 * s[0] * s[1] * s[2];
-      *I_per_mass = Vec3(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]) / 3.0;
+      *I_per_mass =
+          Vec3(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]) / 3.0;
       return;
     case MjcfGeom::Type::Plane:
     case MjcfGeom::Type::Mesh:  // contact::meshMassProperties instead
@@ -360,15 +364,26 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* p
   if (const char* n = e->Attribute("name")) g.name = n;
   const std::string type = text(r, e, "type", "sphere");
   std::size_t need = 1;
-  if (type == "sphere") g.type = MjcfGeom::Type::Sphere, need = 1;
-  else if (type == "capsule") g.type = MjcfGeom::Type::Capsule, need = 2;
-  else if (type == "cylinder") g.type = MjcfGeom::Type::Cylinder, need = 2;
-  else if (type == "ellipsoid") g.type = MjcfGeom::Type::Ellipsoid, need = 3;
-  else if (type == "box") g.type = MjcfGeom::Type::Box, need = 3;
-  else if (type == "plane") g.type = MjcfGeom::Type::Plane, need = 3;
-  else if (type == "mesh") g.type = MjcfGeom::Type::Mesh, need = 0;
-  else fail(r, e, "type", "geom type '" + type + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane, mesh)");
-  if (g.type == MjcfGeom::Type::Plane && segment >= 0) fail(r, e, "type", "a plane is allowed in worldbody only");
+  if (type == "sphere")
+    g.type = MjcfGeom::Type::Sphere, need = 1;
+  else if (type == "capsule")
+    g.type = MjcfGeom::Type::Capsule, need = 2;
+  else if (type == "cylinder")
+    g.type = MjcfGeom::Type::Cylinder, need = 2;
+  else if (type == "ellipsoid")
+    g.type = MjcfGeom::Type::Ellipsoid, need = 3;
+  else if (type == "box")
+    g.type = MjcfGeom::Type::Box, need = 3;
+  else if (type == "plane")
+    g.type = MjcfGeom::Type::Plane, need = 3;
+  else if (type == "mesh")
+    g.type = MjcfGeom::Type::Mesh, need = 0;
+  else
+    fail(
+        r, e, "type",
+        "geom type '" + type + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane, mesh)");
+  if (g.type == MjcfGeom::Type::Plane && segment >= 0)
+    fail(r, e, "type", "a plane is allowed in worldbody only");
   if (hasAttr(r, e, "mesh") != (g.type == MjcfGeom::Type::Mesh))
     fail(r, e, "mesh", "type=\"mesh\" and the mesh attribute go together");
   if (g.type == MjcfGeom::Type::Mesh) {
@@ -470,18 +485,21 @@ void readJoint(Reader& r, const JointRead& j, dynamics::Segment& seg, const Eige
   const XMLElement* e = j.element;
   const double k = number(r, e, "stiffness", 0), c = number(r, e, "damping", 0);
   for (const char* a : {"armature", "frictionloss", "margin"})
-    if (number(r, e, a, 0) != 0) fail(r, e, a, "non-zero values are not supported (fetalsim has no joint " + std::string(a) + ")");
+    if (number(r, e, a, 0) != 0)
+      fail(r, e, a, "non-zero values are not supported (fetalsim has no joint " + std::string(a) + ")");
   const auto range = numbers(r, e, "range", 2, 2);
   // MuJoCo 2.2: limited defaults to "auto", which means "limited if it has a range" only with
   // compiler autolimits="true" (default false); a range with neither is an error.
   const std::string limited = text(r, e, "limited", "auto");
   bool has_limits = false;
-  if (limited == "true") has_limits = true;
+  if (limited == "true")
+    has_limits = true;
   else if (limited == "auto") {
     if (!range.empty() && !r.autolimits)
       fail(r, e, "range", "a range but no limited=\"true\" or \"false\" (or compiler autolimits=\"true\")");
     has_limits = !range.empty();
-  } else if (limited != "false") fail(r, e, "limited", "expects true, false or auto, got '" + limited + "'");
+  } else if (limited != "false")
+    fail(r, e, "limited", "expects true, false or auto, got '" + limited + "'");
   if (has_limits && range.empty()) fail(r, e, "range", "limited=\"true\" needs a range");
   const Vec3 pos = vec3(r, e, "pos", Vec3::Zero());
 
@@ -603,8 +621,9 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
     }
   }
   if (joints.size() > 1)
-    fail(r, joints[1].element, "", "two or more joints in one body are not supported (body '" +
-                                       r.desc.body.segments[static_cast<std::size_t>(index)].name + "')");
+    fail(r, joints[1].element, "",
+         "two or more joints in one body are not supported (body '" +
+             r.desc.body.segments[static_cast<std::size_t>(index)].name + "')");
 
   dynamics::Segment& seg = r.desc.body.segments[static_cast<std::size_t>(index)];
   if (joints.empty()) {
@@ -661,19 +680,26 @@ void readCompiler(Reader& r, const XMLElement* e) {
   checkAttributes(r, e, {"angle", "eulerseq", "meshdir", "autolimits", "inertiafromgeom"},
                   {"texturedir", "discardvisual", "strippath"});
   const std::string angle = text(r, e, "angle", "degree");
-  if (angle == "degree") r.degree = true;
-  else if (angle == "radian") r.degree = false;
-  else fail(r, e, "angle", "expects degree or radian, got '" + angle + "'");
+  if (angle == "degree")
+    r.degree = true;
+  else if (angle == "radian")
+    r.degree = false;
+  else
+    fail(r, e, "angle", "expects degree or radian, got '" + angle + "'");
   r.eulerseq = text(r, e, "eulerseq", "xyz");
   if (r.eulerseq.size() != 3 || r.eulerseq.find_first_not_of("xyzXYZ") != std::string::npos)
     fail(r, e, "eulerseq", "expects three of x, y, z, X, Y, Z, got '" + r.eulerseq + "'");
   r.autolimits = flag(r, e, "autolimits", r.autolimits);
   r.meshdir = text(r, e, "meshdir", "");
   const std::string ifg = text(r, e, "inertiafromgeom", "auto");
-  if (ifg == "auto") r.inertia_from_geom = Reader::FromGeom::Auto;
-  else if (ifg == "true") r.inertia_from_geom = Reader::FromGeom::True;
-  else if (ifg == "false") r.inertia_from_geom = Reader::FromGeom::False;
-  else fail(r, e, "inertiafromgeom", "expects true, false or auto, got '" + ifg + "'");
+  if (ifg == "auto")
+    r.inertia_from_geom = Reader::FromGeom::Auto;
+  else if (ifg == "true")
+    r.inertia_from_geom = Reader::FromGeom::True;
+  else if (ifg == "false")
+    r.inertia_from_geom = Reader::FromGeom::False;
+  else
+    fail(r, e, "inertiafromgeom", "expects true, false or auto, got '" + ifg + "'");
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement())
     fail(r, c, "", "element <" + std::string(c->Name()) + "> in <compiler> is not supported");
 }
@@ -681,19 +707,22 @@ void readCompiler(Reader& r, const XMLElement* e) {
 void readOption(Reader& r, const XMLElement* e) {
   // timestep and the integrator are MuJoCo's: fetalsim's solver settings are scenario keys.
   checkAttributes(r, e, {"gravity", "density", "viscosity", "wind"},
-                  {"timestep", "integrator", "iterations", "tolerance", "solver", "cone", "jacobian", "impratio",
-                   "noslip_iterations", "noslip_tolerance", "mpr_iterations", "mpr_tolerance", "magnetic",
-                   "collision", "o_margin", "o_solref", "o_solimp"});
+                  {"timestep", "integrator", "iterations", "tolerance", "solver", "cone", "jacobian",
+                   "impratio", "noslip_iterations", "noslip_tolerance", "mpr_iterations", "mpr_tolerance",
+                   "magnetic", "collision", "o_margin", "o_solref", "o_solimp"});
   r.desc.body.gravity = vec3(r, e, "gravity", Vec3(0, 0, -9.81));
   for (const char* k : {"density", "viscosity"})
     if (number(r, e, k, 0) != 0) fail(r, e, k, "fluid forces are not supported (must be 0)");
-  if (vec3(r, e, "wind", Vec3::Zero()).norm() != 0) fail(r, e, "wind", "fluid forces are not supported (must be 0)");
+  if (vec3(r, e, "wind", Vec3::Zero()).norm() != 0)
+    fail(r, e, "wind", "fluid forces are not supported (must be 0)");
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
-    if (std::string(c->Name()) != "flag") fail(r, c, "", "element <" + std::string(c->Name()) + "> in <option> is not supported");
+    if (std::string(c->Name()) != "flag")
+      fail(r, c, "", "element <" + std::string(c->Name()) + "> in <option> is not supported");
     // fetalsim has no geom-geom contact and no constraint solver: contact, constraint and
     // energy flags do not change what is read.
-    checkAttributes(r, c, {}, {"contact", "constraint", "energy", "warmstart", "filterparent", "frictionloss",
-                               "limit", "equality", "actuation", "refsafe", "sensor", "midphase", "clampctrl"});
+    checkAttributes(r, c, {},
+                    {"contact", "constraint", "energy", "warmstart", "filterparent", "frictionloss", "limit",
+                     "equality", "actuation", "refsafe", "sensor", "midphase", "clampctrl"});
     for (const char* k : {"gravity", "passive"})
       if (c->Attribute(k)) fail(r, c, k, "not supported");
   }
@@ -702,15 +731,21 @@ void readOption(Reader& r, const XMLElement* e) {
 void readDefault(Reader& r, const XMLElement* e) {
   // MuJoCo names the top-level default class "main"; saying so is allowed.
   if (const char* c = e->Attribute("class"))
-    if (std::strcmp(c, "main")) fail(r, e, "class", "default classes are not supported (only the top-level <default>)");
+    if (std::strcmp(c, "main"))
+      fail(r, e, "class", "default classes are not supported (only the top-level <default>)");
   checkAttributes(r, e, {"class"});
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
-    if (n == "default") fail(r, c, "", "nested default classes are not supported (only the top-level <default>)");
-    if (n == "joint") checkAttributes(r, c, kJointAttrs);
-    else if (n == "geom") checkAttributes(r, c, kGeomAttrs);
-    else if (n == "site") checkAttributes(r, c, kSiteAttrs);
-    else fail(r, c, "", "defaults for <" + n + "> are not supported (joint, geom, site)");
+    if (n == "default")
+      fail(r, c, "", "nested default classes are not supported (only the top-level <default>)");
+    if (n == "joint")
+      checkAttributes(r, c, kJointAttrs);
+    else if (n == "geom")
+      checkAttributes(r, c, kGeomAttrs);
+    else if (n == "site")
+      checkAttributes(r, c, kSiteAttrs);
+    else
+      fail(r, c, "", "defaults for <" + n + "> are not supported (joint, geom, site)");
     if (c->Attribute("name")) fail(r, c, "name", "a default cannot carry a name");
     if (r.defaults.count(n)) fail(r, c, "", "a second default <" + n + ">");
     r.defaults[n] = c;
@@ -745,7 +780,8 @@ void readMeshAsset(Reader& r, const XMLElement* e) {
     mesh.computeFaces();
   }
   const std::string problem = contact::closedMeshProblem(mesh);
-  if (!problem.empty()) fail(r, e, "file", "the mesh is not a closed, consistently oriented surface: " + problem);
+  if (!problem.empty())
+    fail(r, e, "file", "the mesh is not a closed, consistently oriented surface: " + problem);
   r.meshes[name] = std::move(mesh);
 }
 
@@ -818,13 +854,14 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
           const Eigen::AngleAxisd aa(q);
           seg.initial_rotation = aa.angle() * aa.axis();
         } else {
-          q = Quat(Eigen::AngleAxisd(seg.initial_rotation.norm(),
-                                     seg.initial_rotation.norm() > 0 ? seg.initial_rotation.normalized()
-                                                                     : Vec3::UnitZ()));
+          q = Quat(Eigen::AngleAxisd(seg.initial_rotation.norm(), seg.initial_rotation.norm() > 0
+                                                                      ? seg.initial_rotation.normalized()
+                                                                      : Vec3::UnitZ()));
         }
         // MuJoCo: linear velocity in ground, angular velocity in the body. Simbody: (w, v) in F = ground.
         if (!qvel.empty()) {
-          seg.initial_speeds.head<3>() = q.toRotationMatrix() * Vec3(qvel[iv + 3], qvel[iv + 4], qvel[iv + 5]);
+          seg.initial_speeds.head<3>() =
+              q.toRotationMatrix() * Vec3(qvel[iv + 3], qvel[iv + 4], qvel[iv + 5]);
           seg.initial_speeds.segment<3>(3) = Vec3(qvel[iv], qvel[iv + 1], qvel[iv + 2]);
         }
         iq += 7, iv += 6;
@@ -860,15 +897,21 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
   std::vector<const XMLElement*> worldbodies, keys, assets;
   for (const XMLElement* c = root->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string n = c->Name();
-    if (n == "compiler") readCompiler(r, c);
-    else if (n == "option") readOption(r, c);
-    else if (n == "default") readDefault(r, c);
-    else if (n == "asset") assets.push_back(c);
-    else if (n == "worldbody") worldbodies.push_back(c);
+    if (n == "compiler")
+      readCompiler(r, c);
+    else if (n == "option")
+      readOption(r, c);
+    else if (n == "default")
+      readDefault(r, c);
+    else if (n == "asset")
+      assets.push_back(c);
+    else if (n == "worldbody")
+      worldbodies.push_back(c);
     else if (n == "keyframe") {
       checkAttributes(r, c, {});
       for (const XMLElement* k = c->FirstChildElement(); k; k = k->NextSiblingElement()) {
-        if (std::string(k->Name()) != "key") fail(r, k, "", "element <" + std::string(k->Name()) + "> in <keyframe> is not supported");
+        if (std::string(k->Name()) != "key")
+          fail(r, k, "", "element <" + std::string(k->Name()) + "> in <keyframe> is not supported");
         unique(r, k, r.key_names, "key");
         keys.push_back(k);
       }

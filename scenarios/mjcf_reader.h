@@ -23,11 +23,10 @@
 //    the exact polyhedral volume and inertia of the closed mesh (contact::meshMassProperties).
 //    MuJoCo 2.2's own mesh inertia is an approximation that differs (docs/mjcf.md).
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
 
 #include "contact/skin.h"
 #include "scenarios/model_description.h"

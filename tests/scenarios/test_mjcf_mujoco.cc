@@ -10,7 +10,6 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -120,15 +119,24 @@ Trajectory runFetalsim(const scenarios::ModelDescription& desc, const std::strin
     std::size_t i = 0;
     for (const auto& sgm : desc.body.segments) {
       switch (sgm.joint) {
-        case dynamics::JointType::Pin: qpos.push_back(q[i]); i += 1; break;
-        case dynamics::JointType::Ball: qpos.insert(qpos.end(), &q[i], &q[i] + 4); i += 4; break;
+        case dynamics::JointType::Pin:
+          qpos.push_back(q[i]);
+          i += 1;
+          break;
+        case dynamics::JointType::Ball:
+          qpos.insert(qpos.end(), &q[i], &q[i] + 4);
+          i += 4;
+          break;
         case dynamics::JointType::Free:
           qpos.insert(qpos.end(), &q[i + 4], &q[i] + 7);
           qpos.insert(qpos.end(), &q[i], &q[i] + 4);
           i += 7;
           break;
-        case dynamics::JointType::Universal: i += 2; break;
-        case dynamics::JointType::Weld: break;
+        case dynamics::JointType::Universal:
+          i += 2;
+          break;
+        case dynamics::JointType::Weld:
+          break;
       }
     }
     tr.qpos.push_back(qpos);
@@ -211,9 +219,10 @@ void checkMassProperties(const std::string& file) {
     e_moments = std::max(e_moments, (eig.eigenvalues() - moments).norm() / moments.norm());
     e_full = std::max(e_full, (I - s.inertia).norm() / s.inertia.norm());
   }
-  std::printf("%s mass properties against MuJoCo, largest: mass %.1e (rel), com %.1e m, principal moments %.1e "
-              "(rel), inertia matrix %.1e (rel)\n",
-              file.c_str(), e_mass, e_com, e_moments, e_full);
+  std::printf(
+      "%s mass properties against MuJoCo, largest: mass %.1e (rel), com %.1e m, principal moments %.1e "
+      "(rel), inertia matrix %.1e (rel)\n",
+      file.c_str(), e_mass, e_com, e_moments, e_full);
 }
 
 /// The description with MuJoCo's compiled inertia (its principal moments and axes) in place of
@@ -231,7 +240,8 @@ scenarios::ModelDescription withMujocoInertia(scenarios::ModelDescription desc, 
 
 /// Richardson extrapolation of runs at steps h (a) and h/2 (b) of an integrator of order p:
 /// b + (b − a)/(2^p − 1), quaternions renormalised.
-Trajectory extrapolate(const scenarios::ModelDescription& desc, const Trajectory& a, const Trajectory& b, int p) {
+Trajectory extrapolate(const scenarios::ModelDescription& desc, const Trajectory& a, const Trajectory& b,
+                       int p) {
   const double f = 1.0 / (std::pow(2.0, p) - 1.0);
   Trajectory x = b;
   for (std::size_t k = 0; k < b.qpos.size(); ++k) {
@@ -269,23 +279,29 @@ void checkMotion(const std::string& file, const std::string& site, int order, do
   const Trajectory fs = runFetalsim(desc, site, 1e-10);
   const Trajectory fs_tight = runFetalsim(desc, site, 1e-11);
   const Trajectory fs_reader = runFetalsim(desc_reader, site, 1e-11);
-  const Difference mj12 = compare(desc, mj1, mj2), mj24 = compare(desc, mj2, mj4), mj4x = compare(desc, mj4, ref);
+  const Difference mj12 = compare(desc, mj1, mj2), mj24 = compare(desc, mj2, mj4),
+                   mj4x = compare(desc, mj4, ref);
   const Difference fs_scatter = compare(desc, fs, fs_tight);
   const Difference d = compare(desc, fs_tight, ref), d_reader = compare(desc, fs_reader, ref);
-  std::printf("%s, 1 s sampled at 100 Hz, largest differences (q: rad or quaternion units; site: m; energy: J):\n",
-              file.c_str());
-  std::printf("  MuJoCo RK4 dt 1e-5 vs 5e-6:             q %.2e  site %.2e  energy %.2e\n", mj12.q, mj12.site, mj12.energy);
-  std::printf("  MuJoCo RK4 dt 5e-6 vs 2.5e-6:           q %.2e  site %.2e  energy %.2e\n", mj24.q, mj24.site, mj24.energy);
-  std::printf("  MuJoCo 2.5e-6 vs extrapolated (order %d): q %.2e  site %.2e  energy %.2e\n", order, mj4x.q, mj4x.site,
-              mj4x.energy);
+  std::printf(
+      "%s, 1 s sampled at 100 Hz, largest differences (q: rad or quaternion units; site: m; energy: J):\n",
+      file.c_str());
+  std::printf("  MuJoCo RK4 dt 1e-5 vs 5e-6:             q %.2e  site %.2e  energy %.2e\n", mj12.q, mj12.site,
+              mj12.energy);
+  std::printf("  MuJoCo RK4 dt 5e-6 vs 2.5e-6:           q %.2e  site %.2e  energy %.2e\n", mj24.q, mj24.site,
+              mj24.energy);
+  std::printf("  MuJoCo 2.5e-6 vs extrapolated (order %d): q %.2e  site %.2e  energy %.2e\n", order, mj4x.q,
+              mj4x.site, mj4x.energy);
   std::printf("  fetalsim Adams rtol 1e-10 vs 1e-11:     q %.2e  site %.2e  energy %.2e\n", fs_scatter.q,
               fs_scatter.site, fs_scatter.energy);
-  std::printf("  fetalsim 1e-11 vs MuJoCo extrapolated:  q %.2e  site %.2e  energy %.2e\n", d.q, d.site, d.energy);
+  std::printf("  fetalsim 1e-11 vs MuJoCo extrapolated:  q %.2e  site %.2e  energy %.2e\n", d.q, d.site,
+              d.energy);
   std::printf("  the same, reader's own inertia:         q %.2e  site %.2e  energy %.2e\n", d_reader.q,
               d_reader.site, d_reader.energy);
-  std::printf("  energy at t = 0: MuJoCo %.15f J, fetalsim %.15f J; drift over 1 s: MuJoCo 2.5e-6 %.2e J, "
-              "fetalsim 1e-11 %.2e J\n",
-              mj4.energy.front(), fs_tight.energy.front(), energyDrift(mj4), energyDrift(fs_tight));
+  std::printf(
+      "  energy at t = 0: MuJoCo %.15f J, fetalsim %.15f J; drift over 1 s: MuJoCo 2.5e-6 %.2e J, "
+      "fetalsim 1e-11 %.2e J\n",
+      mj4.energy.front(), fs_tight.energy.front(), energyDrift(mj4), energyDrift(fs_tight));
   // MuJoCo's convergence: the ratio of successive differences is 2^order (within 25 %), so the
   // extrapolated reference is better than the finest run. Skipped when both differences are
   // at rounding level (then the finest run is already converged).
@@ -366,7 +382,8 @@ TEST_CASE("MJCF initial poses and speeds agree with MuJoCo's: every keyframe, an
         const auto s = static_cast<std::size_t>(bd - 1);
         INFO("body " << desc.body.segments[s].name);
         const Eigen::Vector3d p(d->xpos + 3 * bd);
-        const Eigen::Matrix3d R = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * bd);
+        const Eigen::Matrix3d R =
+            Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * bd);
         CHECK((kin.p_WB(s) - p).norm() < 1e-12);
         CHECK((kin.R_WB(s) - R).norm() < 1e-12);
         // MuJoCo's cvel is (w, v) in ground axes about the subtree's centre of mass.
@@ -406,9 +423,11 @@ TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation, fetalsim
   {
     std::FILE* f = std::fopen(file.c_str(), "wb");
     REQUIRE(f);
-    std::fprintf(f, "<mujoco><compiler meshdir=\"%s/mjcf/meshes\"/><asset><mesh file=\"octahedron.obj\"/></asset>"
-                    "<worldbody><body><freejoint/><geom type=\"mesh\" mesh=\"octahedron\"/></body></worldbody></mujoco>",
-                 FETALSIM_TEST_DATA);
+    std::fprintf(
+        f,
+        "<mujoco><compiler meshdir=\"%s/mjcf/meshes\"/><asset><mesh file=\"octahedron.obj\"/></asset>"
+        "<worldbody><body><freejoint/><geom type=\"mesh\" mesh=\"octahedron\"/></body></worldbody></mujoco>",
+        FETALSIM_TEST_DATA);
     std::fclose(f);
   }
   const auto desc = scenarios::readMjcf(file);
@@ -420,9 +439,11 @@ TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation, fetalsim
   const double e_mass = std::abs(mm.m->body_mass[1] - s.mass) / s.mass;
   const double e_com = (Eigen::Vector3d(mm.m->body_ipos + 3) - s.com).norm();
   const double e_moments = (moments - eig.eigenvalues()).norm() / eig.eigenvalues().norm();
-  std::printf("octahedron.obj: mass fetalsim %.9g kg, MuJoCo %.9g kg (%.2e relative); com differs by %.2e m; principal "
-              "moments by %.2e (relative)\n",
-              s.mass, mm.m->body_mass[1], e_mass, e_com, e_moments);
+  std::printf(
+      "octahedron.obj: mass fetalsim %.9g kg, MuJoCo %.9g kg (%.2e relative); com differs by %.2e m; "
+      "principal "
+      "moments by %.2e (relative)\n",
+      s.mass, mm.m->body_mass[1], e_mass, e_com, e_moments);
   CHECK(e_mass < 0.05);
   CHECK(e_moments < 0.05);
 }

@@ -34,7 +34,8 @@ std::string errorOf(const std::string& xml, const std::string& keyframe = "") {
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 /// A valid one-body model with `body` as the body's content and `extra` after the worldbody.
-std::string model(const std::string& body, const std::string& extra = "", const std::string& body_attrs = "") {
+std::string model(const std::string& body, const std::string& extra = "",
+                  const std::string& body_attrs = "") {
   return "<mujoco model=\"m\">\n<worldbody>\n<body name=\"b\"" + body_attrs + ">\n" + body +
          "\n</body>\n</worldbody>\n" + extra + "</mujoco>\n";
 }
@@ -95,7 +96,8 @@ TEST_CASE("MJCF: two joints in one body are refused") {
 TEST_CASE("MJCF: joints in worldbody, unknown meshes, ball damping and a range without limited are refused") {
   CHECK(contains(errorOf("<mujoco><worldbody><joint name=\"w\"/></worldbody></mujoco>"),
                  "<joint name=\"w\">: joints in <worldbody> are not supported"));
-  CHECK(contains(errorOf(model("<geom type=\"mesh\" mesh=\"m\"/>")), "<geom>: attribute 'mesh': no <mesh> asset named 'm'"));
+  CHECK(contains(errorOf(model("<geom type=\"mesh\" mesh=\"m\"/>")),
+                 "<geom>: attribute 'mesh': no <mesh> asset named 'm'"));
   CHECK(contains(errorOf(model("<joint name=\"j\" type=\"ball\" damping=\"0.1\"/>" + kGeom)),
                  "<joint name=\"j\">: attribute 'damping'"));
   CHECK(contains(errorOf(model("<joint name=\"j\" range=\"-10 10\"/>" + kGeom)),
@@ -110,7 +112,8 @@ TEST_CASE("MJCF: a keyframe name that no key has is refused, naming it") {
   CHECK(contains(e, "keyframe 'b' not found"));
   CHECK(errorOf(model("<joint type=\"ball\"/>" + kGeom, keys), "a").empty());
   // A key of the wrong size.
-  const std::string w = errorOf(model("<joint type=\"ball\"/>" + kGeom, "<keyframe><key name=\"a\" qpos=\"1 0 0\"/></keyframe>"));
+  const std::string w = errorOf(
+      model("<joint type=\"ball\"/>" + kGeom, "<keyframe><key name=\"a\" qpos=\"1 0 0\"/></keyframe>"));
   CHECK(contains(w, "<key name=\"a\">: attribute 'qpos': expects 4 numbers, got 3"));
 }
 
@@ -123,7 +126,8 @@ TEST_CASE("MJCF: a bad number is refused, naming the attribute and the token") {
 TEST_CASE("MJCF: the wrong number of values is refused") {
   const std::string e = errorOf(model(kGeom, "", " pos=\"0 0\""));
   CHECK(contains(e, "<body name=\"b\">: attribute 'pos': expects 3 numbers, got 2"));
-  CHECK(contains(errorOf(model("<geom type=\"box\" size=\"0.1 0.2\"/>")), "attribute 'size': expects 3 numbers, got 2"));
+  CHECK(contains(errorOf(model("<geom type=\"box\" size=\"0.1 0.2\"/>")),
+                 "attribute 'size': expects 3 numbers, got 2"));
 }
 
 TEST_CASE("MJCF: a non-positive mass is refused") {
@@ -142,8 +146,8 @@ TEST_CASE("MJCF: an inertia that is not positive definite is refused") {
 }
 
 TEST_CASE("MJCF: a duplicate name is refused") {
-  const std::string xml =
-      "<mujoco>\n<worldbody>\n<body name=\"b\">" + kGeom + "</body>\n<body name=\"b\">" + kGeom + "</body>\n</worldbody>\n</mujoco>\n";
+  const std::string xml = "<mujoco>\n<worldbody>\n<body name=\"b\">" + kGeom + "</body>\n<body name=\"b\">" +
+                          kGeom + "</body>\n</worldbody>\n</mujoco>\n";
   const std::string e = errorOf(xml);
   CHECK(contains(e, "bad.xml:4: <body name=\"b\">: attribute 'name': duplicate body name 'b'"));
 }
@@ -157,7 +161,8 @@ TEST_CASE("MJCF: the top-level default applies to elements that do not set the a
   const double v = 4.0 / 3.0 * M_PI * 1e-3;
   CHECK(d.body.segments[0].mass == doctest::Approx(500 * v).epsilon(1e-14));
   CHECK(d.body.segments[1].mass == doctest::Approx(1000 * v).epsilon(1e-14));
-  CHECK((d.body.segments[0].X_PF.linear() * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitX(), 1e-15));
+  CHECK((d.body.segments[0].X_PF.linear() * Eigen::Vector3d::UnitZ())
+            .isApprox(Eigen::Vector3d::UnitX(), 1e-15));
   CHECK(contains(errorOf("<mujoco><default><default class=\"a\"/></default><worldbody/></mujoco>"),
                  "nested default classes are not supported"));
 }
@@ -232,22 +237,31 @@ TEST_CASE("MJCF: orientations as MuJoCo composes them") {
   using Eigen::AngleAxisd;
   using Eigen::Vector3d;
   const double deg = M_PI / 180;
-  const Eigen::Matrix3d R = (AngleAxisd(30 * deg, Vector3d::UnitZ()) * AngleAxisd(20 * deg, Vector3d::UnitY()) *
-                             AngleAxisd(10 * deg, Vector3d::UnitX()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (AngleAxisd(30 * deg, Vector3d::UnitZ()) * AngleAxisd(20 * deg, Vector3d::UnitY()) *
+       AngleAxisd(10 * deg, Vector3d::UnitX()))
+          .toRotationMatrix();
   // Moving axes z, y', x'' and fixed axes X, Y, Z with the angles reversed: the same rotation.
   CHECK((pose("<compiler eulerseq=\"zyx\"/>", "euler=\"30 20 10\"") - R).norm() < 1e-15);
   CHECK((pose("<compiler eulerseq=\"XYZ\"/>", "euler=\"10 20 30\"") - R).norm() < 1e-15);
   CHECK((pose("<compiler angle=\"radian\" eulerseq=\"XYZ\"/>",
-              "euler=\"" + std::to_string(10 * deg) + " " + std::to_string(20 * deg) + " " + std::to_string(30 * deg) + "\"") -
-         R).norm() < 1e-6);  // to_string keeps 6 decimals
-  CHECK((pose("", "axisangle=\"0 0 2 90\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
-  CHECK((pose("", "xyaxes=\"0 2 0 -1 0.5 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
+              "euler=\"" + std::to_string(10 * deg) + " " + std::to_string(20 * deg) + " " +
+                  std::to_string(30 * deg) + "\"") -
+         R)
+            .norm() < 1e-6);  // to_string keeps 6 decimals
+  CHECK((pose("", "axisangle=\"0 0 2 90\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix())
+            .norm() < 1e-15);
+  CHECK((pose("", "xyaxes=\"0 2 0 -1 0.5 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix())
+            .norm() < 1e-15);
   // zaxis: the rotation about z × v; -z is a half turn about x (MuJoCo's mjuu_z2quat).
-  CHECK((pose("", "zaxis=\"0 0 -1\"") - AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix()).norm() < 1e-15);
-  CHECK((pose("", "zaxis=\"1 0 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix()).norm() < 1e-15);
-  CHECK((pose("", "quat=\"2 0 0 2\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() < 1e-15);
-  CHECK(contains(errorOf("<mujoco><worldbody><body quat=\"1 0 0 0\" euler=\"0 0 0\"><geom size=\"1\"/></body></worldbody></mujoco>"),
+  CHECK((pose("", "zaxis=\"0 0 -1\"") - AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix()).norm() <
+        1e-15);
+  CHECK((pose("", "zaxis=\"1 0 0\"") - AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix()).norm() <
+        1e-15);
+  CHECK((pose("", "quat=\"2 0 0 2\"") - AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix()).norm() <
+        1e-15);
+  CHECK(contains(errorOf("<mujoco><worldbody><body quat=\"1 0 0 0\" euler=\"0 0 0\"><geom "
+                         "size=\"1\"/></body></worldbody></mujoco>"),
                  "attribute 'euler': more than one orientation"));
 }
 
@@ -257,7 +271,8 @@ TEST_CASE("MJCF: hinge and ball ranges become smooth limits, and hinge stiffness
   o.limit_damping = 3;
   const std::string xml =
       "<mujoco><compiler autolimits=\"true\"/><worldbody>"
-      "<body><joint name=\"h\" range=\"-30 60\" stiffness=\"2\" damping=\"0.5\" springref=\"10\"/><geom size=\"0.1\"/>"
+      "<body><joint name=\"h\" range=\"-30 60\" stiffness=\"2\" damping=\"0.5\" springref=\"10\"/><geom "
+      "size=\"0.1\"/>"
       "<body><joint type=\"ball\" range=\"0 45\" limited=\"true\"/><geom size=\"0.1\"/></body></body>"
       "<body><joint range=\"-1 1\" limited=\"false\"/><geom size=\"0.1\"/></body>"
       "</worldbody></mujoco>";
@@ -281,20 +296,29 @@ TEST_CASE("MJCF: hinge and ball ranges become smooth limits, and hinge stiffness
   CHECK_FALSE(d.body.segments[2].limits.enabled);
 }
 
-TEST_CASE("MJCF: inertiafromgeom chooses between <inertial> and the geoms, and the default class may be called main") {
+TEST_CASE(
+    "MJCF: inertiafromgeom chooses between <inertial> and the geoms, and the default class may be called "
+    "main") {
   const std::string body =
       "<worldbody><body><inertial pos=\"0 0 0\" mass=\"3\" diaginertia=\"1 1 1\"/>"
       "<geom size=\"0.1\" mass=\"2\"/></body></worldbody></mujoco>";
   CHECK(readMjcfString("<mujoco>" + body, "a.xml").body.segments[0].mass == 3);
-  CHECK(readMjcfString("<mujoco><compiler inertiafromgeom=\"true\"/>" + body, "t.xml").body.segments[0].mass == 2);
-  CHECK(readMjcfString("<mujoco><compiler inertiafromgeom=\"false\"/>" + body, "f.xml").body.segments[0].mass == 3);
-  CHECK(contains(errorOf("<mujoco><compiler inertiafromgeom=\"false\"/><worldbody><body><geom size=\"0.1\"/></body></worldbody></mujoco>"),
+  CHECK(
+      readMjcfString("<mujoco><compiler inertiafromgeom=\"true\"/>" + body, "t.xml").body.segments[0].mass ==
+      2);
+  CHECK(
+      readMjcfString("<mujoco><compiler inertiafromgeom=\"false\"/>" + body, "f.xml").body.segments[0].mass ==
+      3);
+  CHECK(contains(errorOf("<mujoco><compiler inertiafromgeom=\"false\"/><worldbody><body><geom "
+                         "size=\"0.1\"/></body></worldbody></mujoco>"),
                  "no <inertial> and compiler inertiafromgeom=\"false\""));
-  CHECK(readMjcfString("<mujoco><default class=\"main\"><geom mass=\"4\"/></default><worldbody><body><geom size=\"0.1\"/>"
-                       "</body></worldbody></mujoco>",
-                       "main.xml")
-            .body.segments[0]
-            .mass == 4);
+  CHECK(
+      readMjcfString(
+          "<mujoco><default class=\"main\"><geom mass=\"4\"/></default><worldbody><body><geom size=\"0.1\"/>"
+          "</body></worldbody></mujoco>",
+          "main.xml")
+          .body.segments[0]
+          .mass == 4);
   CHECK(contains(errorOf("<mujoco><default class=\"arm\"/><worldbody/></mujoco>"), "attribute 'class'"));
 }
 
@@ -303,7 +327,8 @@ TEST_CASE("MJCF: a scenario's model.file may be an MJCF file, and model.keyframe
   // one on ground).
   const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_hinge.xml";
   auto sc = scenarios::Scenario::fromString(
-      "[model]\nfile = \"" + file + "\"\nkeyframe = \"start\"\n[run]\nduration = 0.2\n[solver]\nrtol = 1e-9\natol = 1e-11\n",
+      "[model]\nfile = \"" + file +
+          "\"\nkeyframe = \"start\"\n[run]\nduration = 0.2\n[solver]\nrtol = 1e-9\natol = 1e-11\n",
       "mjcf.toml");
   auto cm = scenarios::compile(sc);
   // The engine starts from the key's state.
@@ -357,8 +382,8 @@ TEST_CASE("MJCF: a mesh geom's mass properties are the closed mesh's, exactly (a
         first += v * Eigen::Vector3d(a, b, c) / 4;
         const double s = v * 6;  // |abc|
         Eigen::Matrix3d m;
-        m << a * a * s / 60, a * b * s / 120, a * c * s / 120, a * b * s / 120, b * b * s / 60, b * c * s / 120,
-            a * c * s / 120, b * c * s / 120, c * c * s / 60;
+        m << a * a * s / 60, a * b * s / 120, a * c * s / 120, a * b * s / 120, b * b * s / 60,
+            b * c * s / 120, a * c * s / 120, b * c * s / 120, c * c * s / 60;
         second += m;
       }
   const double rho = 1200, mass = rho * V;
@@ -377,13 +402,16 @@ TEST_CASE("MJCF: a mesh geom's mass properties are the closed mesh's, exactly (a
   CHECK(geoms[0].mesh.triangles.size() == 8);
   CHECK((geoms[0].X_BG.linear() - R).norm() < 1e-15);
   // Refusals: a missing file (named), an open mesh.
-  const std::string missing = errorOf("<mujoco><asset><mesh name=\"m\" file=\"nope.obj\"/></asset><worldbody/></mujoco>");
+  const std::string missing =
+      errorOf("<mujoco><asset><mesh name=\"m\" file=\"nope.obj\"/></asset><worldbody/></mujoco>");
   CHECK(contains(missing, "bad.xml:1: <mesh name=\"m\">: attribute 'file'"));
   CHECK(contains(missing, "nope.obj"));
   scenarios::MjcfOptions o;
   try {
-    readMjcfString("<mujoco><compiler meshdir=\"meshes\"/><asset><mesh file=\"open_triangle.obj\"/></asset><worldbody/></mujoco>",
-                   std::string(FETALSIM_TEST_DATA) + "/mjcf/open.xml", o);
+    readMjcfString(
+        "<mujoco><compiler meshdir=\"meshes\"/><asset><mesh "
+        "file=\"open_triangle.obj\"/></asset><worldbody/></mujoco>",
+        std::string(FETALSIM_TEST_DATA) + "/mjcf/open.xml", o);
     FAIL("an open mesh was accepted");
   } catch (const InputError& e) {
     CHECK(contains(e.what(), "open.xml:1: <mesh>: attribute 'file': the mesh is not a closed"));
