@@ -432,7 +432,8 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* p
     if (sz.empty()) fail(r, e, "size", "required (the radius)");
     g.size = Vec3(sz[0], axis.norm() / 2.0, 0);
     g.X_BG.translation() = (a + b) / 2.0;
-    g.X_BG.linear() = zToVector(axis.normalized()).toRotationMatrix();
+    // MuJoCo turns z onto from − to (the capsule is symmetric; the skin frame follows MuJoCo).
+    g.X_BG.linear() = zToVector(-axis.normalized()).toRotationMatrix();
   } else {
     const auto sz = numbers(r, e, "size", need, 3);
     if (sz.empty()) fail(r, e, "size", "required");

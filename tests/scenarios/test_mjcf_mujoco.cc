@@ -326,6 +326,44 @@ void checkMotion(const std::string& file, const std::string& site, int order, do
 
 }  // namespace
 
+/// Every geom's type, size and frame (what the skin builder gets) against MuJoCo's geom_type,
+/// geom_size, geom_pos, geom_quat (primitive geoms: MuJoCo keeps their frames as written).
+void checkGeoms(const std::string& file) {
+  std::vector<scenarios::MjcfGeom> geoms;
+  scenarios::readMjcf(dataFile(file), scenarios::MjcfOptions{}, &geoms);
+  MujocoModel mm(dataFile(file));
+  const mjModel* m = mm.m;
+  REQUIRE(m->ngeom == static_cast<int>(geoms.size()));
+  using T = scenarios::MjcfGeom::Type;
+  double e_size = 0, e_pos = 0, e_rot = 0;
+  for (int i = 0; i < m->ngeom; ++i) {
+    const auto& g = geoms[static_cast<std::size_t>(i)];
+    INFO(file << " geom " << i);
+    const int types[] = {mjGEOM_SPHERE,   mjGEOM_CAPSULE, mjGEOM_ELLIPSOID,
+                         mjGEOM_CYLINDER, mjGEOM_BOX,     mjGEOM_PLANE};
+    REQUIRE(g.type != T::Mesh);
+    CHECK(m->geom_type[i] == types[static_cast<int>(g.type)]);
+    CHECK(m->geom_bodyid[i] == g.segment + 1);
+    const int n = g.type == T::Sphere ? 1 : (g.type == T::Capsule || g.type == T::Cylinder) ? 2 : 3;
+    for (int k = 0; k < n; ++k) e_size = std::max(e_size, std::abs(m->geom_size[3 * i + k] - g.size[k]));
+    e_pos = std::max(e_pos, (Eigen::Vector3d(m->geom_pos + 3 * i) - g.X_BG.translation()).norm());
+    const mjtNum* q = m->geom_quat + 4 * i;
+    e_rot = std::max(
+        e_rot, (Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix() - g.X_BG.linear()).norm());
+  }
+  std::printf("%s geoms against MuJoCo, largest: size %.1e m, position %.1e m, rotation %.1e\n", file.c_str(),
+              e_size, e_pos, e_rot);
+  CHECK(e_size < 1e-15);
+  CHECK(e_pos < 1e-15);
+  CHECK(e_rot < 1e-12);
+}
+
+TEST_CASE("MJCF geoms (type, size, frame) agree with MuJoCo's") {
+  checkGeoms("chain_ball.xml");
+  checkGeoms("chain_hinge.xml");
+  checkGeoms("free_tumbler.xml");
+}
+
 TEST_CASE("MJCF mass properties agree with MuJoCo's compiler to rounding") {
   checkMassProperties("chain_ball.xml");
   checkMassProperties("chain_hinge.xml");
