@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -573,6 +574,49 @@ void readJoint(Reader& r, const JointRead& j, dynamics::Segment& seg, const Eige
   seg.initial_translation = X_PB0.translation();
 }
 
+/// Two hinges in one body: MuJoCo turns the body about the first axis a1, then about the second
+/// a2 (both in the body frame, so a2 moves with the first rotation), through the joint point.
+/// That is Simbody's universal joint (about F's x, then the new y) when a1 ⟂ a2 and both pass
+/// through one point: with R_U = [a1, a2, a1 × a2], X_PF = (R_PB0·R_U·R_x(−ref1), X_PB0·p) and
+/// X_BM = (R_U·R_y(ref2), p), so that the two angles equal MuJoCo's two qpos.
+void readUniversal(Reader& r, const JointRead& j1, const JointRead& j2, dynamics::Segment& seg,
+                   const Eigen::Isometry3d& X_PB0) {
+  dynamics::Segment h[2];
+  readJoint(r, j1, h[0], X_PB0, false);
+  readJoint(r, j2, h[1], X_PB0, false);
+  const Vec3 a1 = h[0].X_BM.linear() * Vec3::UnitZ(), a2 = h[1].X_BM.linear() * Vec3::UnitZ();
+  const Vec3 p = h[0].X_BM.translation();
+  if ((h[1].X_BM.translation() - p).norm() > 1e-12)
+    fail(r, j2.element, "pos", "two hinges in one body must pass through one point (a universal joint)");
+  if (std::abs(a1.dot(a2)) > 1e-9)
+    fail(r, j2.element, "axis", "two hinges in one body must be perpendicular (a universal joint)");
+  Mat3 R_U;
+  R_U << a1, a2, a1.cross(a2);
+  const double ref1 = h[0].initial_angles[0], ref2 = h[1].initial_angles[0];
+  seg.joint = dynamics::JointType::Universal;
+  seg.X_PF.linear() = X_PB0.linear() * R_U * Eigen::AngleAxisd(-ref1, Vec3::UnitX()).toRotationMatrix();
+  seg.X_PF.translation() = X_PB0 * p;
+  seg.X_BM.linear() = R_U * Eigen::AngleAxisd(ref2, Vec3::UnitY()).toRotationMatrix();
+  seg.X_BM.translation() = p;
+  seg.initial_angles = Eigen::Vector2d(ref1, ref2);
+  // Limits: one flag for both coordinates; an unlimited hinge gets an infinite range.
+  if (h[0].limits.enabled || h[1].limits.enabled) {
+    seg.limits.enabled = true;
+    seg.limits.stiffness = r.options.limit_stiffness;
+    seg.limits.damping = r.options.limit_damping;
+    for (int k = 0; k < 2; ++k) {
+      const double inf = std::numeric_limits<double>::infinity();
+      seg.limits.lower[k] = h[k].limits.enabled ? h[k].limits.lower[0] : -inf;
+      seg.limits.upper[k] = h[k].limits.enabled ? h[k].limits.upper[0] : inf;
+    }
+  }
+  for (int k = 0; k < 2; ++k)
+    for (dynamics::JointSpring s : h[k].springs) {
+      s.coordinate = k;
+      seg.springs.push_back(s);
+    }
+}
+
 void readBody(Reader& r, const XMLElement* e, int parent) {
   checkAttributes(r, e, {"name", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis"});
   unique(r, e, r.body_names, "body");
@@ -621,18 +665,22 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
       fail(r, c, "", "element <" + n + "> in <body> is not supported");
     }
   }
-  if (joints.size() > 1)
+  const std::string body_name = r.desc.body.segments[static_cast<std::size_t>(index)].name;
+  if (joints.size() > 2 || (joints.size() == 2 && (joints[0].type != "hinge" || joints[1].type != "hinge")))
     fail(r, joints[1].element, "",
-         "two or more joints in one body are not supported (body '" +
-             r.desc.body.segments[static_cast<std::size_t>(index)].name + "')");
+         "more than one joint in a body is supported only as two hinges (a universal joint; body '" +
+             body_name + "')");
 
   dynamics::Segment& seg = r.desc.body.segments[static_cast<std::size_t>(index)];
   if (joints.empty()) {
     seg.joint = dynamics::JointType::Weld;
     seg.X_PF = X_PB0;
     seg.X_BM.setIdentity();
-  } else {
+  } else if (joints.size() == 1) {
     readJoint(r, joints[0], seg, X_PB0, parent < 0);
+    r.joint_segments.push_back(index);
+  } else {
+    readUniversal(r, joints[0], joints[1], seg, X_PB0);
     r.joint_segments.push_back(index);
   }
 
@@ -816,8 +864,14 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
   std::size_t nq = 0, nv = 0;
   for (int s : r.joint_segments) {
     const auto j = segs[static_cast<std::size_t>(s)].joint;
-    nq += j == dynamics::JointType::Pin ? 1 : j == dynamics::JointType::Ball ? 4 : 7;
-    nv += j == dynamics::JointType::Pin ? 1 : j == dynamics::JointType::Ball ? 3 : 6;
+    nq += j == dynamics::JointType::Pin         ? 1
+          : j == dynamics::JointType::Universal ? 2
+          : j == dynamics::JointType::Ball      ? 4
+                                                : 7;
+    nv += j == dynamics::JointType::Pin         ? 1
+          : j == dynamics::JointType::Universal ? 2
+          : j == dynamics::JointType::Ball      ? 3
+                                                : 6;
   }
   const auto qpos = numbers(r, key, "qpos", nq, nq);
   const auto qvel = numbers(r, key, "qvel", nv, nv);
@@ -835,6 +889,11 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
         if (!qpos.empty()) seg.initial_angles[0] = qpos[iq];
         if (!qvel.empty()) seg.initial_speeds[0] = qvel[iv];
         iq += 1, iv += 1;
+        break;
+      case dynamics::JointType::Universal:  // two hinges: angles and rates in order
+        if (!qpos.empty()) seg.initial_angles = Eigen::Vector2d(qpos[iq], qpos[iq + 1]);
+        if (!qvel.empty()) seg.initial_speeds.head<2>() = Eigen::Vector2d(qvel[iv], qvel[iv + 1]);
+        iq += 2, iv += 2;
         break;
       case dynamics::JointType::Ball: {
         if (!qpos.empty()) {

@@ -11,6 +11,8 @@
 //    (degree by default). The fetalsim segment frame is the MuJoCo body frame.
 //  - hinge at joint pos with axis a: X_PF and X_BM map Simbody's pin axis (F's z) onto a, and
 //    X_PF is turned by -ref about a, so the fetalsim angle equals MuJoCo's qpos (qpos0 = ref).
+//  - two hinges in one body (perpendicular, through one point): Simbody's universal joint,
+//    the two angles equal to MuJoCo's two qpos.
 //  - ball at pos: F and M are parallel to the body's reference frame, so the Simbody
 //    quaternion equals MuJoCo's qpos; MuJoCo's qvel (angular velocity in the child frame) is
 //    turned into F: u = R_FM·qvel.

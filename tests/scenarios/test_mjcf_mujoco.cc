@@ -133,6 +133,7 @@ Trajectory runFetalsim(const scenarios::ModelDescription& desc, const std::strin
           i += 7;
           break;
         case dynamics::JointType::Universal:
+          qpos.insert(qpos.end(), &q[i], &q[i] + 2);
           i += 2;
           break;
         case dynamics::JointType::Weld:
@@ -162,9 +163,11 @@ Difference compare(const scenarios::ModelDescription& desc, const Trajectory& a,
         r.normalize();
         return std::min((p - r).norm(), (p + r).norm());
       };
-      if (s.joint == dynamics::JointType::Pin) {
-        d.q = std::max(d.q, std::abs(a.qpos[k][i] - b.qpos[k][i]));
-        i += 1;
+      if (s.joint == dynamics::JointType::Pin || s.joint == dynamics::JointType::Universal) {
+        const std::size_t n = s.joint == dynamics::JointType::Pin ? 1 : 2;
+        for (std::size_t c = 0; c < n; ++c)
+          d.q = std::max(d.q, std::abs(a.qpos[k][i + c] - b.qpos[k][i + c]));
+        i += n;
       } else if (s.joint == dynamics::JointType::Ball) {
         d.q = std::max(d.q, quatDiff(i));
         i += 4;
@@ -249,6 +252,7 @@ Trajectory extrapolate(const scenarios::ModelDescription& desc, const Trajectory
     std::size_t i = 0;
     for (const auto& s : desc.body.segments) {
       if (s.joint == dynamics::JointType::Pin) i += 1;
+      if (s.joint == dynamics::JointType::Universal) i += 2;
       if (s.joint == dynamics::JointType::Ball) {
         Eigen::Map<Eigen::Vector4d>(&x.qpos[k][i]).normalize();
         i += 4;
@@ -362,16 +366,18 @@ TEST_CASE("MJCF geoms (type, size, frame) agree with MuJoCo's") {
   checkGeoms("chain_ball.xml");
   checkGeoms("chain_hinge.xml");
   checkGeoms("free_tumbler.xml");
+  checkGeoms("chain_universal.xml");
 }
 
 TEST_CASE("MJCF mass properties agree with MuJoCo's compiler to rounding") {
   checkMassProperties("chain_ball.xml");
   checkMassProperties("chain_hinge.xml");
   checkMassProperties("free_tumbler.xml");
+  checkMassProperties("chain_universal.xml");
 }
 
 TEST_CASE("MJCF initial poses and speeds agree with MuJoCo's: every keyframe, and qpos0 without one") {
-  for (const char* file : {"chain_ball.xml", "chain_hinge.xml", "free_tumbler.xml"}) {
+  for (const char* file : {"chain_ball.xml", "chain_hinge.xml", "free_tumbler.xml", "chain_universal.xml"}) {
     INFO(file);
     // The same file without its <keyframe> section gives MuJoCo's qpos0.
     std::string text;
@@ -484,4 +490,9 @@ TEST_CASE("mesh geoms: MuJoCo 2.2.2's mesh inertia is an approximation, fetalsim
       s.mass, mm.m->body_mass[1], e_mass, e_com, e_moments);
   CHECK(e_mass < 0.05);
   CHECK(e_moments < 0.05);
+}
+
+TEST_CASE("universal joints (two hinges in one body): fetalsim and MuJoCo agree over 1 s") {
+  // Measured: 3.2e-10 in q, 7e-12 m at the tip, 2.9e-11 J (of 10.24 J).
+  checkMotion("chain_universal.xml", "tip", 4, 1e-9, 1e-9);
 }

@@ -87,10 +87,24 @@ TEST_CASE("MJCF: an unsupported joint type (slide) is refused") {
   CHECK(contains(e, "'slide' joints are not supported"));
 }
 
-TEST_CASE("MJCF: two joints in one body are refused") {
-  const std::string e = errorOf(model("<joint name=\"j1\"/>\n<joint name=\"j2\" axis=\"1 0 0\"/>" + kGeom));
+TEST_CASE("MJCF: joints in one body other than two perpendicular hinges through one point are refused") {
+  std::string e = errorOf(model("<joint name=\"j1\"/>\n<joint name=\"j2\" type=\"ball\"/>" + kGeom));
   CHECK(contains(e, "bad.xml:5: <joint name=\"j2\">"));
-  CHECK(contains(e, "two or more joints in one body are not supported"));
+  CHECK(contains(e, "more than one joint in a body is supported only as two hinges"));
+  e = errorOf(model("<joint name=\"j1\"/>\n<joint name=\"j2\" axis=\"1 0 1\"/>" + kGeom));
+  CHECK(contains(
+      e, "bad.xml:5: <joint name=\"j2\">: attribute 'axis': two hinges in one body must be perpendicular"));
+  e = errorOf(model("<joint name=\"j1\"/>\n<joint name=\"j2\" axis=\"1 0 0\" pos=\"0 0 0.1\"/>" + kGeom));
+  CHECK(contains(e,
+                 "<joint name=\"j2\">: attribute 'pos': two hinges in one body must pass through one point"));
+  e = errorOf(
+      model("<joint name=\"j1\"/>\n<joint name=\"j2\" axis=\"1 0 0\"/><joint name=\"j3\" axis=\"0 1 0\"/>" +
+            kGeom));
+  CHECK(contains(e, "more than one joint in a body is supported only as two hinges"));
+  // Two perpendicular hinges through one point: a universal joint.
+  const auto d = readMjcfString(
+      model("<joint name=\"j1\" axis=\"0 0 1\"/><joint name=\"j2\" axis=\"1 0 0\"/>" + kGeom), "u.xml");
+  CHECK(d.body.segments[0].joint == dynamics::JointType::Universal);
 }
 
 TEST_CASE("MJCF: joints in worldbody, unknown meshes, ball damping and a range without limited are refused") {
