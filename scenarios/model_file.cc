@@ -15,6 +15,7 @@
 #include "contact/mesh_io.h"
 #include "contact/shapes.h"
 #include "contact/tactile_placement.h"
+#include "scenarios/mjcf_reader.h"
 #include "scenarios/scenario.h"
 
 namespace fetalsim::scenarios {
@@ -868,7 +869,7 @@ ModelDescription readModelText(const std::string& text, const std::string& origi
 
 ModelDescription readModelFile(const std::string& path, const std::string& keyframe) {
   const std::string ext = fs::path(path).extension().string();
-  if (ext == ".xml" || ext == ".XML") throw InputError(path + ": MJCF files are not read yet");
+  if (ext == ".xml" || ext == ".XML") return readMjcf(path, keyframe);
   if (!keyframe.empty()) throw InputError(path + ": 'model.keyframe' is for MJCF files");
   std::vector<std::string> chain;
   const toml::table t = loadWithBases(path, chain);
