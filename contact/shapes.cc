@@ -103,6 +103,30 @@ SkinMesh capsuleSkin(double radius, double length, int around, int along, int ca
   return latLongSkin(around, rings, ring_vertex, {0, 0, -zp}, {0, 0, zp}, region);
 }
 
+SkinMesh closedCylinderSkin(double radius, double length, int around, int along, int disc_rings,
+                            const std::string& region) {
+  requirePositive(radius, "radius", "closedCylinderSkin");
+  requirePositive(length, "length", "closedCylinderSkin");
+  requireAtLeast(around, 3, "around", "closedCylinderSkin");
+  requireAtLeast(along, 1, "along", "closedCylinderSkin");
+  requireAtLeast(disc_rings, 1, "disc_rings", "closedCylinderSkin");
+  // Rings south to north: disc_rings on the south disc (the last one the rim at z = −length/2),
+  // along on the side (the last the north rim), disc_rings − 1 on the north disc.
+  const int rings = 2 * disc_rings + along - 1;
+  const double h = 0.5 * length;
+  auto ring_radius_z = [=](int j) -> std::pair<double, double> {
+    if (j < disc_rings) return {radius * (j + 1) / disc_rings, -h};
+    if (j < disc_rings + along) return {radius, -h + length * (j - disc_rings + 1) / along};
+    return {radius * (rings - j) / disc_rings, h};
+  };
+  auto ring_vertex = [&](int j, int k) {
+    const auto [rho, z] = ring_radius_z(j);
+    const double w = 2 * M_PI * k / around;
+    return Eigen::Vector3d(rho * std::cos(w), rho * std::sin(w), z);
+  };
+  return latLongSkin(around, rings, ring_vertex, {0, 0, -h}, {0, 0, h}, region);
+}
+
 SkinMesh superellipsoidSkin(double a, double b, double c, double e1, double e2, int around, int along,
                             const std::string& region) {
   return superquadric("superellipsoidSkin", a, b, c, e1, e2, around, along, region);

@@ -20,6 +20,12 @@ namespace fetalsim::contact {
 SkinMesh capsuleSkin(double radius, double length, int around, int along, int cap_rings,
                      const std::string& region);
 
+/// Closed cylinder along z between z = −length/2 and +length/2: `around` ≥ 3 vertices per
+/// ring, `along` ≥ 1 bands on the side, `disc_rings` ≥ 1 annuli on each end disc (a sharp rim).
+/// @throws std::invalid_argument if radius or length ≤ 0 or a resolution is below its minimum.
+SkinMesh closedCylinderSkin(double radius, double length, int around, int along, int disc_rings,
+                            const std::string& region);
+
 /// Ellipsoid x²/a² + y²/b² + z²/c² = 1: `around` ≥ 3 longitudes at equal steps, `along` ≥ 2
 /// latitude bands at equal steps of the parametric latitude β (x = a cosβ cosω,
 /// y = b cosβ sinω, z = c sinβ), the poles (0, 0, ±c) as single vertices.

@@ -110,7 +110,8 @@ void Engine::finalize() {
     if (!sites_.empty()) {
       std::vector<std::string> cols;
       for (const Site& st : sites_) {
-        if (st.segment >= body_->segments()) throw std::invalid_argument("site '" + st.name + "' is on no segment");
+        if (st.segment >= body_->segments() && st.segment != Site::kGround)
+          throw std::invalid_argument("site '" + st.name + "' is on no segment");
         for (const char* c : {"px", "py", "pz", "vx", "vy", "vz", "ax", "ay", "az"}) cols.push_back(st.name + "." + c);
       }
       sites_group_ = static_cast<long>(groups_.size());
@@ -300,6 +301,13 @@ void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& h
       const BodyKinematics& kin = ws.kinematics;
       for (std::size_t i = 0; i < sites_.size(); ++i) {
         const std::size_t b = sites_[i].segment;
+        if (b == Site::kGround) {
+          for (int k = 0; k < 3; ++k) {
+            row[9 * i + k] = sites_[i].p_B[k];
+            row[9 * i + 3 + k] = row[9 * i + 6 + k] = 0.0;
+          }
+          continue;
+        }
         const Eigen::Vector3d r = kin.R_WB(b) * sites_[i].p_B, w = kin.w_WB(b);
         const Eigen::Map<const Eigen::Vector3d> alpha(&ws.accelerations[6 * b]), a_o(&ws.accelerations[6 * b + 3]);
         const Eigen::Vector3d p = kin.p_WB(b) + r, v = kin.v_WB(b) + w.cross(r);

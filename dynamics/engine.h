@@ -54,8 +54,9 @@ struct OutputGroupSpec {
 /// A named point fixed on a segment, sampled in the output group "sites": position, velocity
 /// and acceleration in ground.
 struct Site {
+  static constexpr std::size_t kGround = static_cast<std::size_t>(-1);
   std::string name;
-  std::size_t segment = 0;
+  std::size_t segment = 0;  ///< kGround: a fixed point of ground (velocity and acceleration 0)
   Eigen::Vector3d p_B = Eigen::Vector3d::Zero();  ///< in the segment frame
 };
 

@@ -3,6 +3,8 @@
 // ignored (visual and contact parameters that fetalsim has no use for), or refused.
 #include "scenarios/mjcf_reader.h"
 
+#include "contact/shapes.h"
+
 #include <tinyxml2.h>
 
 #include <Eigen/Eigenvalues>
@@ -990,10 +992,59 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
   } catch (const std::invalid_argument& e) {
     throw InputError(r.file + ": " + e.what());
   }
+  buildSkins(r.geoms, r.options, r.desc);
   return std::move(r.desc);
 }
 
 }  // namespace
+
+void buildSkins(const std::vector<MjcfGeom>& geoms, const MjcfOptions& o, ModelDescription& md) {
+  std::map<int, contact::SkinMesh> by_segment;
+  std::vector<int> order;
+  for (const MjcfGeom& g : geoms) {
+    if (g.segment < 0) continue;  // worldbody geoms: ground has no skin
+    const std::string region = g.name.empty() ? "skin" : g.name;
+    contact::SkinMesh m;
+    const Eigen::Vector3d& z = g.size;
+    switch (g.type) {
+      case MjcfGeom::Type::Sphere: m = contact::ellipsoidSkin(z[0], z[0], z[0], o.skin_around, o.skin_along, region); break;
+      case MjcfGeom::Type::Ellipsoid: m = contact::ellipsoidSkin(z[0], z[1], z[2], o.skin_around, o.skin_along, region); break;
+      case MjcfGeom::Type::Capsule:
+        m = contact::capsuleSkin(z[0], 2 * z[1], o.skin_around, o.skin_along, o.skin_cap_rings, region);
+        break;
+      case MjcfGeom::Type::Cylinder:
+        m = contact::closedCylinderSkin(z[0], 2 * z[1], o.skin_around, o.skin_along, o.skin_cap_rings, region);
+        break;
+      case MjcfGeom::Type::Box: m = contact::boxSkin(z[0], z[1], z[2], o.skin_box_divisions, region); break;
+      case MjcfGeom::Type::Mesh:
+        m = g.mesh;
+        m.regions = {region};
+        m.face_region.assign(m.triangles.size(), 0);
+        break;
+      case MjcfGeom::Type::Plane: continue;
+    }
+    contact::transformMesh(m, g.X_BG.linear(), g.X_BG.translation());
+    // Merge into the segment's skin: vertices and triangles appended, regions by name.
+    contact::SkinMesh& skin = by_segment[g.segment];
+    if (skin.triangles.empty() && skin.vertices.empty()) order.push_back(g.segment);
+    const int v0 = static_cast<int>(skin.vertices.size());
+    skin.vertices.insert(skin.vertices.end(), m.vertices.begin(), m.vertices.end());
+    auto rit = std::find(skin.regions.begin(), skin.regions.end(), region);
+    const int ri = static_cast<int>(rit - skin.regions.begin());
+    if (rit == skin.regions.end()) skin.regions.push_back(region);
+    for (const Eigen::Vector3i& t : m.triangles) {
+      skin.triangles.emplace_back(t[0] + v0, t[1] + v0, t[2] + v0);
+      skin.face_region.push_back(ri);
+    }
+  }
+  for (int seg : order) {
+    SkinDesc sk;
+    sk.segment = seg;
+    sk.mesh = std::move(by_segment[seg]);
+    sk.mesh.computeFaces();
+    md.skins.push_back(std::move(sk));
+  }
+}
 
 ModelDescription readMjcfString(const std::string& xml, const std::string& origin, const MjcfOptions& options,
                                 std::vector<MjcfGeom>* geoms) {

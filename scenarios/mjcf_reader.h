@@ -66,7 +66,16 @@ struct MjcfOptions {
   /// closely. k in N·m/rad², c in N·m·s/rad².
   double limit_stiffness = 1e4;
   double limit_damping = 20;
+  /// The skins built from the geoms (buildSkins): facets around each round geom, bands along
+  /// it, latitude bands per capsule cap (rings per cylinder end disc), box edge divisions.
+  int skin_around = 24, skin_along = 12, skin_cap_rings = 6, skin_box_divisions = 4;
 };
+
+/// Each segment's skin from its geoms: sphere, ellipsoid, capsule, cylinder (closed) and box
+/// tessellated at the options' resolution, mesh geoms as loaded, each in its geom frame; a
+/// segment with several geoms gets them all in one skin, one region per geom (the geom's
+/// name, or "skin" for unnamed geoms). Worldbody geoms (ground) and planes get no skin.
+void buildSkins(const std::vector<MjcfGeom>& geoms, const MjcfOptions& options, ModelDescription& md);
 
 /// Reads an MJCF file. Throws InputError with one line naming the file, the element (its name
 /// attribute and line) and the attribute: malformed XML, unknown or unsupported elements and

@@ -211,17 +211,18 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   }
 
   std::vector<Site> sites;
-  for (const SiteDesc& s : md.sites) {
-    if (s.segment < 0) throw InputError(md.origin + ": site '" + s.name + "' is on ground: sites are on moving segments");
-    sites.push_back({s.name, static_cast<std::size_t>(s.segment), s.position});
-  }
+  for (const SiteDesc& s : md.sites)
+    sites.push_back({s.name, s.segment < 0 ? Site::kGround : static_cast<std::size_t>(s.segment), s.position});
   cm.engine = std::make_unique<Engine>(std::move(mb));
   cm.engine->setSites(std::move(sites));
   if (n_muscles > 0) {
     cm.engine->addBlock(std::make_unique<MuscleBankBlock>(mp));
     cm.engine->addBlock(std::make_unique<SpinalCircuitBlock>(cp));
   }
-  if (!md.skins.empty()) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
+  // A skin with nothing to feel (no wall, no fluid, no sensors) would cost an RHS stage for zero
+  // forces: left out.
+  const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0;
+  if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
   cm.report = describeBuilt(md, mp);
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";

@@ -10,6 +10,7 @@ add_executable(fetalsim_tests
   dynamics/test_simple_model.cc
   scenarios/test_hdf5_sink.cc
   scenarios/test_mjcf_reader.cc
+  scenarios/test_model_equivalence.cc
   scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc

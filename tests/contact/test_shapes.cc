@@ -143,3 +143,20 @@ TEST_CASE("shapes: non-positive sizes and too-low resolutions are rejected, nami
   CHECK(message([] { boxSkin(1, 1, -2, 1, "a"); }).find("hz") != std::string::npos);
   CHECK(message([] { boxSkin(1, 1, 1, 0, "a"); }).find("n must be at least 1") != std::string::npos);
 }
+
+TEST_CASE("shapes: the closed cylinder is closed, outward, and its volume and inertia are the prism's") {
+  using namespace fetalsim::contact;
+  const double r = 0.02, l = 0.1;
+  const int n = 36;
+  const SkinMesh m = closedCylinderSkin(r, l, n, 5, 3, "arm");
+  CHECK(closedMeshProblem(m).empty());
+  CHECK(m.regions == std::vector<std::string>{"arm"});
+  // A regular n-gon prism: area (n/2)·sin(2π/n)·r², Izz = ρ·l·(n·r⁴/12)·sin(2π/n)·(2 + cos(2π/n)).
+  const double area = 0.5 * n * std::sin(2 * M_PI / n) * r * r;
+  const MassProperties mp = meshMassProperties(m, 1000.0);
+  CHECK(mp.volume == doctest::Approx(area * l).epsilon(1e-12));
+  const double Izz = 1000.0 * l * n * std::pow(r, 4) / 12.0 * std::sin(2 * M_PI / n) * (2 + std::cos(2 * M_PI / n));
+  CHECK(mp.inertia(2, 2) == doctest::Approx(Izz).epsilon(1e-10));
+  CHECK(mp.com.norm() < 1e-15);
+  CHECK_THROWS_AS(closedCylinderSkin(r, l, 2, 5, 3, "arm"), std::invalid_argument);
+}

@@ -337,12 +337,11 @@ TEST_CASE(
 }
 
 TEST_CASE("MJCF: a scenario's model.file may be an MJCF file, and model.keyframe picks the key") {
-  // chain_hinge.xml: the model compiler takes sites on moving segments only (chain_ball.xml has
-  // one on ground).
+  // chain_hinge.xml; the geoms become skins, which the amniotic fluid would brake: off here.
   const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_hinge.xml";
   auto sc = scenarios::Scenario::fromString(
       "[model]\nfile = \"" + file +
-          "\"\nkeyframe = \"start\"\n[run]\nduration = 0.2\n[solver]\nrtol = 1e-9\natol = 1e-11\n",
+          "\"\nkeyframe = \"start\"\n[run]\nduration = 0.2\n[solver]\nrtol = 1e-9\natol = 1e-11\n[fluid]\ndensity = 0.0\n",
       "mjcf.toml");
   auto cm = scenarios::compile(sc);
   // The engine starts from the key's state.
@@ -430,4 +429,34 @@ TEST_CASE("MJCF: a mesh geom's mass properties are the closed mesh's, exactly (a
   } catch (const InputError& e) {
     CHECK(contains(e.what(), "open.xml:1: <mesh>: attribute 'file': the mesh is not a closed"));
   }
+}
+
+TEST_CASE("MJCF: geoms become each segment's skin, one region per geom; ground sites stay put; fluid brakes") {
+  const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_ball.xml";
+  const auto md = scenarios::readMjcf(file);
+  REQUIRE(md.skins.size() == 5);
+  for (const auto& sk : md.skins) CHECK(sk.mesh.face_region.size() == sk.mesh.triangles.size());
+  CHECK(md.skins[0].mesh.regions == std::vector<std::string>{"g_upper"});  // a named geom
+  CHECK(md.skins[1].mesh.regions == std::vector<std::string>{"skin"});     // two unnamed geoms
+  // The upper capsule (r 0.03, half-length 0.06): its skin's area within 1 % of 2πr·2h + 4πr².
+  CHECK(md.skins[0].mesh.area() == doctest::Approx(2 * M_PI * 0.03 * 0.12 + 4 * M_PI * 0.03 * 0.03).epsilon(0.01));
+  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n[run]\nduration = 0.3\n", "mjcf.toml");
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  std::size_t gs = 0, ge = 0;
+  while (cm.engine->outputGroups()[gs].name != "sites") ++gs;
+  while (cm.engine->outputGroups()[ge].name != "energy") ++ge;
+  const std::size_t rows = sink.times(gs).size();
+  REQUIRE(rows == 31);
+  CHECK(cm.engine->outputGroups()[gs].columns[0] == "anchor.px");
+  for (std::size_t r = 0; r < rows; ++r) {
+    CHECK(sink.at(gs, r, 2) == 1.0);  // the ground site at (0, 0, 1)
+    CHECK(sink.at(gs, r, 5) == 0.0);
+  }
+  // The fluid on the skins only takes energy out.
+  for (std::size_t r = 1; r < rows; ++r) CHECK(sink.at(ge, r, 4) <= sink.at(ge, r - 1, 4) + 1e-9);
+  CHECK(sink.at(ge, rows - 1, 4) < sink.at(ge, 0, 4) - 1e-4);
 }
