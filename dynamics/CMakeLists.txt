@@ -24,6 +24,5 @@ target_link_libraries(fetalsim_dynamics PUBLIC
 # The vector kernels replace SUNDIALS' unoptimised ones (nvector_ops.h); -O3 lets GCC vectorise
 # their element-wise loops (with run-time alias checks), which does not change their rounding.
 set_source_files_properties(nvector_ops.cc PROPERTIES COMPILE_OPTIONS "-O3")
-# The skin's face loops: -O3 vectorises them, -fopenmp-simd lets the force sums be vectorised
-# as its `omp simd reduction` asks (no threads; a fixed summation order for a given build).
-set_source_files_properties(skin_block.cc PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd")
+# The skin adapter's per-point loops stay at -O3 as before (the face loops are in contact/).
+set_source_files_properties(skin_block.cc PROPERTIES COMPILE_OPTIONS "-O3")

@@ -1,10 +1,11 @@
 #pragma once
-// Skin and touch as one ODE block (MODEL.md §2-3): per RHS evaluation each skin face gets a
-// pressure from the uterine wall (analytic sphere) and the amniotic fluid (its normal
-// velocity); the face's force is −p·A·n at its centroid; each tactile point reads the
-// pressure of the face it lies on, drives its Merkel cell (1 state) and tactile interneuron
-// (the spinal-neuron filter, 2 states). The physics does not depend on where the sensors are:
-// forces come from every face, sensors only sample.
+// Skin and touch as one ODE block (MODEL.md §2-3), the adapter of contact::PressureField and
+// contact::TactileSampling: per RHS evaluation each skin face gets a pressure from the uterine
+// wall and the amniotic fluid and its force −p·A·n (the field, in contact/); each tactile point
+// reads the pressure of the face it lies on and drives its Merkel cell (1 state) and tactile
+// interneuron (the spinal-neuron filter, 2 states). The physics does not depend on where the
+// sensors are: forces come from every face, sensors only sample. This block maps the segments'
+// kinematics onto the field and its 3 states per point onto the Merkel and IN kernels.
 //
 // Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
 // Self-contact (FCL) joins this block for the fetal model.
@@ -15,8 +16,9 @@
 #include <Eigen/Core>
 
 #include "contact/merkel.h"
-#include "contact/pressure.h"
+#include "contact/pressure_field.h"
 #include "contact/skin.h"
+#include "contact/tactile_sampling.h"
 #include "dynamics/ode_block.h"
 
 namespace fetalsim::dynamics {
@@ -39,6 +41,7 @@ struct SkinParams {
 class SkinBlock : public OdeBlock {
  public:
   static constexpr std::size_t kStates = 3;
+  /// Throws std::invalid_argument if a tactile point is attached to no face.
   explicit SkinBlock(SkinParams p);
   std::string name() const override { return p_.name; }
   std::size_t stateSize() const override { return kStates * points_; }
@@ -57,21 +60,15 @@ class SkinBlock : public OdeBlock {
   void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
 
   std::size_t points() const { return points_; }
-  std::size_t faces() const { return faces_; }
+  std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
 
  private:
   SkinParams p_;
   std::size_t points_ = 0, faces_ = 0;
-  std::vector<std::size_t> point_face_;  // global face index of each point
-  // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
-  // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
-  struct FaceTable {
-    std::size_t size = 0;
-    std::vector<double> data;  // 10 rows of size values
-    const double* row(int k) const { return data.data() + static_cast<std::size_t>(k) * size; }
-  };
-  std::vector<FaceTable> tables_;
+  contact::PressureField field_;
+  contact::TactileSampling sampling_;
+  contact::PressureFieldParams field_params_;
 };
 
 }  // namespace fetalsim::dynamics

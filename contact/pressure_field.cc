@@ -1,0 +1,96 @@
+#include "contact/pressure_field.h"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+namespace fetalsim::contact {
+
+PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
+  for (const SkinMesh* mesh : parts) {
+    first_face_.push_back(faces_);
+    faces_ += mesh->faces.size();
+    FaceTable t;
+    t.size = mesh->faces.size();
+    t.data.resize(10 * t.size);
+    for (std::size_t f = 0; f < t.size; ++f) {
+      const SkinFace& face = mesh->faces[f];
+      const Eigen::Vector3d m = face.centroid.cross(face.normal);
+      const double row[10] = {face.centroid.x(), face.centroid.y(), face.centroid.z(), face.normal.x(),
+                              face.normal.y(),   face.normal.z(),   m.x(),             m.y(),
+                              m.z(),             face.area};
+      for (int k = 0; k < 10; ++k) t.data[k * t.size + f] = row[k];
+    }
+    tables_.push_back(std::move(t));
+  }
+}
+
+// The faces of a part ride one rigid segment, so the work is done in the segment's frame:
+// with the segment's velocity v_o and angular velocity ω expressed there, a face's normal
+// speed is v_o·n + ω·(c × n), and its force −p·A·n adds −p·A·n to the force and −p·A·(c × n)
+// to the torque about the segment origin; the two sums are turned into ground once per part.
+// Three passes over structure-of-arrays data: the fluid pressure and the squared distance to
+// the wall's centre (vectorised), the wall for the few faces outside the sphere, and the
+// force sums (vectorised; -fopenmp-simd fixes their order for a given build).
+void PressureField::calcPart(std::size_t part, const PartMotion& mo, const PressureFieldParams& p,
+                             double* p_face, double* p_wall, double* force) const {
+  const FaceTable& t = tables_[part];
+  const double radius2 = p.wall.radius * p.wall.radius;
+  const double q = 0.5 * p.fluid.density * p.fluid.drag;  // p = q·v_n² for v_n > 0
+  const double* R = mo.R_WB;
+  const double* o = mo.p_WB;
+  const double* w = mo.w_WB;
+  const double* vo = mo.v_WB;
+  double vb[3], wb[3], eb[3];  // Rᵀ·v_o, Rᵀ·ω, Rᵀ·(o − wall centre)
+  for (int j = 0; j < 3; ++j) {
+    vb[j] = R[j] * vo[0] + R[3 + j] * vo[1] + R[6 + j] * vo[2];
+    wb[j] = R[j] * w[0] + R[3 + j] * w[1] + R[6 + j] * w[2];
+    eb[j] = R[j] * (o[0] - p.wall_centre[0]) + R[3 + j] * (o[1] - p.wall_centre[1]) +
+            R[6 + j] * (o[2] - p.wall_centre[2]);
+  }
+  const std::size_t n = t.size;
+  const double *cx = t.row(0), *cy = t.row(1), *cz = t.row(2), *nx = t.row(3), *ny = t.row(4),
+               *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8), *area = t.row(9);
+  const std::size_t f0 = first_face_[part];
+  double* __restrict pf = p_face + f0;
+  double* __restrict d2 = p_wall + f0;  // squared distances first, wall pressures after pass 2
+  for (std::size_t f = 0; f < n; ++f) {
+    const double vn = vb[0] * nx[f] + vb[1] * ny[f] + vb[2] * nz[f] + wb[0] * mx[f] + wb[1] * my[f] +
+                      wb[2] * mz[f];
+    pf[f] = vn > 0 ? q * vn * vn : 0.0;
+    const double dx = cx[f] + eb[0], dy = cy[f] + eb[1], dz = cz[f] + eb[2];
+    d2[f] = dx * dx + dy * dy + dz * dz;
+  }
+  // Inside the sphere (most faces) the wall does nothing.
+  for (std::size_t f = 0; f < n; ++f) {
+    if (d2[f] <= radius2) {
+      d2[f] = 0.0;
+      continue;
+    }
+    const double c[3] = {cx[f], cy[f], cz[f]};
+    const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
+    const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
+                         vb[2] + wb[0] * c[1] - wb[1] * c[0]};
+    const double dist = std::sqrt(d2[f]);
+    const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+    d2[f] = wall;
+    pf[f] += wall;
+  }
+  double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;  // segment frame
+#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
+  for (std::size_t f = 0; f < n; ++f) {
+    const double k = -pf[f] * area[f];
+    Fx += k * nx[f];
+    Fy += k * ny[f];
+    Fz += k * nz[f];
+    Tx += k * mx[f];
+    Ty += k * my[f];
+    Tz += k * mz[f];
+  }
+  for (int i = 0; i < 3; ++i) {
+    force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
+    force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
+  }
+}
+
+}  // namespace fetalsim::contact

@@ -1,0 +1,63 @@
+#pragma once
+// The skin pressure field of the wall and the fluid (MODEL.md §2), as a bank over every face
+// of every skin part. Per evaluation each face gets p = p_fluid + p_wall (pressure.h); its
+// force −p·A·n acts at its centroid and is summed, per part, into one spatial force on the
+// part's segment. Built once from the parts' meshes; evaluating it is const and allocation-free
+// (the caller provides every output buffer). Self-contact (FCL) joins this field later.
+
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "contact/pressure.h"
+#include "contact/skin.h"
+
+namespace fetalsim::contact {
+
+struct PressureFieldParams {
+  WallParams wall;
+  Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
+  FluidParams fluid;
+};
+
+/// One part's segment motion, all in ground: the rotation R_WB (row-major 3×3, ground =
+/// R_WB · segment), the origin p_WB, the angular velocity w_WB and the origin's velocity v_WB.
+struct PartMotion {
+  const double* R_WB = nullptr;  ///< 9 values
+  const double* p_WB = nullptr;  ///< 3 values
+  const double* w_WB = nullptr;  ///< 3 values
+  const double* v_WB = nullptr;  ///< 3 values
+};
+
+class PressureField {
+ public:
+  /// The parts' meshes, in part order (segment frame; copied into face tables).
+  explicit PressureField(const std::vector<const SkinMesh*>& parts);
+
+  std::size_t parts() const { return tables_.size(); }
+  std::size_t faces() const { return faces_; }
+  /// Global index of part `part`'s first face (faces are numbered part after part).
+  std::size_t firstFace(std::size_t part) const { return first_face_[part]; }
+
+  /// The field of one part moving with `m`: writes its faces' pressure (p_face, Pa) and wall
+  /// pressure (p_wall, Pa), starting at the part's first face, and the part's summed spatial
+  /// force on its segment into force[6] (torque about the segment origin, then force; ground;
+  /// N·m, N).
+  void calcPart(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_face,
+                double* p_wall, double* force) const;
+
+ private:
+  // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
+  // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
+  struct FaceTable {
+    std::size_t size = 0;
+    std::vector<double> data;  // 10 rows of size values
+    const double* row(int k) const { return data.data() + static_cast<std::size_t>(k) * size; }
+  };
+  std::vector<FaceTable> tables_;
+  std::vector<std::size_t> first_face_;
+  std::size_t faces_ = 0;
+};
+
+}  // namespace fetalsim::contact
