@@ -1,27 +1,23 @@
 #pragma once
-// Spinal circuit (MODEL.md §5, M10 Fig. 7; KS06 Fig. 8) as one ODE block: one unit per muscle
-// j with an α motor neuron, a γ motor neuron, a spindle interneuron S0 (each the spinal-neuron
-// filter, 2 states) and a BVP oscillator NO (v, u): 8 states per unit. Connections, gains and
-// delays as MODEL.md §5.3:
-//   α_j in  = y_NO_j(t − D_LR) + 0.04·Ia_j(t − 10 ms) − 1·Ib_j(t − 10 ms) + G_α·Σ_k W_α[j,k]·x_k(t − D_α)
-//   γ_j in  = 0.5·y_α_j(t)
-//   S0_j in = 0.25·Ia_j(t − 10 ms)
-//   NO_j:  I_muscle = −40·y_S0_j(t − D_LR) + 20,  I_tactile = Σ_k W_NO[j,k]·y_IN_k(t − D_NO)
-// (the gains and the afferent delay are parameters with these defaults: the model file's [circuit])
-// (each neuron's summed input clipped to [0, 1], its output too). x_k are the Merkel outputs,
-// y_IN_k the tactile interneurons.
-//
-// Learning (MODEL.md §6, M10 eq. 2-4), between steps every `interval` seconds:
-//   W += η·Δt·(y − ȳ)(x_D − x̄_D)ᵀ,  then each row scaled to unit norm,
-// with ȳ, x̄_D boxcar means over the previous T seconds (of the samples taken at each update;
-// or exponential running means with time constant T),
-// y = y_α for W_α and y_NO for W_NO. Initial W: U(−1, 1), rows normalised, from the run's seed.
+// Spinal circuit (MODEL.md §5, M10 Fig. 7; KS06 Fig. 8) as one ODE block, the adapter of
+// neuro/spinal_circuit.h (the wiring and gains of one unit) and neuro/covariance_learning.h
+// (the learning of the tactile weights): one unit per muscle j with an α motor neuron, a γ
+// motor neuron, a spindle interneuron S0 (each the spinal-neuron filter, 2 states) and a BVP
+// oscillator NO (v, u): 8 states per unit. This block owns the state layout, the delayed
+// reads (Ia, Ib at the afferent delay; S0 and NO at D_LR; the Merkel outputs at D_α and the
+// tactile interneurons at D_NO), the exported signals and the weights' place in the run's
+// discrete data (W_α then W_NO, each units × tactile), and learns between steps every
+// `interval` seconds with y = y_α for W_α and y = y_NO for W_NO. Initial W: U(−1, 1), rows
+// normalised, from the run's seed.
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "dynamics/ode_block.h"
+#include "neuro/covariance_learning.h"
 #include "neuro/oscillator.h"
+#include "neuro/spinal_circuit.h"
 
 namespace fetalsim::dynamics {
 
@@ -30,25 +26,15 @@ struct SpinalCircuitParams {
   std::size_t units = 12;
   std::size_t tactile = 0;  ///< number of tactile points (Merkel cells and INs)
   neuro::OscillatorParams oscillator;
-  double g_alpha = 0.1;
   double d_alpha = 0.010;   ///< s
   double d_no = 0.050;      ///< s
   double d_lr = 0.050;      ///< s, long-root delay of S0 → NO and NO → α
   double afferent_delay = 0.010;  ///< Ia, Ib → S0, α
-  // Wiring gains (MODEL.md §5.3): α in += ia_to_alpha·Ia + ib_to_alpha·Ib; γ in = alpha_to_gamma·y_α;
-  // S0 in = ia_to_s0·Ia; I_muscle = s0_to_no·y_S0 + muscle_offset.
-  double ia_to_alpha = 0.04, ib_to_alpha = -1.0, alpha_to_gamma = 0.5, ia_to_s0 = 0.25;
-  double s0_to_no = -40.0, muscle_offset = 20.0;
+  neuro::CircuitGains gains;
   std::string ia_signal = "muscles.ia", ib_signal = "muscles.ib";
   std::string merkel_signal = "skin.merkel", in_signal = "skin.in";
-  // Learning.
   bool learn = true;
-  double eta = 0.001;        ///< per second of simulated time
-  double window = 10.0;      ///< T, s
-  double interval = 0.01;    ///< s between updates
-  /// Means over the previous T seconds as a boxcar (M10) or an exponential running mean with
-  /// time constant T (MODEL.md §6 option): m ← m + (Δt/T)·(x − m), started at the first sample.
-  bool exponential_mean = false;
+  neuro::CovarianceLearningParams learning;
 };
 
 class SpinalCircuitBlock : public OdeBlock {
@@ -73,14 +59,14 @@ class SpinalCircuitBlock : public OdeBlock {
   std::vector<MatrixShape> paramMatrices() const override {
     return {{"W_alpha", p_.units, p_.tactile, {}, {}}, {"W_no", p_.units, p_.tactile, {}, {}}};
   }
-  double updateInterval() const override { return (p_.learn && p_.tactile > 0) ? p_.interval : 0.0; }
+  double updateInterval() const override { return learning_ ? p_.learning.interval : 0.0; }
   void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const override;
 
   const SpinalCircuitParams& params() const { return p_; }
-  std::size_t windowSamples() const;
 
  private:
   SpinalCircuitParams p_;
+  std::optional<neuro::CovarianceLearning> learning_;  // if it learns (and has tactile points)
 };
 
 }  // namespace fetalsim::dynamics

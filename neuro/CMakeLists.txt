@@ -1,3 +1,4 @@
-# Leaf: spinal-neuron filter, BVP oscillator (header-only kernels) and learning.
-add_library(fetalsim_neuro INTERFACE)
-target_include_directories(fetalsim_neuro INTERFACE ${CMAKE_SOURCE_DIR})
+# Leaf: spinal-neuron filter, BVP oscillator and circuit wiring (header-only kernels) and
+# covariance learning.
+add_library(fetalsim_neuro STATIC covariance_learning.cc)
+target_include_directories(fetalsim_neuro PUBLIC ${CMAKE_SOURCE_DIR})

@@ -190,23 +190,23 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cp.oscillator.c = sc.number("neuro.osc_c");
     cp.oscillator.i_tonic = sc.number("neuro.i_tonic");
     cp.oscillator.g_no = sc.number("neuro.g_no");
-    cp.g_alpha = sc.number("neuro.g_alpha");
+    cp.gains.g_alpha = sc.number("neuro.g_alpha");
     cp.d_alpha = sc.number("neuro.d_alpha");
     cp.d_no = sc.number("neuro.d_no");
     cp.d_lr = sc.number("neuro.d_lr");
     cp.afferent_delay = c.afferent_delay;
-    cp.ia_to_alpha = c.muscle_to_alpha ? c.ia_to_alpha : 0.0;
-    cp.ib_to_alpha = c.muscle_to_alpha ? c.ib_to_alpha : 0.0;
-    cp.alpha_to_gamma = c.alpha_to_gamma;
-    cp.ia_to_s0 = c.ia_to_s0;
-    cp.s0_to_no = c.s0_to_no;
-    cp.muscle_offset = c.muscle_offset;
+    cp.gains.ia_to_alpha = c.muscle_to_alpha ? c.ia_to_alpha : 0.0;
+    cp.gains.ib_to_alpha = c.muscle_to_alpha ? c.ib_to_alpha : 0.0;
+    cp.gains.alpha_to_gamma = c.alpha_to_gamma;
+    cp.gains.ia_to_s0 = c.ia_to_s0;
+    cp.gains.s0_to_no = c.s0_to_no;
+    cp.gains.muscle_offset = c.muscle_offset;
     cp.learn = sc.flag("learning.enabled");
-    cp.eta = sc.number("learning.eta");
-    cp.window = sc.number("learning.window");
-    cp.interval = sc.number("learning.interval");
-    cp.exponential_mean = sc.text("learning.mean") == "exponential";
-    if (cp.learn && cp.window < cp.interval)
+    cp.learning.eta = sc.number("learning.eta");
+    cp.learning.window = sc.number("learning.window");
+    cp.learning.interval = sc.number("learning.interval");
+    cp.learning.exponential_mean = sc.text("learning.mean") == "exponential";
+    if (cp.learn && cp.learning.window < cp.learning.interval)
       throw InputError(sc.origin() + ": key 'learning.window' must be at least 'learning.interval'");
   }
 

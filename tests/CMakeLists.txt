@@ -12,6 +12,7 @@ add_executable(fetalsim_tests
   scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
+  neuro/test_circuit_learning.cc
   neuro/test_neuro.cc
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest
