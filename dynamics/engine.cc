@@ -89,6 +89,7 @@ void Engine::finalize() {
   for (const auto& b : blocks_) {
     block_scratch_.push_back({scratch_size_, b->scratchSize()});
     scratch_size_ += b->scratchSize();
+    block_senses_.push_back(b->scratchSize() > 0 || b->makeWorkspace() != nullptr);
   }
   for (const auto& b : blocks_) {
     block_params_.push_back({discrete_size_, b->paramSize()});
@@ -157,6 +158,7 @@ Workspace Engine::makeWorkspace() const {
   for (std::size_t i : force_block_) ws.block_forces.emplace_back(blocks_[i]->name(), nu_, nb);
   ws.ydot.assign(n_, 0.0);
   ws.scratch.assign(scratch_size_, 0.0);
+  for (const auto& b : blocks_) ws.blocks.push_back(b->makeWorkspace());
   ws.sample_ydot.assign(n_, 0.0);
   ws.accelerations.assign(6 * nb, 0.0);
   return ws;
@@ -189,6 +191,7 @@ EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace&
   ctx.delayed = ws.delayed.data() + block_read_offset_[i];
   ctx.kinematics = &ws.kinematics;
   ctx.scratch = ws.scratch.data() + block_scratch_[i].offset;
+  ctx.workspace = ws.blocks[i].get();
   ctx.params = d ? d + block_params_[i].offset : nullptr;
   return ctx;
 }
@@ -204,10 +207,10 @@ void Engine::prepare(double t, const double* y, const double* ydot, const DelayB
     body_->setVelocities(*ws.mb, u, ws.kinematics, ws.ydot.data());
   }
   // 2, 4, 5. What the blocks derive from the kinematics: muscle paths, skin pressure field,
-  //    tactile samples (each block's sense(), into its scratch).
+  //    tactile samples (each block's sense(), into its scratch or typed workspace).
   //    (For the signals alone, the blocks whose signals do not read their sense are skipped.)
   for (std::size_t i = 0; i < blocks_.size(); ++i)
-    if (block_scratch_[i].size > 0 && (!signals_only || blocks_[i]->signalsNeedSense()))
+    if (block_senses_[i] && (!signals_only || blocks_[i]->signalsNeedSense()))
       blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
   // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
   for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);

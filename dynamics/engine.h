@@ -71,6 +71,7 @@ struct Workspace {
   std::vector<ForceBuffer> block_forces;  // one per block that applies forces
   std::vector<double> ydot;  // for sampling and slopes
   std::vector<double> scratch;  // every block's scratch, block after block
+  std::vector<std::unique_ptr<BlockWorkspace>> blocks;  // each block's typed workspace (or null)
   std::vector<double> sample_ydot;  // sampling the sites: a full evaluation's ẏ
   std::vector<double> accelerations;  // 6 per segment
 };
@@ -183,6 +184,7 @@ class Engine {
   std::size_t first_block_group_ = 0;
   std::vector<std::size_t> param_group_block_;  // groups after the block groups: their block
   std::vector<Slice> block_scratch_;
+  std::vector<bool> block_senses_;  // has scratch or a typed workspace: its sense() runs
   std::size_t scratch_size_ = 0;
   std::vector<Slice> block_params_, block_update_state_;
   std::size_t discrete_size_ = 0;

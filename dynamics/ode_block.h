@@ -11,6 +11,7 @@
 // may reject.
 
 #include <cstddef>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -34,14 +35,29 @@ struct MatrixShape {
   std::vector<std::string> row_labels, col_labels;
 };
 
+/// A block's typed per-evaluation data (pressures, forces, contact lists, ...): made once per
+/// engine workspace by OdeBlock::makeWorkspace() with every buffer sized at build time, written
+/// by the block's sense() and read by its later stages. Nothing in it outlives an evaluation's
+/// meaning: it is scratch, not state (checkpoints do not save it).
+struct BlockWorkspace {
+  virtual ~BlockWorkspace() = default;
+};
+
 struct EvalContext {
   double t = 0;
   const double* signals_now = nullptr;  ///< every signal at t, engine order (from stage 6b on)
   const double* delayed = nullptr;      ///< this block's reads, declaration order
   const BodyKinematics* kinematics = nullptr;
   double* scratch = nullptr;            ///< this block's scratch: written by sense(), read after
+  BlockWorkspace* workspace = nullptr;  ///< this block's typed workspace (null if it has none)
   const double* params = nullptr;       ///< this block's discrete parameters (e.g. learned weights)
 };
+
+/// ctx.workspace as the block's own type W (the one its makeWorkspace() returned).
+template <class W>
+W& workspaceOf(const EvalContext& ctx) {
+  return static_cast<W&>(*ctx.workspace);
+}
 
 class OdeBlock {
  public:
@@ -54,8 +70,13 @@ class OdeBlock {
 
   /// Scratch doubles the block needs per evaluation (filled by sense()).
   virtual std::size_t scratchSize() const { return 0; }
+  /// The block's typed workspace, sized for the model (default: none). The engine makes one
+  /// per Workspace and hands it to every stage as ctx.workspace; the block casts it back to
+  /// its own type (workspaceOf()).
+  virtual std::unique_ptr<BlockWorkspace> makeWorkspace() const { return nullptr; }
   /// Stages 2-5: what the block derives from the body's kinematics (muscle path lengths and
-  /// rates, the skin's pressure field, tactile samples), into ctx.scratch.
+  /// rates, the skin's pressure field, tactile samples), into ctx.scratch or ctx.workspace.
+  /// Called only for blocks with scratch or a workspace.
   virtual void sense(const EvalContext& ctx, const double* y) const {}
   /// Whether signals() reads what sense() wrote (if not, recording the delay lines after a
   /// step skips this block's sense stage).

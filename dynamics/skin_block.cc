@@ -39,6 +39,15 @@ std::vector<std::string> SkinBlock::stateNames() const {
   return n;
 }
 
+std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
+  auto ws = std::make_unique<SkinWorkspace>();
+  ws->p_face.assign(faces_, 0.0);
+  ws->p_wall.assign(faces_, 0.0);
+  ws->p_point.assign(points_, 0.0);
+  ws->part_force.assign(6 * p_.parts.size(), 0.0);
+  return ws;
+}
+
 void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
   for (std::size_t i = 0; i < stateSize(); ++i) y0[i] = 0.0;
 }
@@ -47,16 +56,16 @@ void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
 // tactile samples.
 void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   const BodyKinematics& kin = *ctx.kinematics;
-  double* p_face = ctx.scratch;
-  double* p_wall = ctx.scratch + faces_;
-  double* p_point = ctx.scratch + 2 * faces_;
-  double* part_force = ctx.scratch + 2 * faces_ + points_;
+  SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
+  double* p_face = ws.p_face.data();
+  double* p_wall = ws.p_wall.data();
+  double* part_force = ws.part_force.data();
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     const contact::PartMotion m{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
     field_.calcPart(pi, m, field_params_, p_face, p_wall, part_force + 6 * pi);
   }
-  sampling_.sample(p_face, p_point);
+  sampling_.sample(p_face, ws.p_point.data());
 }
 
 std::vector<std::string> SkinBlock::signalNames() const {
@@ -80,7 +89,7 @@ void SkinBlock::signals(const EvalContext& ctx, const double* y, const double* y
 }
 
 void SkinBlock::derivatives(const EvalContext& ctx, const double* y, double* ydot) const {
-  const double* p_point = ctx.scratch + 2 * faces_;
+  const double* p_point = workspaceOf<SkinWorkspace>(ctx).p_point.data();
   for (std::size_t k = 0; k < points_; ++k) {
     const double* yk = y + kStates * k;
     double* dk = ydot + kStates * k;
@@ -90,7 +99,7 @@ void SkinBlock::derivatives(const EvalContext& ctx, const double* y, double* ydo
 }
 
 void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) const {
-  const double* part_force = ctx.scratch + 2 * faces_ + points_;
+  const double* part_force = workspaceOf<SkinWorkspace>(ctx).part_force.data();
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     double* b = &out.body[6 * p_.parts[pi].segment];
     for (int i = 0; i < 6; ++i) b[i] += part_force[6 * pi + i];

@@ -38,6 +38,13 @@ struct SkinParams {
   contact::MerkelParams merkel;
 };
 
+/// The skin's per-evaluation data: pressure per face (Pa), wall pressure per face (Pa),
+/// pressure per tactile point (Pa), and per skin part the summed spatial force of its faces
+/// (torque about the segment origin, force; ground; 6 values).
+struct SkinWorkspace : BlockWorkspace {
+  std::vector<double> p_face, p_wall, p_point, part_force;
+};
+
 class SkinBlock : public OdeBlock {
  public:
   static constexpr std::size_t kStates = 3;
@@ -47,9 +54,7 @@ class SkinBlock : public OdeBlock {
   std::size_t stateSize() const override { return kStates * points_; }
   std::vector<std::string> stateNames() const override;
   void initialState(std::mt19937_64&, double* y0) const override;
-  /// Scratch: pressure per face, wall pressure per face, pressure per point, and per skin part
-  /// the summed spatial force of its faces (torque about the segment origin, force; ground).
-  std::size_t scratchSize() const override { return 2 * faces_ + points_ + 6 * p_.parts.size(); }
+  std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void sense(const EvalContext& ctx, const double* y) const override;
   bool signalsNeedSense() const override { return false; }  // Merkel and IN outputs are states
   std::vector<std::string> signalNames() const override;

@@ -177,11 +177,11 @@ std::vector<CheckResult> skinForces() {
   BodyKinematics kin;
   kin.resize(1);
   kin.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  std::vector<double> scratch(block.scratchSize());
+  const std::unique_ptr<BlockWorkspace> ws = block.makeWorkspace();  // the same sizes for both blocks
   ForceBuffer fb("skin", 0, 1);
   EvalContext ctx;
   ctx.kinematics = &kin;
-  ctx.scratch = scratch.data();
+  ctx.workspace = ws.get();
   // Fluid: moving along +z at 0.3 m/s, deep inside a large uterus (no wall contact).
   const double v = 0.3;
   kin.v = {0, 0, v};

@@ -88,13 +88,14 @@ TEST_CASE("skin forces: their power is −Σ p·A·(v·n) over the faces") {
   const auto& skin = dynamic_cast<const SkinBlock&>(e.block(2));
   const EvalContext ctx = e.context(2, 0.5, p.d.data(), p.ws);
   const BodyKinematics& kin = p.ws.kinematics;
+  const std::vector<double>& p_face = workspaceOf<SkinWorkspace>(ctx).p_face;
   double expected = 0;
   std::size_t f = 0;
   for (const auto& part : skin.params().parts)
     for (const auto& face : part.mesh.faces) {
       const Eigen::Vector3d c = kin.R_WB(part.segment) * face.centroid + kin.p_WB(part.segment);
       const Eigen::Vector3d n = kin.R_WB(part.segment) * face.normal;
-      expected -= ctx.scratch[f++] * face.area * kin.pointVelocity(part.segment, c).dot(n);
+      expected -= p_face[f++] * face.area * kin.pointVelocity(part.segment, c).dot(n);
     }
   CHECK(expected < 0);  // drag and wall both take energy out here
   CHECK(power(p.ws.block_forces[1], kin) == doctest::Approx(expected).epsilon(1e-10));
