@@ -7,6 +7,12 @@
 
 namespace fetalsim::dynamics {
 
+std::size_t OutputGroupSpec::findColumn(const std::string& column) const {
+  for (std::size_t c = 0; c < columns.size(); ++c)
+    if (columns[c] == column) return c;
+  throw std::invalid_argument("output group '" + name + "' has no column '" + column + "'");
+}
+
 Engine::Engine(std::unique_ptr<Multibody> body) : body_(std::move(body)) {}
 Engine::~Engine() = default;
 
@@ -286,6 +292,15 @@ void Engine::update(double t, const double* y, const DelayBank& history, double*
     if (which[i])
       blocks_[i]->update(context(i, t, d, ws), y + block_slices_[i].offset, d + block_params_[i].offset,
                          d + block_update_state_[i].offset);
+}
+
+std::size_t Engine::findGroup(const std::string& name) const {
+  std::string there;
+  for (std::size_t g = 0; g < groups_.size(); ++g) {
+    if (groups_[g].name == name) return g;
+    there += (g ? ", " : "") + groups_[g].name;
+  }
+  throw std::invalid_argument("no output group '" + name + "' (the model's groups: " + there + ")");
 }
 
 void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d,

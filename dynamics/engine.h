@@ -42,6 +42,9 @@ struct OutputGroupSpec {
   std::vector<MatrixShape> matrices;  ///< matrix group: the row's partition (columns empty)
 
   bool isMatrixGroup() const { return !matrices.empty(); }
+  /// Index of the plain group's column `column`. Throws std::invalid_argument naming the
+  /// group and the missing column.
+  std::size_t findColumn(const std::string& column) const;
   /// Values per row.
   std::size_t width() const {
     if (matrices.empty()) return columns.size();
@@ -144,6 +147,10 @@ class Engine {
 
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
+  /// Index of the output group `name` ("q", "energy", "sites", a block's name, or
+  /// "<block>_params"). Throws std::invalid_argument naming the missing group and the groups
+  /// there are. A lookup by name, for setting up (not for the hot path).
+  std::size_t findGroup(const std::string& name) const;
   /// One row of output group g at (t, y) with discrete data d (the sites group evaluates the
   /// right-hand side, reading delayed signals from `history`).
   void sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,

@@ -114,7 +114,9 @@ std::vector<CheckResult> chainEnergy() {
                           "output.u.rate=0"});
   mr.run();
   const MemorySink& sink = *mr.sink;
-  const std::size_t g_energy = 2, c_total = 4, c_kin = 0;
+  const std::size_t g_energy = mr.model.engine->findGroup("energy");
+  const dynamics::OutputGroupSpec& energy = mr.model.engine->outputGroups()[g_energy];
+  const std::size_t c_total = energy.findColumn("total"), c_kin = energy.findColumn("kinetic");
   const double E0 = sink.at(g_energy, 0, c_total);
   // Scale: the energy above the chain at rest hanging straight down (what can move): the
   // potential of the identity posture of a chain built along -z under gravity -z.
@@ -154,9 +156,10 @@ std::vector<CheckResult> delayEquation() {
   mr.run();
   const MemorySink& sink = *mr.sink;
   const double z5 = mr.sim->y()[0], exact = delayEquationExact(5.0);
+  const std::size_t g_dde = mr.model.engine->findGroup("dde");
   double worst = 0;
-  for (std::size_t r = 0; r < sink.times(0).size(); ++r)
-    worst = std::max(worst, std::abs(sink.at(0, r, 0) - delayEquationExact(sink.times(0)[r])));
+  for (std::size_t r = 0; r < sink.times(g_dde).size(); ++r)
+    worst = std::max(worst, std::abs(sink.at(g_dde, r, 0) - delayEquationExact(sink.times(g_dde)[r])));
   CheckResult r;
   r.name = "delay_equation";
   r.quantity = "z(5)";
@@ -185,7 +188,7 @@ std::vector<CheckResult> delayedFeedback() {
   // angle(t) = A sin(ωt) for t >= 0 and 0 before (its history), so
   // z(t) = g ∫_0^t angle(s - D) ds = g A (1 - cos(ω(t - D))) / ω for t >= D, 0 before.
   auto z_exact = [&](double t) { return t <= D ? 0.0 : g * A * (1 - std::cos(w * (t - D))) / w; };
-  const std::size_t g_dde = 3;
+  const std::size_t g_dde = mr.model.engine->findGroup("dde");
   double worst = 0;
   for (std::size_t r = 0; r < sink.times(g_dde).size(); ++r)
     worst = std::max(worst, std::abs(sink.at(g_dde, r, 0) - z_exact(sink.times(g_dde)[r])));

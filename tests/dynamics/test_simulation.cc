@@ -4,6 +4,8 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
@@ -40,9 +42,10 @@ TEST_CASE("same scenario and seed: identical samples, bit for bit; another seed 
     MemorySink sink(cm.engine->outputGroups());
     sim.start();
     sim.run(sink, "");
+    const std::size_t g_q = cm.engine->findGroup("q");
     std::vector<double> all;
-    for (std::size_t r = 0; r < sink.times(0).size(); ++r)
-      for (std::size_t c = 0; c < 4; ++c) all.push_back(sink.at(0, r, c));
+    for (std::size_t r = 0; r < sink.times(g_q).size(); ++r)
+      for (std::size_t c = 0; c < 4; ++c) all.push_back(sink.at(g_q, r, c));
     return all;
   };
   const auto a = run(1), b = run(1), c = run(2);
@@ -102,12 +105,14 @@ TEST_CASE("window reducer: one row per window holding the mean of that window's 
   red.run(ws, "");
   // Windows [0, 0.5), ..., [2.5, 3): six complete windows of 50 samples each; the sample at
   // t = 3 opens a seventh, incomplete window, which is not written.
-  REQUIRE(ws.times(0).size() == 6);
+  const std::size_t g = raw_cm.engine->findGroup("dde");
+  REQUIRE(red_cm.engine->findGroup("dde") == g);
+  REQUIRE(ws.times(g).size() == 6);
   for (std::size_t w = 0; w < 6; ++w) {
     double sum = 0;
-    for (std::size_t r = 50 * w; r < 50 * (w + 1); ++r) sum += rs.at(0, r, 0);
-    CHECK(ws.times(0)[w] == doctest::Approx(0.5 * (w + 1)));
-    CHECK(ws.at(0, w, 0) == doctest::Approx(sum / 50).epsilon(1e-14));
+    for (std::size_t r = 50 * w; r < 50 * (w + 1); ++r) sum += rs.at(g, r, 0);
+    CHECK(ws.times(g)[w] == doctest::Approx(0.5 * (w + 1)));
+    CHECK(ws.at(g, w, 0) == doctest::Approx(sum / 50).epsilon(1e-14));
   }
 }
 
@@ -134,4 +139,20 @@ TEST_CASE("Adams, BDF dense, BDF SPGMR and Adams-Newton agree on the chain withi
     CHECK(finals[2][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
     CHECK(finals[3][i] == doctest::Approx(finals[0][i]).epsilon(1e-5).scale(1.0));
   }
+}
+
+TEST_CASE("output groups are found by name; a missing name is an error that names it") {
+  auto cm = model("delay_equation", {"run.duration=0.1"});
+  const dynamics::Engine& e = *cm.engine;
+  const std::size_t g = e.findGroup("dde");
+  CHECK(e.outputGroups()[g].name == "dde");
+  CHECK(e.outputGroups()[g].findColumn("z") == 0);
+  try {
+    e.findGroup("energy");  // no body: no energy group
+    FAIL("findGroup accepted a missing group");
+  } catch (const std::invalid_argument& ex) {
+    CHECK(std::string(ex.what()).find("'energy'") != std::string::npos);
+    CHECK(std::string(ex.what()).find("dde") != std::string::npos);
+  }
+  CHECK_THROWS_AS(e.outputGroups()[g].findColumn("y"), std::invalid_argument);
 }

@@ -100,12 +100,10 @@ TEST_CASE("circuit_params in results.h5: one dataset per weight matrix, equal to
   auto cm = scenarios::compile(sc);
   const Engine& e = *cm.engine;
   const auto& groups = e.outputGroups();
-  std::size_t g_params = groups.size(), b_circuit = e.numBlocks();
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    if (groups[g].name == "circuit_params") g_params = g;
+  const std::size_t g_params = e.findGroup("circuit_params");
+  std::size_t b_circuit = e.numBlocks();
   for (std::size_t b = 0; b < e.numBlocks(); ++b)
     if (e.block(b).name() == "circuit") b_circuit = b;
-  REQUIRE(g_params < groups.size());
   REQUIRE(b_circuit < e.numBlocks());
   const auto& circuit = dynamic_cast<const SpinalCircuitBlock&>(e.block(b_circuit));
   const std::size_t n = circuit.params().units, K = circuit.params().tactile;

@@ -190,8 +190,7 @@ TEST_CASE("a user's chain: given masses, inertias and initial rotations build th
   dynamics::MemorySink sink(cm.engine->outputGroups());
   sim.start();
   sim.run(sink, "");
-  const std::size_t g = 3;
-  REQUIRE(cm.engine->outputGroups()[g].name == "sites");
+  const std::size_t g = cm.engine->findGroup("sites");
   REQUIRE(cm.engine->outputGroups()[g].columns.size() == 9);
   CHECK(cm.engine->outputGroups()[g].columns[0] == "end.px");
   for (int k = 0; k < 3; ++k) CHECK(sink.at(g, 0, static_cast<std::size_t>(k)) == doctest::Approx(end_W[k]).epsilon(1e-14));
@@ -257,11 +256,14 @@ TEST_CASE("Euler-angle limits of a ball joint: the force is the potential's grad
   dynamics::MemorySink sink(cm.engine->outputGroups());
   sim.start();
   sim.run(sink, "");
-  const double E0 = sink.at(2, 0, 4);
+  const std::size_t g = cm.engine->findGroup("energy");
+  const std::size_t c_total = cm.engine->outputGroups()[g].findColumn("total");
+  const std::size_t c_limits = cm.engine->outputGroups()[g].findColumn("limits");
+  const double E0 = sink.at(g, 0, c_total);
   double drift = 0, limit_max = 0;
-  for (std::size_t r = 0; r < sink.times(2).size(); ++r) {
-    drift = std::max(drift, std::abs(sink.at(2, r, 4) - E0));
-    limit_max = std::max(limit_max, sink.at(2, r, 2));
+  for (std::size_t r = 0; r < sink.times(g).size(); ++r) {
+    drift = std::max(drift, std::abs(sink.at(g, r, c_total) - E0));
+    limit_max = std::max(limit_max, sink.at(g, r, c_limits));
   }
   CHECK(limit_max > 0.1 * E0);  // the limits are hit
   CHECK(drift < 1e-7 * E0);
