@@ -5,6 +5,7 @@ add_executable(fetalsim_tests
   dynamics/test_cvode_cpodes.cc
   dynamics/test_delay_bank.cc
   dynamics/test_multibody.cc
+  dynamics/test_no_allocation.cc
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc

@@ -1,0 +1,72 @@
+// The blocks' stages of the right-hand side allocate nothing (DESIGN.md: scratch is sized at
+// build time): every global operator new of this executable counts while counting is on, and
+// the sense, signals, derivatives and forces of every block of the one-joint model (muscles,
+// circuit, skin with its typed workspace) must count zero. (A whole evaluation is not checked:
+// Simbody's calcAccelerationIgnoringConstraints, stage 8, allocates its temporaries.)
+
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "dynamics/memory_sink.h"
+#include "dynamics/simulation.h"
+#include "scenarios/models.h"
+
+namespace {
+bool g_counting = false;
+long g_allocations = 0;
+void* counted(std::size_t n) {
+  if (g_counting) ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return counted(n); }
+void* operator new[](std::size_t n) { return counted(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+TEST_CASE("the blocks' RHS stages allocate nothing") {
+  using namespace fetalsim;
+  for (const char* layout : {"uniform", "uneven"}) {
+    INFO(layout);
+    auto sc = scenarios::Scenario::fromString(
+        "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/" + layout + ".toml\"\n", "test");
+    sc.set("run.duration=0.2");
+    auto cm = scenarios::compile(sc);
+    dynamics::Simulation sim(*cm.engine, cm.settings, 1);
+    dynamics::MemorySink sink(cm.engine->outputGroups());
+    sim.start();
+    sim.run(sink, "");  // delay lines filled, learning under way
+    const dynamics::Engine& e = *cm.engine;
+    dynamics::Workspace ws = e.makeWorkspace();
+    dynamics::DelayBank bank = e.makeDelayBank(0.001);
+    std::vector<double> zeros(e.numDelayedSignals(), 0.0);
+    bank.reset(0.0, zeros.data(), zeros.data());
+    std::vector<double> y = sim.y(), d = sim.discrete(), ydot(y.size());
+    e.evaluate(0.5, y.data(), bank, d.data(), ws, ydot.data());  // warm
+    dynamics::ForceBuffer fb("test", e.uSlice().size, e.multibody().segments());
+    for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+      INFO(e.block(b).name());
+      const dynamics::OdeBlock& blk = e.block(b);
+      const dynamics::Slice sl = e.blockSlice(b);
+      const dynamics::EvalContext ctx = e.context(b, 0.5, d.data(), ws);
+      std::vector<double> values(blk.signalNames().size()), slopes(values.size());
+      g_allocations = 0;
+      g_counting = true;
+      blk.sense(ctx, y.data() + sl.offset);
+      blk.signals(ctx, y.data() + sl.offset, ydot.data() + sl.offset, values.data(), slopes.data());
+      blk.derivatives(ctx, y.data() + sl.offset, ydot.data() + sl.offset);
+      if (blk.appliesForces()) blk.forces(ctx, y.data() + sl.offset, fb);
+      g_counting = false;
+      CHECK(g_allocations == 0);
+    }
+    CHECK(e.numBlocks() == 3);
+  }
+}
