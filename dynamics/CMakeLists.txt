@@ -26,3 +26,7 @@ target_link_libraries(fetalsim_dynamics PUBLIC
 set_source_files_properties(nvector_ops.cc PROPERTIES COMPILE_OPTIONS "-O3")
 # The skin adapter's per-point loops stay at -O3 as before (the face loops are in contact/).
 set_source_files_properties(skin_block.cc PROPERTIES COMPILE_OPTIONS "-O3")
+# The circuit's tactile sums: -O3 vectorises their products (the sums stay in order, so the
+# rounding is the same) now that the loop sits in an inlined neuro/ kernel, where -O2's
+# very-cheap cost model no longer takes it.
+set_source_files_properties(spinal_circuit_block.cc PROPERTIES COMPILE_OPTIONS "-O3")
