@@ -42,6 +42,9 @@ struct OutputGroupSpec {
   std::vector<MatrixShape> matrices;  ///< matrix group: the row's partition (columns empty)
 
   bool isMatrixGroup() const { return !matrices.empty(); }
+  /// Index of the plain group's column `column`. Throws std::invalid_argument naming the
+  /// group and the missing column.
+  std::size_t findColumn(const std::string& column) const;
   /// Values per row.
   std::size_t width() const {
     if (matrices.empty()) return columns.size();
@@ -72,6 +75,7 @@ struct Workspace {
   std::vector<ForceBuffer> block_forces;  // one per block that applies forces
   std::vector<double> ydot;  // for sampling and slopes
   std::vector<double> scratch;  // every block's scratch, block after block
+  std::vector<std::unique_ptr<BlockWorkspace>> blocks;  // each block's typed workspace (or null)
   std::vector<double> sample_ydot;  // sampling the sites: a full evaluation's ẏ
   std::vector<double> accelerations;  // 6 per segment
 };
@@ -144,6 +148,10 @@ class Engine {
 
   // --- outputs ---------------------------------------------------------------------------------
   const std::vector<OutputGroupSpec>& outputGroups() const { return groups_; }
+  /// Index of the output group `name` ("q", "energy", "sites", a block's name, or
+  /// "<block>_params"). Throws std::invalid_argument naming the missing group and the groups
+  /// there are. A lookup by name, for setting up (not for the hot path).
+  std::size_t findGroup(const std::string& name) const;
   /// One row of output group g at (t, y) with discrete data d (the sites group evaluates the
   /// right-hand side, reading delayed signals from `history`).
   void sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
@@ -184,6 +192,7 @@ class Engine {
   std::size_t first_block_group_ = 0;
   std::vector<std::size_t> param_group_block_;  // groups after the block groups: their block
   std::vector<Slice> block_scratch_;
+  std::vector<bool> block_senses_;  // has scratch or a typed workspace: its sense() runs
   std::size_t scratch_size_ = 0;
   std::vector<Slice> block_params_, block_update_state_;
   std::size_t discrete_size_ = 0;

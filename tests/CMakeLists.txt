@@ -5,6 +5,7 @@ add_executable(fetalsim_tests
   dynamics/test_cvode_cpodes.cc
   dynamics/test_delay_bank.cc
   dynamics/test_multibody.cc
+  dynamics/test_no_allocation.cc
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
@@ -14,6 +15,7 @@ add_executable(fetalsim_tests
   scenarios/test_model_file.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
+  neuro/test_circuit_learning.cc
   neuro/test_neuro.cc
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest
@@ -30,6 +32,7 @@ add_executable(fetalsim_contact_tests
   main.cc
   contact/test_mass_properties.cc
   contact/test_mesh_io.cc
+  contact/test_pressure_field.cc
   contact/test_shapes.cc
   contact/test_tactile_placement.cc
 )
