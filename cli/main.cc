@@ -90,7 +90,10 @@ void printInfo(const Scenario& sc) {
 }
 
 void printKeys() {
-  for (const auto& k : scenarios::keySchema()) {
+  std::vector<scenarios::KeySpec> keys = scenarios::keySchema();
+  keys.push_back(*scenarios::outputGroupKey("output.group.rate"));
+  keys.push_back(*scenarios::outputGroupKey("output.group.window"));
+  for (const auto& k : keys) {
     std::string range;
     if (!k.choices.empty()) {
       for (const auto& c : k.choices) range += (range.empty() ? "" : "|") + c;

@@ -128,12 +128,16 @@ void Engine::finalize() {
     throw std::invalid_argument("sites need a body");
   }
   first_block_group_ = groups_.size();
-  for (const auto& b : blocks_) groups_.push_back({b->name(), b->stateNames()});
+  for (const auto& b : blocks_) {
+    groups_.push_back({b->name(), b->stateNames()});
+    groups_.back().default_rate = b->stateOutputRate();
+  }
   // Discrete parameters (learned weights) of the blocks that have them: "<block>_params", a
   // matrix group shaped as the block declares.
   for (std::size_t i = 0; i < blocks_.size(); ++i) {
     if (blocks_[i]->paramSize() == 0) continue;
     OutputGroupSpec g{blocks_[i]->name() + "_params", {}, blocks_[i]->paramMatrices()};
+    g.default_rate = blocks_[i]->paramOutputRate();
     if (g.matrices.empty()) g.matrices.push_back({"params", 1, blocks_[i]->paramSize(), {}, {}});
     for (const auto& m : g.matrices)
       if (m.rows == 0 || m.cols == 0 || m.name.empty() || m.name == "time")

@@ -40,6 +40,7 @@ struct OutputGroupSpec {
   std::string name;
   std::vector<std::string> columns;   ///< plain group: one name per column
   std::vector<MatrixShape> matrices;  ///< matrix group: the row's partition (columns empty)
+  double default_rate = 100.0;        ///< Hz, when a scenario does not set output.<name>.rate
 
   bool isMatrixGroup() const { return !matrices.empty(); }
   /// Index of the plain group's column `column`. Throws std::invalid_argument naming the

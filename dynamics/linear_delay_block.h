@@ -30,6 +30,7 @@ class LinearDelayBlock : public OdeBlock {
  public:
   explicit LinearDelayBlock(LinearDelayParams p) : p_(std::move(p)) {}
   std::string name() const override { return p_.name; }
+  double stateOutputRate() const override { return 100.0; }
   std::size_t stateSize() const override { return 1; }
   std::vector<std::string> stateNames() const override { return {"z"}; }
   void initialState(std::mt19937_64&, double* y0) const override { y0[0] = p_.z0; }

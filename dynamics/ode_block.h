@@ -108,6 +108,12 @@ class OdeBlock {
   /// paramSize(). Empty (the default): one 1 × paramSize() matrix named "params". The output
   /// group "<block>_params" stores one dataset per matrix.
   virtual std::vector<MatrixShape> paramMatrices() const { return {}; }
+
+  // --- the block's output groups: its states (group <name>) and, if it has parameters, those
+  // (group <name>_params), each sampled at the rate the block declares here unless a scenario
+  // sets output.<group>.rate.
+  virtual double stateOutputRate() const { return 10.0; }  ///< Hz
+  virtual double paramOutputRate() const { return 0.01; }  ///< Hz
   /// Seconds between updates (0: none). The update runs at t = k·interval with the context of
   /// an RHS evaluation at (t, y) and may change the parameters and its own state.
   virtual double updateInterval() const { return 0.0; }

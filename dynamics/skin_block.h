@@ -51,6 +51,8 @@ class SkinBlock : public OdeBlock {
   /// Throws std::invalid_argument if a tactile point is attached to no face.
   explicit SkinBlock(SkinParams p);
   std::string name() const override { return p_.name; }
+  /// 3 states per tactile point: not stored unless asked for (output.skin.rate).
+  double stateOutputRate() const override { return 0.0; }
   std::size_t stateSize() const override { return kStates * points_; }
   std::vector<std::string> stateNames() const override;
   void initialState(std::mt19937_64&, double* y0) const override;

@@ -301,12 +301,31 @@ CompiledModel compile(const Scenario& sc) {
   if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr &&
       sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())
     rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
+  // Sampling: each group at the rate its owner declares unless the scenario sets one; a key
+  // that names a group the model does not have is refused.
+  std::string names;
   for (const auto& g : cm.engine->outputGroups()) {
-    const KeySpec* k = findKey("output." + g.name + ".rate");
-    if (!k) throw std::logic_error("output group '" + g.name + "' has no sampling keys");
-    rs.sampling.push_back({sc.number("output." + g.name + ".rate"), sc.number("output." + g.name + ".window")});
+    const std::string rate = "output." + g.name + ".rate", window = "output." + g.name + ".window";
+    rs.sampling.push_back({sc.isDefault(rate) ? g.default_rate : sc.number(rate), sc.isDefault(window) ? 0.0 : sc.number(window)});
+    names += (names.empty() ? "" : ", ") + g.name;
+  }
+  for (const std::string& key : sc.outputGroupKeys()) {
+    const std::string group = key.substr(7, key.rfind('.') - 7);
+    bool found = false;
+    for (const auto& g : cm.engine->outputGroups()) found = found || g.name == group;
+    if (!found)
+      throw InputError(sc.origin() + ": key '" + key + "': this model has no output group '" + group + "' (its groups: " + names + ")");
   }
   return cm;
+}
+
+void resolveOutputKeys(Scenario& sc, const CompiledModel& cm) {
+  const auto& groups = cm.engine->outputGroups();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const std::string rate = "output." + groups[g].name + ".rate", window = "output." + groups[g].name + ".window";
+    if (sc.isDefault(rate)) sc.setValue(rate, cm.settings.sampling[g].rate, "model");
+    if (sc.isDefault(window)) sc.setValue(window, cm.settings.sampling[g].window, "model");
+  }
 }
 
 }  // namespace fetalsim::scenarios

@@ -33,4 +33,8 @@ struct CompiledModel {
 /// Throws InputError for a scenario that cannot be built (naming the key).
 CompiledModel compile(const Scenario& sc);
 
+/// Fill in the output.<group>.rate and .window keys that `sc` does not set with the rates the
+/// model's groups declare, so that the resolved scenario lists every group's sampling.
+void resolveOutputKeys(Scenario& sc, const CompiledModel& cm);
+
 }  // namespace fetalsim::scenarios

@@ -164,12 +164,14 @@ std::string versionReport() {
   return os.str();
 }
 
-int runInto(const Scenario& sc, const std::string& dir_name, const RunOptions& opt) {
+int runInto(const Scenario& scenario, const std::string& dir_name, const RunOptions& opt) {
   const fs::path dir(dir_name);
+  Scenario sc = scenario;  // its output keys are filled in from the model below
   if (fs::exists(dir / "results.h5") || fs::exists(dir / "checkpoints"))
     throw InputError(dir_name + ": holds a run already (use `fetalsim resume " + dir_name +
                      "` to continue it, or another --out)");
   CompiledModel cm = compile(sc);
+  resolveOutputKeys(sc, cm);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir_name + ": cannot create the output folder: " + ec.message());

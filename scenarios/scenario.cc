@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <regex>
 #include <fstream>
 #include <sstream>
 
@@ -84,16 +85,8 @@ std::vector<KeySpec> buildSchema() {
   // --- output
   s.push_back(num("output.checkpoint_interval", 1.0, 0, 1e7, "s",
                   "simulated time between checkpoints (results are flushed at each); 0 = at the end only"));
-  const std::pair<const char*, double> groups[] = {{"q", 100.0},     {"u", 100.0},      {"energy", 100.0},  {"sites", 100.0},
-                                                   {"dde", 100.0},   {"muscles", 10.0}, {"circuit", 10.0},
-                                                   {"skin", 0.0},    {"circuit_params", 0.01}};
-  for (const auto& [g, rate] : groups) {
-    const std::string G = g;
-    s.push_back(num("output." + G + ".rate", rate, 0, 1e6, "Hz",
-                    "sampling rate of the '" + G + "' group (0 = not stored)"));
-    s.push_back(num("output." + G + ".window", 0.0, 0, 1e7, "s",
-                    "if > 0, store per-window means of the samples instead of the samples"));
-  }
+  // Output groups (output.<group>.rate and .window) are pattern keys: the groups and their
+  // default rates come from the model (outputGroupKey), checked against it when it is built.
   // --- delay equation dz/dt = a·z(t) + gain·z(t − delay), z = z0 for t <= 0
   s.push_back(num("delay.delay", 1.0, 0, 1e4, "s", "delay D", true));
   s.push_back(num("delay.gain", -1.0, -1e6, 1e6, "1/s", "gain on z(t − D)"));
@@ -218,10 +211,21 @@ const std::vector<KeySpec>& keySchema() {
   return schema;
 }
 
+const KeySpec* outputGroupKey(const std::string& key) {
+  static const KeySpec rate = num("output.<group>.rate", 0.0, 0, 1e6, "Hz",
+                                  "sampling rate of an output group (0 = not stored); default: the group's own "
+                                  "(q, u, energy, sites 100; dde 100; muscles, circuit 10; skin 0; circuit_params 0.01)");
+  static const KeySpec window = num("output.<group>.window", 0.0, 0, 1e7, "s",
+                                    "if > 0, store per-window means of the group's samples instead of the samples");
+  static const std::regex pattern(R"(output\.[a-z][a-z0-9_]*\.(rate|window))");
+  if (!std::regex_match(key, pattern)) return nullptr;
+  return key.compare(key.size() - 5, 5, ".rate") == 0 ? &rate : &window;
+}
+
 const KeySpec* findKey(const std::string& key) {
   for (const auto& k : keySchema())
     if (k.key == key) return &k;
-  return nullptr;
+  return outputGroupKey(key);
 }
 
 std::string formatValue(const Value& v) {
@@ -289,7 +293,9 @@ Scenario Scenario::fromFile(const std::string& path) {
 void Scenario::setValue(const std::string& key, const Value& v, const std::string& origin) {
   const KeySpec* k = findKey(key);
   if (!k) throw InputError(where(origin, key) + " is unknown (`fetalsim keys` lists the keys)");
-  values_[key] = checked(*k, v, origin);
+  KeySpec named = *k;  // a pattern key's messages name the key as written
+  named.key = key;
+  values_[key] = checked(named, v, origin);
   explicit_[key] = true;
 }
 
@@ -324,7 +330,17 @@ double Scenario::number(const std::string& key) const {
 std::int64_t Scenario::integer(const std::string& key) const { return std::get<std::int64_t>(values_.at(key)); }
 bool Scenario::flag(const std::string& key) const { return std::get<bool>(values_.at(key)); }
 const std::string& Scenario::text(const std::string& key) const { return std::get<std::string>(values_.at(key)); }
-bool Scenario::isDefault(const std::string& key) const { return !explicit_.at(key); }
+bool Scenario::isDefault(const std::string& key) const {
+  auto it = explicit_.find(key);
+  return it == explicit_.end() || !it->second;
+}
+
+std::vector<std::string> Scenario::outputGroupKeys() const {
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : values_)
+    if (outputGroupKey(k)) keys.push_back(k);
+  return keys;
+}
 
 std::string Scenario::toToml() const {
   std::ostringstream os;
@@ -340,6 +356,18 @@ std::string Scenario::toToml() const {
     os << leaf << " = " << formatValue(values_.at(k.key)) << "  # " << k.doc;
     if (!k.unit.empty()) os << " [" << k.unit << "]";
     os << "\n";
+  }
+  // The output groups' keys (set by the file, or filled in with the model's defaults).
+  for (const std::string& key : outputGroupKeys()) {
+    const auto dot = key.rfind('.');
+    const std::string t = key.substr(0, dot), leaf = key.substr(dot + 1);
+    if (t != table) {
+      os << "\n[" << t << "]\n";
+      table = t;
+    }
+    const KeySpec* k = outputGroupKey(key);
+    os << leaf << " = " << formatValue(values_.at(key)) << "  # " << (leaf == "rate" ? "sampling rate (0 = not stored)" : "per-window means if > 0")
+       << " [" << k->unit << "]\n";
   }
   return os.str();
 }

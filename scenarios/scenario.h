@@ -37,6 +37,8 @@ struct KeySpec {
 /// Every key fetalsim knows, in documentation order.
 const std::vector<KeySpec>& keySchema();
 const KeySpec* findKey(const std::string& key);
+/// The pattern key output.<group>.rate or .window that `key` is, or null.
+const KeySpec* outputGroupKey(const std::string& key);
 
 class Scenario {
  public:
@@ -56,6 +58,8 @@ class Scenario {
   bool flag(const std::string& key) const;
   const std::string& text(const std::string& key) const;
   bool isDefault(const std::string& key) const;
+  /// The output.<group>.rate/.window keys this scenario holds, in key order.
+  std::vector<std::string> outputGroupKeys() const;
 
   /// The resolved scenario as TOML: every key, grouped in tables, with its doc as a comment.
   std::string toToml() const;

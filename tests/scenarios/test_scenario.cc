@@ -93,3 +93,34 @@ TEST_CASE("a model that cannot be built is an InputError naming the key") {
     CHECK(contains(e.what(), "smallest delay"));
   }
 }
+
+TEST_CASE("output groups: rates their owners declare unless set; a key naming no group of the model is refused") {
+  const std::string chain = "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uniform.toml\"\n";
+  Scenario sc = Scenario::fromString(chain + "[output.circuit]\nrate = 3.0\n", "g.toml");
+  auto cm = compile(sc);
+  const auto& groups = cm.engine->outputGroups();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    CAPTURE(groups[g].name);
+    const double want = groups[g].name == "circuit" ? 3.0 : groups[g].name == "muscles" ? 10.0 : groups[g].name == "skin" ? 0.0
+                      : groups[g].name == "circuit_params" ? 0.01 : 100.0;
+    CHECK(cm.settings.sampling[g].rate == want);
+  }
+  // The resolved scenario lists every group's rate, and reads back to the same sampling.
+  resolveOutputKeys(sc, cm);
+  const Scenario back = Scenario::fromString(sc.toToml(), "resolved");
+  CHECK(back.number("output.skin.rate") == 0.0);
+  CHECK(back.number("output.circuit.rate") == 3.0);
+  CHECK(back.number("output.circuit_params.rate") == 0.01);
+  const std::string e = [&] {
+    try {
+      compile(Scenario::fromString(chain + "[output.contact]\nrate = 1.0\n", "g.toml"));
+    } catch (const InputError& err) {
+      return std::string(err.what());
+    }
+    return std::string();
+  }();
+  CHECK(contains(e, "'output.contact.rate'"));
+  CHECK(contains(e, "no output group 'contact'"));
+  CHECK(contains(e, "q, u, energy, sites, muscles, circuit, skin, circuit_params"));
+  CHECK(contains(errorOf("[output.q]\nrate = -1.0\n"), "'output.q.rate' = -1.0 is out of range"));
+}
