@@ -20,8 +20,6 @@ struct OscillatorParams {
   double g_no = 0.1;  ///< tactile gain (simple model 0.1, fetal 0.02)
 };
 
-inline double muscleInput(double y_s0) { return -40.0 * y_s0 + 20.0; }
-
 /// dv/dt and du/dt for tactile input I_tactile (before G_NO) and spindle input I_muscle.
 inline void oscillatorDot(const OscillatorParams& p, double v, double u, double i_tactile, double i_muscle,
                           double* dv, double* du) {

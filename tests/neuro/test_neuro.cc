@@ -37,8 +37,6 @@ TEST_CASE("oscillator output and its slope") {
   CHECK(oscillatorOutput(10.0) == 1.0);
   CHECK(oscillatorOutputSlope(0.0, 2.0) == doctest::Approx(0.5));
   CHECK(oscillatorOutputSlope(-10.0, 2.0) == 0.0);
-  CHECK(muscleInput(0.0) == 20.0);
-  CHECK(muscleInput(0.5) == 0.0);
   // Eq. 1 term by term at v = u = 0: τ·dv/dt = c·I_tonic + δ·I_muscle, τ·du/dt = a/c + ε·I_muscle.
   OscillatorParams p;
   double dv, du;
