@@ -85,6 +85,8 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
 // description has them) the muscle bank, the spinal circuit and the skin, in that order.
 void buildFromDescription(const ModelDescription& md, const Scenario& sc, CompiledModel& cm, std::ostringstream& desc) {
   auto mb = std::make_unique<Multibody>(md.body);
+  if (mb->nu() == 0 && md.muscles.empty() && md.tactile.empty())
+    throw InputError(md.origin + ": the body has no degrees of freedom (every segment is welded) and nothing else to integrate");
   const std::size_t n_muscles = md.muscles.size(), n_tactile = md.tactile.size();
 
   // Muscles: a natural length of 0 means the path length in the initial posture (CHOICE,

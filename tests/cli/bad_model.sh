@@ -41,5 +41,7 @@ printf '<mujoco>\n  <worldbody>\n    <body name="b">\n      <joint type="slide"/
 printf '<mujoco>\n  <worldbody>\n    <body name="b">\n      <joint type="ball"/>\n      <geom size="0.1"/>\n    </body>\n  </worldbody>\n  <tendon/>\n</mujoco>\n' > "$tmp/tendon.xml"
 expect mjcf_slide      "slide.xml:4: <joint>: attribute 'type': 'slide' joints are not supported" "$tmp/slide.xml"
 expect mjcf_element    "tendon.xml:8: <tendon>: element <tendon> is not supported" "$tmp/tendon.xml"
+printf '<mujoco>\n  <worldbody>\n    <body name="b">\n      <geom size="0.1"/>\n    </body>\n  </worldbody>\n</mujoco>\n' > "$tmp/welded.xml"
+expect mjcf_no_joint   "welded.xml: the body has no degrees of freedom" "$tmp/welded.xml"
 expect missing_file    "nope.toml: cannot open the model file" "$tmp/nope.toml"
 exit $fail
