@@ -276,7 +276,10 @@ SolverStats CvodeDriver::currentSegmentStats() const {
   check(CVodeGetNumNonlinSolvIters(h_->mem, &s.nonlin_iters), "CVodeGetNumNonlinSolvIters");
   check(CVodeGetNumNonlinSolvConvFails(h_->mem, &s.nonlin_conv_fails),
         "CVodeGetNumNonlinSolvConvFails");
-  if (h_->LS) {
+  // CVodeReInit resets CVODE's counters at once, the linear solver's only when the next step
+  // initialises it (DESIGN.md pitfall 11): until then they still hold the finished segment's
+  // counts, which previous_ already has. A segment without a step has done no linear work.
+  if (h_->LS && s.steps > 0) {
     long fe_ls = 0;
     check(CVodeGetNumLinIters(h_->mem, &s.lin_iters), "CVodeGetNumLinIters");
     check(CVodeGetNumLinConvFails(h_->mem, &s.lin_conv_fails), "CVodeGetNumLinConvFails");

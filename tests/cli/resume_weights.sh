@@ -3,10 +3,9 @@
 # resume of a one-joint run: the interrupted file is readable and holds the snapshots of its
 # last flush, and the resumed file equals an uninterrupted run's. The comparison is strict
 # (every object's name, shape, dtype, chunking and bytes, and the attributes), because h5diff
-# passes datasets that differ in shape. Known exception: with Newton + SPGMR (this scenario's
-# solver) the resumed run's /solver/stats counts more RHS evaluations and linear iterations
-# after the resume than the uninterrupted run does (the linear solver's counters across
-# CVodeReInit, DESIGN.md pitfall 11); there only the shape and the other columns are compared.
+# passes datasets that differ in shape. /solver/stats included: with Newton + SPGMR (this
+# scenario's solver) the linear solver's counters survive CVodeReInit (DESIGN.md pitfall 11),
+# which once counted them twice after every restart, so a resumed run's statistics differed.
 set -eu
 FETALSIM="$1"; SCEN="$2"
 tmp=$(mktemp -d)
@@ -49,11 +48,6 @@ with h5py.File(sys.argv[1], "r") as a, h5py.File(sys.argv[2], "r") as b:
         if isinstance(x, h5py.Dataset):
             assert (x.shape, x.dtype, x.chunks) == (y.shape, y.dtype, y.chunks), name
             vx, vy = x[()], y[()]
-            if name == "solver/stats":
-                cols = [c.decode() if isinstance(c, bytes) else str(c)
-                        for c in a["solver"].attrs["columns"]]
-                keep = [i for i, c in enumerate(cols) if c not in ("rhs_evals", "lin_iters")]
-                vx, vy = vx[:, keep], vy[:, keep]
             assert vx.tobytes() == vy.tobytes(), name
     n = len(a["circuit_params/time"])
     assert n == 31, n
