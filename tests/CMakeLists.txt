@@ -56,6 +56,11 @@ else()
   message(STATUS "MuJoCo not found: the MJCF comparison with MuJoCo (fetalsim_mujoco_tests) is not built")
 endif()
 
+# The strict HDF5 comparer the command-line tests use (tests/tools/h5compare.py), checked on
+# small files that differ in each way a broken results.h5 could.
+add_test(NAME h5compare.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_h5compare.py
+         ${CMAKE_CURRENT_SOURCE_DIR}/tools/h5compare.py)
+
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${FETALSIM_BIN})

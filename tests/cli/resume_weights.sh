@@ -2,12 +2,14 @@
 # The learned-weight matrices (circuit_params/W_alpha, W_no) across an abrupt exit and a
 # resume of a one-joint run: the interrupted file is readable and holds the snapshots of its
 # last flush, and the resumed file equals an uninterrupted run's. The comparison is strict
-# (every object's name, shape, dtype, chunking and bytes, and the attributes), because h5diff
-# passes datasets that differ in shape. /solver/stats included: with Newton + SPGMR (this
-# scenario's solver) the linear solver's counters survive CVodeReInit (DESIGN.md pitfall 11),
-# which once counted them twice after every restart, so a resumed run's statistics differed.
+# (tests/tools/h5compare.py: every object's name, shape, dtype, chunking, filters and bytes,
+# and the attributes), because h5diff passes datasets that differ in shape. /solver/stats
+# included: with Newton + SPGMR (this scenario's solver) the linear solver's counters survive
+# CVodeReInit (DESIGN.md pitfall 11), which once counted them twice after every restart, so a
+# resumed run's statistics differed.
 set -eu
 FETALSIM="$1"; SCEN="$2"
+H5COMPARE=(/usr/bin/python3 "$(dirname "$0")/../tools/h5compare.py")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 sets=(--duration 3 --quiet --set output.checkpoint_interval=1.0 --set output.circuit_params.rate=10)
@@ -27,30 +29,8 @@ with h5py.File(sys.argv[1], "r") as f:
         assert g[m].shape[0] == 21 and g[m].chunks == (1,) + g[m].shape[1:], (m, g[m].shape, g[m].chunks)
 PY
 "$FETALSIM" resume "$tmp/cut" --quiet > /dev/null
-/usr/bin/python3 - "$tmp/full/results.h5" "$tmp/cut/results.h5" <<'PY'
-import sys, h5py, numpy as np
-
-def objects(f):
-    out = {}
-    f.visititems(lambda name, obj: out.__setitem__(name, obj))
-    return out
-
-def attrs(obj):
-    return {k: np.asarray(v).tolist() for k, v in obj.attrs.items()}
-
-with h5py.File(sys.argv[1], "r") as a, h5py.File(sys.argv[2], "r") as b:
-    oa, ob = objects(a), objects(b)
-    assert sorted(oa) == sorted(ob), (sorted(set(oa) ^ set(ob)))
-    for name, x in oa.items():
-        y = ob[name]
-        assert type(x) is type(y), name
-        assert attrs(x) == attrs(y), name
-        if isinstance(x, h5py.Dataset):
-            assert (x.shape, x.dtype, x.chunks) == (y.shape, y.dtype, y.chunks), name
-            vx, vy = x[()], y[()]
-            assert vx.tobytes() == vy.tobytes(), name
-    n = len(a["circuit_params/time"])
-    assert n == 31, n
-    print("resumed file equals the uninterrupted one:", len(oa), "objects,",
-          n, "weight snapshots of", a["circuit_params/W_no"].shape[1:])
-PY
+"${H5COMPARE[@]}" "$tmp/full/results.h5" "$tmp/cut/results.h5"
+n=$(/usr/bin/python3 -c 'import sys, h5py; print(len(h5py.File(sys.argv[1], "r")["circuit_params/time"]))' \
+  "$tmp/full/results.h5")
+[ "$n" = "31" ] || { echo "FAIL: $n weight snapshots, expected 31"; exit 1; }
+echo "resumed file equals the uninterrupted one, $n weight snapshots"
