@@ -1,6 +1,8 @@
 #include "dynamics/cvode_driver.h"
 
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -34,9 +36,16 @@ SolverStats& SolverStats::operator+=(const SolverStats& o) {
 }
 
 namespace {
+// CVodeGetReturnFlagName returns a string it allocates with malloc (24 bytes), which the caller
+// must free: read without it, every solver failure leaked it (LeakSanitizer found it).
+std::string flagName(int flag) {
+  std::unique_ptr<char, void (*)(void*)> name(CVodeGetReturnFlagName(flag), std::free);
+  return name ? std::string(name.get()) : std::string("an unknown flag");
+}
+
 std::string describe(const std::string& call, int flag, double t) {
   std::ostringstream os;
-  os << call << " failed with " << CVodeGetReturnFlagName(flag) << " (" << flag << ") at t = " << t;
+  os << call << " failed with " << flagName(flag) << " (" << flag << ") at t = " << t;
   return os.str();
 }
 }  // namespace

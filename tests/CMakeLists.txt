@@ -3,6 +3,7 @@ include(doctest)
 add_executable(fetalsim_tests
   main.cc
   dynamics/test_cvode_cpodes.cc
+  dynamics/test_cvode_driver.cc
   dynamics/test_delay_bank.cc
   dynamics/test_multibody.cc
   dynamics/test_no_allocation.cc

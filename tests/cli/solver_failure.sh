@@ -2,6 +2,9 @@
 # A solver failure (dz/dt = 700·z overflows just after t = 1): exit code 1, a message naming
 # the failure, status.toml recording it, results.h5 readable with everything computed, the
 # checkpoints before the failure valid (resume restarts from t = 1 and meets the same failure).
+# With the default Adams + fixed point the step size collapses (fetalsim's own check); with
+# Newton iteration CVODE itself fails (CV_CONV_FAILURE), whose message once leaked CVODE's flag
+# name (the sanitizer run, tools/test.sh --sanitize, fails on such a leak).
 set -u
 FETALSIM="$1"; SCEN="$2"
 tmp=$(mktemp -d)
@@ -18,4 +21,10 @@ rows=$(h5dump -H -d /dde/time "$tmp/r/results.h5" | grep -o 'DATASPACE  SIMPLE {
 rc=$?
 grep -q "from t = 1 " "$tmp/out2" || { echo "FAIL: resume did not start from the t = 1 checkpoint: $(cat "$tmp/out2")"; exit 1; }
 [ "$rc" -eq 1 ] || { echo "FAIL: resumed run exit $rc, expected 1"; exit 1; }
-echo "solver failure: exit 1, status recorded, $rows rows readable, checkpoint at t = 1 valid"
+"$FETALSIM" run "$SCEN" --out "$tmp/n" "${args[@]}" --set solver.iteration=newton > /dev/null 2> "$tmp/errn"
+rc=$?
+[ "$rc" -eq 1 ] || { echo "FAIL: Newton: exit $rc, expected 1"; cat "$tmp/errn"; exit 1; }
+grep -q "solver failure at t = 1.00.*CVode failed with CV_CONV_FAILURE" "$tmp/errn" \
+  || { echo "FAIL: Newton: message: $(cat "$tmp/errn")"; exit 1; }
+echo "solver failure: exit 1, status recorded, $rows rows readable, checkpoint at t = 1 valid;" \
+  "with Newton iteration CVODE's own failure (CV_CONV_FAILURE), exit 1"
