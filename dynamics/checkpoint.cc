@@ -15,7 +15,8 @@ namespace fetalsim::dynamics {
 
 namespace {
 constexpr char kMagic[8] = {'F', 'S', 'C', 'K', 'P', 'T', '0', '1'};
-constexpr std::uint32_t kVersion = 1;
+// 2: the payload starts with the run's tag and time (Simulation::peek).
+constexpr std::uint32_t kVersion = 2;
 
 std::string fileName(std::uint64_t index) {
   char buf[64];
@@ -30,10 +31,14 @@ std::vector<std::pair<std::uint64_t, std::filesystem::path>> listCheckpoints(
   if (!std::filesystem::is_directory(dir, ec)) return out;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
-    unsigned long long idx = 0;
-    char tail[8] = {0};
-    if (std::sscanf(n.c_str(), "checkpoint_%llu.%3s", &idx, tail) == 2 && std::string(tail) == "bin")
-      out.emplace_back(idx, e.path());
+    // Exactly checkpoint_<digits>.bin: not a .tmp being written, not a copy such as .bin.bak.
+    static const std::string head = "checkpoint_", tail = ".bin";
+    if (n.size() <= head.size() + tail.size() || n.compare(0, head.size(), head) != 0 ||
+        n.compare(n.size() - tail.size(), tail.size(), tail) != 0)
+      continue;
+    const std::string digits = n.substr(head.size(), n.size() - head.size() - tail.size());
+    if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    out.emplace_back(std::stoull(digits), e.path());
   }
   std::sort(out.begin(), out.end());
   return out;
@@ -69,13 +74,24 @@ std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uin
     if (w < 0) {
       const int err = errno;
       ::close(fd);
+      std::remove(tmp.c_str());
       throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(err));
     }
     done += static_cast<std::size_t>(w);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw std::runtime_error("cannot flush checkpoint " + tmp.string() + ": " + std::strerror(errno));
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot flush checkpoint " + tmp.string() + ": " + std::strerror(err));
+  }
   std::filesystem::rename(tmp, final_path);
+  // The rename itself survives a power cut only once the folder is synced.
+  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_CLOEXEC); dfd >= 0) {
+    const int rc = ::fsync(dfd), err = errno;
+    ::close(dfd);
+    if (rc != 0 && err != EINVAL)
+      throw std::runtime_error("cannot sync the folder " + dir.string() + ": " + std::strerror(err));
+  }
   // Keep the newest two, so that a checkpoint being written never leaves none valid.
   auto all = listCheckpoints(dir);
   while (all.size() > 2) {
@@ -111,15 +127,16 @@ std::string readCheckpoint(const std::filesystem::path& file) {
 }
 
 std::optional<std::string> readLatestCheckpoint(const std::filesystem::path& dir,
-                                                std::filesystem::path* which) {
+                                                std::filesystem::path* which, std::vector<std::string>* problems) {
   auto all = listCheckpoints(dir);
   for (auto it = all.rbegin(); it != all.rend(); ++it) {
     try {
       std::string p = readCheckpoint(it->second);
       if (which) *which = it->second;
       return p;
-    } catch (const std::exception&) {
+    } catch (const std::exception& e) {
       // a damaged newest file: fall back to the previous one
+      if (problems) problems->push_back(e.what());
     }
   }
   return std::nullopt;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace fetalsim::dynamics {
 
@@ -15,10 +16,12 @@ namespace fetalsim::dynamics {
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
                                       const std::string& payload);
 
-/// The payload of the newest valid checkpoint in `dir` (invalid or partial files are skipped),
-/// or nothing if there is none.
+/// The payload of the newest valid checkpoint in `dir` (invalid or partial files are skipped,
+/// and why is appended to `problems`), or nothing if there is none. Only files named exactly
+/// checkpoint_<number>.bin are checkpoints.
 std::optional<std::string> readLatestCheckpoint(const std::filesystem::path& dir,
-                                                std::filesystem::path* which = nullptr);
+                                                std::filesystem::path* which = nullptr,
+                                                std::vector<std::string>* problems = nullptr);
 
 /// Reads and verifies one file; throws std::runtime_error naming the file and the problem.
 std::string readCheckpoint(const std::filesystem::path& file);

@@ -235,8 +235,9 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
 
 std::string Simulation::checkpoint(const OutputSink& sink) const {
   std::ostringstream os(std::ios::binary);
-  io::write(os, static_cast<std::uint64_t>(y_.size()));
+  io::writeString(os, checkpoint_tag_);
   io::write(os, t_);
+  io::write(os, static_cast<std::uint64_t>(y_.size()));
   io::writeArray(os, y_.data(), y_.size());
   bank_.save(os);
   std::ostringstream rng_text;
@@ -264,13 +265,22 @@ std::string Simulation::checkpoint(const OutputSink& sink) const {
   return os.str();
 }
 
+Simulation::CheckpointHead Simulation::peek(const std::string& payload) {
+  std::istringstream is(payload, std::ios::binary);
+  CheckpointHead h;
+  h.tag = io::readString(is);
+  h.t = io::read<double>(is);
+  return h;
+}
+
 void Simulation::restore(const std::string& payload, OutputSink& sink) {
   std::istringstream is(payload, std::ios::binary);
+  io::readString(is);  // the tag: see peek()
+  t_ = io::read<double>(is);
   const auto n = io::read<std::uint64_t>(is);
   if (n != y_.size())
     throw std::runtime_error("checkpoint has " + std::to_string(n) + " states, the model " +
                              std::to_string(y_.size()));
-  t_ = io::read<double>(is);
   io::readArray(is, y_.data(), y_.size());
   bank_.load(is);
   std::istringstream rng_text(io::readString(is));

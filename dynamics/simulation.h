@@ -74,6 +74,15 @@ class Simulation {
   void start();
   /// Continue from a checkpoint payload (see checkpoint()). Settings may extend the duration.
   void restore(const std::string& payload, OutputSink& sink);
+  /// Opaque text stored at the head of every checkpoint (the run folder stores what the run
+  /// was built from, so that `resume` can refuse changed inputs).
+  void setCheckpointTag(std::string tag) { checkpoint_tag_ = std::move(tag); }
+  /// A checkpoint payload's tag and time, without restoring it.
+  struct CheckpointHead {
+    std::string tag;
+    double t = 0;
+  };
+  static CheckpointHead peek(const std::string& payload);
   /// The run's full state as bytes.
   std::string checkpoint(const OutputSink& sink) const;
 
@@ -99,6 +108,7 @@ class Simulation {
   std::vector<double> breakpoints() const;
 
  private:
+  std::string checkpoint_tag_;
   struct Sampler {
     std::uint64_t next = 0;          // index of the next sample (time = next / rate)
     std::uint64_t window = 0;        // current window index (reducers)

@@ -6,12 +6,19 @@
 // dataset is extendible, chunked and compressed (shuffle + deflate). /solver/stats has one row
 // per flush (t and CVODE's cumulative counters).
 //
-// Rows are buffered in memory and appended at each flush (at every checkpoint and at the end);
-// the file is open only during a flush, so a run killed between checkpoints leaves a complete,
-// readable file holding everything up to its last checkpoint. Object timestamps are off, so
-// two runs with the same scenario and seed write identical datasets.
+// Rows are buffered in memory and appended at each flush (at every checkpoint and at the end).
+// The file is open only during a flush, and every modification (creation, a flush, the
+// truncation of a resume) is journalled (scenarios/results_journal.h): a kill, a power cut or
+// a failed write at any moment leaves, after recovery, the file exactly as its last complete
+// flush left it. A flush returns only once its data are synced to disk. Every HDF5 call's
+// status is checked; after a failed write the sink writes nothing more. Object timestamps are
+// off, so two runs with the same scenario and seed write identical datasets.
+
+#include <hdf5.h>
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,12 +27,15 @@
 
 namespace fetalsim::scenarios {
 
+class FileJournal;
+
 class Hdf5Sink : public dynamics::OutputSink {
  public:
   /// Create a new file (fails if the directory is not writable), or open an existing one to
   /// continue (resume) when `create` is false.
   Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGroupSpec>& groups,
            const std::vector<dynamics::GroupSampling>& sampling, bool create);
+  ~Hdf5Sink() override;
 
   void append(std::size_t group, double t, const double* row) override;
   void flush(double t, const dynamics::SolverStats& stats) override;
@@ -33,6 +43,9 @@ class Hdf5Sink : public dynamics::OutputSink {
   void truncate(const std::vector<std::uint64_t>& rows) override;
 
   const std::string& path() const { return path_; }
+  /// A write failed: the file holds what the last complete flush wrote, and nothing more is
+  /// written.
+  bool failed() const { return failed_; }
   /// Write a constant table /model/<name> (rows × columns, attribute `columns`).
   /// A constant table under /model/<name>, with its column names and, if given, the names that
   /// a column of indices refers to (attribute "labels", e.g. the region names).
@@ -48,7 +61,12 @@ class Hdf5Sink : public dynamics::OutputSink {
     std::uint64_t rows_on_disk = 0;
     std::vector<double> times, data;  // buffered rows
   };
+  /// One journalled modification: open (or create) the file, run `body`, close, commit; on
+  /// any failure roll back and rethrow.
+  void modify(bool create, const std::function<void(hid_t)>& body);
   std::string path_;
+  std::unique_ptr<FileJournal> journal_;
+  bool failed_ = false;
   std::vector<Group> groups_;
   std::uint64_t stats_rows_ = 0;
 };

@@ -3,6 +3,8 @@
 // ignored (visual and contact parameters that fetalsim has no use for), or refused.
 #include "scenarios/mjcf_reader.h"
 
+#include "scenarios/input_files.h"
+
 #include "contact/shapes.h"
 
 #include <tinyxml2.h>
@@ -820,6 +822,7 @@ void readMeshAsset(Reader& r, const XMLElement* e) {
   if (r.meshes.count(name)) fail(r, e, "name", "duplicate mesh name '" + name + "'");
   contact::SkinMesh mesh;
   try {
+    recordInputFile(path.lexically_normal().string());
     mesh = contact::loadMesh(path.lexically_normal().string());
   } catch (const contact::MeshError& ex) {
     fail(r, e, "file", ex.what());
@@ -1065,6 +1068,7 @@ ModelDescription readMjcf(const std::string& path, const MjcfOptions& options, s
   r.base_dir = std::filesystem::path(path).parent_path().string();
   r.options = options;
   tinyxml2::XMLDocument doc;
+  recordInputFile(path);
   if (doc.LoadFile(path.c_str()) == tinyxml2::XML_ERROR_FILE_NOT_FOUND ||
       doc.ErrorID() == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED)
     throw InputError(path + ": cannot open the file");

@@ -1,5 +1,7 @@
 #include "scenarios/model_file.h"
 
+#include "scenarios/input_files.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -176,6 +178,7 @@ class Entry {
 // extends: read the base and lay the file over it.
 
 toml::table parseFile(const std::string& path) {
+  recordInputFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the model file");
   std::stringstream ss;
@@ -651,6 +654,7 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     } else {
       const std::string file = e.requiredText("file");
       const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
+      recordInputFile(path.string());
       sk.mesh = contact::loadMesh(path.string());
       if (e.has("region")) {  // one region for the whole mesh, whatever its groups
         sk.mesh.regions = {region};

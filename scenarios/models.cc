@@ -1,5 +1,7 @@
 #include "scenarios/models.h"
 
+#include "scenarios/input_files.h"
+
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -253,7 +255,19 @@ SolverOptions solverOptions(const Scenario& sc) {
 
 }  // namespace
 
+namespace {
+CompiledModel compileModel(const Scenario& sc);
+}  // namespace
+
 CompiledModel compile(const Scenario& sc) {
+  InputFileScope inputs;
+  CompiledModel cm = compileModel(sc);
+  cm.input_files = inputs.files();
+  return cm;
+}
+
+namespace {
+CompiledModel compileModel(const Scenario& sc) {
   CompiledModel cm;
   cm.seed = static_cast<std::uint64_t>(sc.integer("run.seed"));
   const std::string& kind = sc.text("model.kind");
@@ -320,6 +334,7 @@ CompiledModel compile(const Scenario& sc) {
   }
   return cm;
 }
+}  // namespace
 
 void resolveOutputKeys(Scenario& sc, const CompiledModel& cm) {
   const auto& groups = cm.engine->outputGroups();

@@ -28,6 +28,7 @@ struct CompiledModel {
   std::uint64_t seed = 1;
   std::string description;  ///< one line, for `fetalsim info`
   std::string report;       ///< what the model description built, table by table, for `fetalsim info`
+  std::vector<std::string> input_files;  ///< the files read (model file, its bases, meshes), absolute
 };
 
 /// Throws InputError for a scenario that cannot be built (naming the key).

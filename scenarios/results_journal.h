@@ -1,0 +1,85 @@
+#pragma once
+// Crash-safe modification of results.h5: a rollback journal under an HDF5 file driver.
+//
+// HDF5 updates its metadata (superblock, object headers, chunk indexes, the last partly
+// filled chunk) in place, so a process killed while HDF5 writes leaves a file that HDF5 can
+// no longer open, and with it every result of the run. fetalsim therefore opens results.h5
+// for writing only through the driver below (POSIX pread/pwrite, like HDF5's sec2 driver),
+// and only between FileJournal::begin() and commit():
+//
+//   begin()   records the file's size in `results.h5.journal` and syncs it;
+//   a write   into the bytes that existed at begin() first copies their old contents into
+//             the journal (once per byte range) and syncs it; writes past that size need no
+//             copy, a truncation below it copies the bytes it drops;
+//   commit()  (after H5Fclose, which syncs the file) removes the journal and syncs the folder:
+//             the modification is durable;
+//   rollback() or recover() (a journal left by a kill, a power cut or a failed write) writes
+//             the old bytes back, truncates the file to its size at begin(), syncs, and
+//             removes the journal: the file is again exactly as at the last commit.
+//
+// Each journal record carries its own checksum, and is synced before the write it protects,
+// so a torn last record belongs to a write that never reached the file. Recovery is
+// idempotent, so a kill during recovery is recovered by the next one. No data is copied but
+// the bytes HDF5 overwrites (metadata and the last chunk of each dataset): see
+// docs/performance.md for the measured cost.
+//
+// Testing aids (environment variables, read once per process): FETALSIM_FAULT_KILL_AT_WRITE=k
+// sends SIGKILL to the process at its k-th write (journal record or file write; odd k after
+// writing half of it), FETALSIM_FAULT_ENOSPC_AFTER=n makes writes fail with "No space left on
+// device" once n bytes have been written by this driver.
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+namespace fetalsim::scenarios {
+
+class FileJournal {
+ public:
+  explicit FileJournal(std::string path);
+  ~FileJournal();
+  FileJournal(const FileJournal&) = delete;
+  FileJournal& operator=(const FileJournal&) = delete;
+
+  const std::string& path() const { return path_; }
+  std::string journalPath() const { return path_ + ".journal"; }
+
+  /// Roll back a modification that a crash interrupted (a journal left on disk). Returns true
+  /// if there was one. Throws std::runtime_error if the file cannot be restored.
+  bool recover();
+  /// Start a modification (recovering a stale journal first).
+  void begin();
+  /// The modification is complete and the file closed: make it permanent.
+  void commit();
+  /// Undo the current modification (after a failure); safe to call when none is active.
+  void rollback();
+  bool active() const { return jfd_ >= 0; }
+
+  /// A file-access property list with the journalled driver, for H5Fcreate/H5Fopen with
+  /// write access. The caller closes it.
+  hid_t fileAccess();
+
+  // Used by the driver.
+  bool protect(int fd, haddr_t addr, haddr_t size);  ///< journal [addr, addr+size) ∩ old file
+  std::uint64_t bytesJournalled() const { return journalled_; }
+
+ private:
+  bool appendRecord(std::uint64_t addr, const std::string& bytes);
+  std::string path_;
+  int jfd_ = -1;
+  std::uint64_t orig_size_ = 0;
+  std::uint64_t journal_end_ = 0;  // bytes in the journal
+  std::map<std::uint64_t, std::uint64_t> saved_;  // start -> end of ranges already journalled
+  std::uint64_t journalled_ = 0;
+};
+
+/// The last error the driver met (errno text and the file), for the message of a failed
+/// HDF5 call; empty if none since the last call.
+std::string takeDriverError();
+
+/// fsync a file or a folder by name; throws std::runtime_error naming it on failure.
+void syncPath(const std::string& path);
+
+}  // namespace fetalsim::scenarios
