@@ -72,6 +72,13 @@ add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh 
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_weights.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+# 24 kills each (half inside a write of results.h5 or its journal), on a Newton scenario and
+# a fixed-point one, with a checkpoint every 0.25 s; then resume, and compare strictly.
+add_test(NAME cli.kill_resume_newton COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml 10 24 11 --set output.checkpoint_interval=0.25)
+add_test(NAME cli.kill_resume_fixed_point COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 10 24 5 --set output.checkpoint_interval=0.25
+         --set output.q.rate=1000 --set output.u.rate=1000)
 add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
