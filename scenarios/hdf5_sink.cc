@@ -225,14 +225,17 @@ void Hdf5Sink::modify(bool create, const std::function<void(hid_t)>& body) {
       file = okid(H5Fopen(path_.c_str(), H5F_ACC_RDWR, fapl), "open " + path_, path_);
     }
     body(file);
-    const hid_t f = file;
+    const herr_t closed = H5Fclose(file);
     file = -1;
-    ok(H5Fclose(f), "H5Fclose (writing the buffered data and metadata)", path_);
+    if (journal_->failed()) fail("write", path_);  // the driver's failures are not HDF5's
+    ok(closed, "H5Fclose", path_);
     journal_->commit();
   } catch (...) {
     // Undo the partial modification: the file returns to its last complete flush, and nothing
-    // more is written to it by this process.
+    // more is written to it by this process. The driver discards HDF5's writes from here on,
+    // so that this close releases the file.
     failed_ = true;
+    journal_->setFailed();
     if (file >= 0) H5Fclose(file);
     try {
       journal_->rollback();

@@ -193,7 +193,7 @@ H5FD_t* drvOpen(const char* name, unsigned flags, hid_t fapl, haddr_t maxaddr) {
 herr_t drvClose(H5FD_t* file) {
   JFile* f = J(file);
   herr_t rc = 0;
-  if (f->writable && ::fsync(f->fd) != 0) {
+  if (f->writable && !f->journal->failed() && ::fsync(f->fd) != 0) {
     setError("cannot sync", f->name, errno);
     rc = -1;
   }
@@ -245,10 +245,19 @@ herr_t drvWrite(H5FD_t* file, H5FD_mem_t, hid_t, haddr_t addr, size_t size, cons
     g_driver_error = std::string("write to ") + f->name + " outside a journalled modification";
     return -1;
   }
-  if (!f->journal->protect(f->fd, addr, size)) return -1;
+  // A failed write is not reported to HDF5: HDF5 1.10 cannot release a file whose close
+  // failed (it closes it again at exit, on freed memory). The journal records the failure,
+  // the driver discards every later write of this modification, and the sink rolls the file
+  // back after closing it.
+  if (f->journal->failed()) return 0;
+  if (!f->journal->protect(f->fd, addr, size)) {
+    f->journal->setFailed();
+    return 0;
+  }
   if (!writeAll(f->fd, buf, size, addr)) {
     setError("cannot write", f->name, errno);
-    return -1;
+    f->journal->setFailed();
+    return 0;
   }
   if (addr + size > f->eof) f->eof = addr + size;
   return 0;
@@ -261,10 +270,15 @@ herr_t drvTruncate(H5FD_t* file, hid_t, hbool_t) {
     g_driver_error = std::string("truncation of ") + f->name + " outside a journalled modification";
     return -1;
   }
-  if (f->eoa < f->eof && !f->journal->protect(f->fd, f->eoa, f->eof - f->eoa)) return -1;
+  if (f->journal->failed()) return 0;  // discarded: the file is rolled back
+  if (f->eoa < f->eof && !f->journal->protect(f->fd, f->eoa, f->eof - f->eoa)) {
+    f->journal->setFailed();  // not reported to HDF5: see drvWrite
+    return 0;
+  }
   if (::ftruncate(f->fd, static_cast<off_t>(f->eoa)) != 0) {
     setError("cannot resize", f->name, errno);
-    return -1;
+    f->journal->setFailed();
+    return 0;
   }
   f->eof = f->eoa;
   return 0;
@@ -409,6 +423,8 @@ void FileJournal::begin() {
   recover();
   orig_size_ = fileSize(path_);
   saved_.clear();
+  failed_ = false;
+  g_driver_error.clear();
   const std::string jp = journalPath();
   jfd_ = ::open(jp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (jfd_ < 0) throw std::runtime_error("cannot create the journal " + jp + ": " + std::strerror(errno));
@@ -486,6 +502,7 @@ bool FileJournal::protect(int fd, haddr_t addr, haddr_t size) {
 
 void FileJournal::commit() {
   if (jfd_ < 0) return;
+  if (failed_) throw std::runtime_error(path_ + ": not committed: a write of this modification failed");
   ::close(jfd_);
   jfd_ = -1;
   syncPath(path_);  // the driver synced at close; a file written by another path is synced too

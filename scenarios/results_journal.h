@@ -56,6 +56,10 @@ class FileJournal {
   /// Undo the current modification (after a failure); safe to call when none is active.
   void rollback();
   bool active() const { return jfd_ >= 0; }
+  /// A write of the current modification failed. The driver then discards further writes
+  /// (HDF5 can still close the file, which rollback() restores), and commit() refuses.
+  bool failed() const { return failed_; }
+  void setFailed() { failed_ = true; }
 
   /// A file-access property list with the journalled driver, for H5Fcreate/H5Fopen with
   /// write access. The caller closes it.
@@ -71,6 +75,7 @@ class FileJournal {
   int jfd_ = -1;
   std::uint64_t orig_size_ = 0;
   std::uint64_t journal_end_ = 0;  // bytes in the journal
+  bool failed_ = false;
   std::map<std::uint64_t, std::uint64_t> saved_;  // start -> end of ranges already journalled
   std::uint64_t journalled_ = 0;
 };

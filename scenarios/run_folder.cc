@@ -143,8 +143,15 @@ std::string tagDifference(const std::string& was, const std::string& now) {
   const auto a = tagEntries(was), b = tagEntries(now);
   std::string diff;
   int n = 0;
+  static const std::string files = "fetalsim_input_files.";
   auto add = [&](const std::string& k, const std::string& from, const std::string& to) {
     if (++n > 8) return;
+    if (k.compare(0, files.size(), files) == 0) {  // an input file: its name, and its sizes
+      auto size = [](const std::string& v) { return v.size() > 1 ? v.substr(1, v.find(',') - 1) : v; };
+      diff += (diff.empty() ? "" : "; ") + std::string("the file ") + k.substr(files.size()) + " changed (" +
+              size(from) + " -> " + size(to) + ")";
+      return;
+    }
     diff += (diff.empty() ? "" : "; ") + k + ": " + from + " -> " + to;
   };
   for (const auto& [k, v] : a) {
