@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <stdexcept>
+#include <type_traits>
 
 #include "scenarios/results_journal.h"
 
@@ -210,7 +211,9 @@ Hdf5Sink::Hdf5Sink(const std::string& path, const std::vector<dynamics::OutputGr
 
 Hdf5Sink::~Hdf5Sink() = default;
 
-void Hdf5Sink::modify(bool create, const std::function<void(hid_t)>& body) {
+static_assert(std::is_same_v<hid_t, std::int64_t>, "Hdf5Sink::modify passes an hid_t as std::int64_t");
+
+void Hdf5Sink::modify(bool create, const std::function<void(std::int64_t)>& body) {
   if (failed_)
     throw std::runtime_error(path_ + ": not written: an earlier write to it failed (it holds what its last "
                              "complete flush wrote)");

@@ -14,8 +14,6 @@
 // status is checked; after a failed write the sink writes nothing more. Object timestamps are
 // off, so two runs with the same scenario and seed write identical datasets.
 
-#include <hdf5.h>
-
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -46,6 +44,8 @@ class Hdf5Sink : public dynamics::OutputSink {
   /// A write failed: the file holds what the last complete flush wrote, and nothing more is
   /// written.
   bool failed() const { return failed_; }
+  /// The journal's costs so far (bench/bench_results_io).
+  const FileJournal& journal() const { return *journal_; }
   /// Write a constant table /model/<name> (rows × columns, attribute `columns`).
   /// A constant table under /model/<name>, with its column names and, if given, the names that
   /// a column of indices refers to (attribute "labels", e.g. the region names).
@@ -63,7 +63,7 @@ class Hdf5Sink : public dynamics::OutputSink {
   };
   /// One journalled modification: open (or create) the file, run `body`, close, commit; on
   /// any failure roll back and rethrow.
-  void modify(bool create, const std::function<void(hid_t)>& body);
+  void modify(bool create, const std::function<void(std::int64_t)>& body);  // an hid_t
   std::string path_;
   std::unique_ptr<FileJournal> journal_;
   bool failed_ = false;

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <limits>
 #include <cstdlib>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -20,6 +21,7 @@ namespace fetalsim::scenarios {
 
 namespace {
 
+constexpr std::uint64_t kPage = 4096;  // overwrites are held and journalled by page
 constexpr char kMagic[8] = {'F', 'S', 'J', 'R', 'N', 'L', '0', '1'};
 
 std::string g_driver_error;
@@ -110,6 +112,14 @@ std::string parentDir(const std::string& path) {
 }
 
 std::string encodeU64(std::uint64_t v) { return std::string(reinterpret_cast<const char*>(&v), sizeof v); }
+// Adds the time of its scope to `*sum`.
+struct Timer {
+  double* sum;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  explicit Timer(double* s) : sum(s) {}
+  ~Timer() { *sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+};
+
 std::uint64_t decodeU64(const char* p) {
   std::uint64_t v;
   std::memcpy(&v, p, sizeof v);
@@ -193,6 +203,8 @@ H5FD_t* drvOpen(const char* name, unsigned flags, hid_t fapl, haddr_t maxaddr) {
 herr_t drvClose(H5FD_t* file) {
   JFile* f = J(file);
   herr_t rc = 0;
+  if (f->writable && f->journal->active() && !f->journal->failed() && !f->journal->settle(f->fd, f->eof))
+    f->journal->setFailed();  // not reported to HDF5: see drvWrite
   if (f->writable && !f->journal->failed() && ::fsync(f->fd) != 0) {
     setError("cannot sync", f->name, errno);
     rc = -1;
@@ -232,7 +244,9 @@ herr_t drvGetHandle(H5FD_t* f, hid_t, void** handle) {
 
 herr_t drvRead(H5FD_t* file, H5FD_mem_t, hid_t, haddr_t addr, size_t size, void* buf) {
   JFile* f = J(file);
-  if (!readAll(f->fd, buf, size, addr)) {
+  const bool ok = f->writable && f->journal->active() ? f->journal->read(f->fd, addr, size, buf)
+                                                      : readAll(f->fd, buf, size, addr);
+  if (!ok) {
     setError("cannot read", f->name, errno);
     return -1;
   }
@@ -250,12 +264,7 @@ herr_t drvWrite(H5FD_t* file, H5FD_mem_t, hid_t, haddr_t addr, size_t size, cons
   // the driver discards every later write of this modification, and the sink rolls the file
   // back after closing it.
   if (f->journal->failed()) return 0;
-  if (!f->journal->protect(f->fd, addr, size)) {
-    f->journal->setFailed();
-    return 0;
-  }
-  if (!writeAll(f->fd, buf, size, addr)) {
-    setError("cannot write", f->name, errno);
+  if (!f->journal->write(f->fd, addr, size, buf)) {
     f->journal->setFailed();
     return 0;
   }
@@ -271,7 +280,8 @@ herr_t drvTruncate(H5FD_t* file, hid_t, hbool_t) {
     return -1;
   }
   if (f->journal->failed()) return 0;  // discarded: the file is rolled back
-  if (f->eoa < f->eof && !f->journal->protect(f->fd, f->eoa, f->eof - f->eoa)) {
+  // The overwrites held in memory, and the bytes the truncation drops, are journalled first.
+  if (!f->journal->settle(f->fd, std::min(f->eoa, f->eof))) {
     f->journal->setFailed();  // not reported to HDF5: see drvWrite
     return 0;
   }
@@ -420,9 +430,13 @@ bool FileJournal::recover() {
 
 void FileJournal::begin() {
   if (jfd_ >= 0) throw std::logic_error("FileJournal::begin: a modification is active");
+  Timer timer(&stats_.seconds);
+  ++stats_.modifications;
+  stats_.syncs += 2;
   recover();
   orig_size_ = fileSize(path_);
-  saved_.clear();
+  pages_.clear();
+  journalled_.clear();
   failed_ = false;
   g_driver_error.clear();
   const std::string jp = journalPath();
@@ -451,58 +465,96 @@ bool FileJournal::appendRecord(std::uint64_t addr, const std::string& old) {
     return false;
   }
   journal_end_ += rec.size();
-  journalled_ += old.size();
+  ++stats_.records;
+  stats_.bytes += old.size();
   return true;
 }
 
-bool FileJournal::protect(int fd, haddr_t addr, haddr_t size) {
+bool FileJournal::write(int fd, std::uint64_t addr, std::size_t size, const void* buf) {
   if (jfd_ < 0) return false;
-  std::uint64_t lo = addr, hi = std::min<std::uint64_t>(addr + size, orig_size_);
-  if (lo >= hi) return true;
-  // The parts of [lo, hi) not journalled yet.
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> todo;
-  std::uint64_t cur = lo;
-  auto it = saved_.upper_bound(lo);
-  if (it != saved_.begin()) {
-    auto prev = std::prev(it);
-    if (prev->second > cur) cur = prev->second;
+  const char* src = static_cast<const char*>(buf);
+  // Bytes past the file's size at begin() go straight to the file: undone by truncation.
+  const std::uint64_t split = std::clamp<std::uint64_t>(orig_size_, addr, addr + size);
+  if (split < addr + size && !writeAll(fd, src + (split - addr), addr + size - split, split)) {
+    setError("cannot write", path_, errno);
+    return false;
   }
-  for (; cur < hi; ++it) {
-    const std::uint64_t next = (it == saved_.end()) ? hi : std::min<std::uint64_t>(it->first, hi);
-    if (next > cur) todo.emplace_back(cur, next);
-    if (it == saved_.end()) break;
-    cur = std::max(cur, it->second);
+  // Bytes of the old file: into its pages in memory, each page read once.
+  Timer timer(&stats_.seconds);
+  for (std::uint64_t a = addr; a < split;) {
+    const std::uint64_t page = a / kPage, start = page * kPage;
+    const std::uint64_t end = std::min<std::uint64_t>(start + kPage, orig_size_);
+    auto it = pages_.find(page);
+    if (it == pages_.end()) {
+      std::string old(end - start, '\0');
+      if (!readAll(fd, old.data(), old.size(), start)) {
+        setError("cannot read", path_, errno);
+        return false;
+      }
+      it = pages_.emplace(page, Page{old, old}).first;
+    }
+    const std::uint64_t stop = std::min(end, split);
+    std::memcpy(it->second.now.data() + (a - start), src + (a - addr), stop - a);
+    a = stop;
   }
-  if (todo.empty()) return true;
-  for (const auto& [a, b] : todo) {
-    std::string old(b - a, '\0');
-    if (!readAll(fd, old.data(), old.size(), a)) {
+  return true;
+}
+
+bool FileJournal::read(int fd, std::uint64_t addr, std::size_t size, void* buf) const {
+  if (!readAll(fd, buf, size, addr)) return false;
+  char* dst = static_cast<char*>(buf);
+  const std::uint64_t hi = std::min<std::uint64_t>(addr + size, orig_size_);
+  for (auto it = pages_.lower_bound(addr / kPage); it != pages_.end() && it->first * kPage < hi; ++it) {
+    const std::uint64_t start = it->first * kPage;
+    const std::uint64_t lo = std::max(start, addr), top = std::min<std::uint64_t>(start + it->second.now.size(), hi);
+    if (lo < top) std::memcpy(dst + (lo - addr), it->second.now.data() + (lo - start), top - lo);
+  }
+  return true;
+}
+
+bool FileJournal::settle(int fd, std::uint64_t new_size) {
+  if (jfd_ < 0) return false;
+  Timer timer(&stats_.seconds);
+  // The bytes a truncation below the old size drops, as pages of their own.
+  for (std::uint64_t start = new_size / kPage * kPage; start < orig_size_; start += kPage) {
+    const std::uint64_t page = start / kPage;
+    if (pages_.count(page)) continue;
+    std::string old(std::min<std::uint64_t>(start + kPage, orig_size_) - start, '\0');
+    if (!readAll(fd, old.data(), old.size(), start)) {
       setError("cannot read", path_, errno);
       return false;
     }
-    if (!appendRecord(a, old)) return false;
-    saved_[a] = b;
+    pages_.emplace(page, Page{old, old});
   }
-  // Merge neighbouring ranges so that the map stays small.
-  for (auto m = saved_.begin(); m != saved_.end();) {
-    auto n = std::next(m);
-    if (n != saved_.end() && n->first <= m->second) {
-      m->second = std::max(m->second, n->second);
-      saved_.erase(n);
-    } else {
-      m = n;
-    }
+  if (pages_.empty()) return true;
+  // 1. The old bytes into the journal, synced: from here on the file may be overwritten.
+  for (auto& [page, pg] : pages_) {
+    if (journalled_.count(page)) continue;  // its original bytes are in the journal already
+    if (!appendRecord(page * kPage, pg.old)) return false;
+    journalled_.insert(page);
   }
+  ++stats_.syncs;
   if (::fsync(jfd_) != 0) {
     setError("cannot sync the journal", journalPath(), errno);
     return false;
   }
+  // 2. The new bytes into the file (the sync comes at the driver's close).
+  for (auto& [page, pg] : pages_) {
+    if (pg.now == pg.old) continue;
+    if (!writeAll(fd, pg.now.data(), pg.now.size(), page * kPage)) {
+      setError("cannot write", path_, errno);
+      return false;
+    }
+  }
+  pages_.clear();
   return true;
 }
 
 void FileJournal::commit() {
   if (jfd_ < 0) return;
   if (failed_) throw std::runtime_error(path_ + ": not committed: a write of this modification failed");
+  Timer timer(&stats_.seconds);
+  stats_.syncs += 2;
   ::close(jfd_);
   jfd_ = -1;
   syncPath(path_);  // the driver synced at close; a file written by another path is synced too

@@ -8,17 +8,19 @@
 // and only between FileJournal::begin() and commit():
 //
 //   begin()   records the file's size in `results.h5.journal` and syncs it;
-//   a write   into the bytes that existed at begin() first copies their old contents into
-//             the journal (once per byte range) and syncs it; writes past that size need no
-//             copy, a truncation below it copies the bytes it drops;
+//   a write   into the bytes that existed at begin() is held in memory (by 4 KiB page; reads
+//             see it); writes past that size go to the file at once (undone by truncation);
+//   settling  (at the close, or a truncation) writes the held pages' old contents, and the
+//             bytes a truncation drops, into the journal, syncs it once, then writes the
+//             pages into the file, which the close syncs;
 //   commit()  (after H5Fclose, which syncs the file) removes the journal and syncs the folder:
 //             the modification is durable;
 //   rollback() or recover() (a journal left by a kill, a power cut or a failed write) writes
 //             the old bytes back, truncates the file to its size at begin(), syncs, and
 //             removes the journal: the file is again exactly as at the last commit.
 //
-// Each journal record carries its own checksum, and is synced before the write it protects,
-// so a torn last record belongs to a write that never reached the file. Recovery is
+// Each journal record carries its own checksum, and the journal is synced before any byte of
+// the old file is overwritten, so a torn record belongs to a write that never reached it. Recovery is
 // idempotent, so a kill during recovery is recovered by the next one. No data is copied but
 // the bytes HDF5 overwrites (metadata and the last chunk of each dataset): see
 // docs/performance.md for the measured cost.
@@ -32,6 +34,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 
 namespace fetalsim::scenarios {
@@ -65,9 +68,19 @@ class FileJournal {
   /// write access. The caller closes it.
   hid_t fileAccess();
 
-  // Used by the driver.
-  bool protect(int fd, haddr_t addr, haddr_t size);  ///< journal [addr, addr+size) ∩ old file
-  std::uint64_t bytesJournalled() const { return journalled_; }
+  // Used by the driver. Writes into the bytes the file had at begin() are held in memory,
+  // by 4 KiB page; reads see them. settle() journals the held pages' old bytes (and those a
+  // truncation to `new_size` drops), syncs the journal once, then writes the pages.
+  bool write(int fd, std::uint64_t addr, std::size_t size, const void* buf);
+  bool read(int fd, std::uint64_t addr, std::size_t size, void* buf) const;
+  bool settle(int fd, std::uint64_t new_size);
+
+  /// What journalling has cost so far (for bench/bench_results_io).
+  struct Stats {
+    std::uint64_t modifications = 0, records = 0, bytes = 0, syncs = 0;
+    double seconds = 0;  ///< in begin(), write(), settle() and commit(): copies, journal writes, syncs
+  };
+  const Stats& stats() const { return stats_; }
 
  private:
   bool appendRecord(std::uint64_t addr, const std::string& bytes);
@@ -76,8 +89,12 @@ class FileJournal {
   std::uint64_t orig_size_ = 0;
   std::uint64_t journal_end_ = 0;  // bytes in the journal
   bool failed_ = false;
-  std::map<std::uint64_t, std::uint64_t> saved_;  // start -> end of ranges already journalled
-  std::uint64_t journalled_ = 0;
+  struct Page {
+    std::string old, now;  // the bytes at begin(), and as written since
+  };
+  std::map<std::uint64_t, Page> pages_;       // held overwrites of the old file, by page index
+  std::set<std::uint64_t> journalled_;        // pages whose old bytes are in the journal
+  Stats stats_;
 };
 
 /// The last error the driver met (errno text and the file), for the message of a failed
