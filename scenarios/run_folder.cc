@@ -410,4 +410,23 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
   return simulate(sim, sink, dir, opt);
 }
 
+int recoverIn(const std::string& dir_name) {
+  const fs::path dir(dir_name);
+  if (!fs::exists(dir / "scenario.toml"))
+    throw InputError(dir_name + ": no scenario.toml: not a fetalsim run folder");
+  FolderLock lock(dir);
+  FileJournal journal((dir / "results.h5").string());
+  const bool undone = journal.recover();
+  std::printf("recover: %s: %s\n", dir_name.c_str(),
+              undone ? "an interrupted write of results.h5 was undone: the file is as its last complete flush left it"
+                     : "results.h5 needed no recovery");
+  fs::path which;
+  if (auto payload = dynamics::readLatestCheckpoint(dir / "checkpoints", &which))
+    std::printf("newest checkpoint: %s (t = %.9g s); `fetalsim resume %s` continues the run\n",
+                which.filename().c_str(), dynamics::Simulation::peek(*payload).t, dir_name.c_str());
+  else
+    std::printf("no checkpoint: `fetalsim resume %s` starts the run again from t = 0\n", dir_name.c_str());
+  return 0;
+}
+
 }  // namespace fetalsim::scenarios

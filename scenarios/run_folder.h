@@ -24,6 +24,9 @@ int runInto(const Scenario& sc, const std::string& dir, const RunOptions& opt);
 /// duration).
 int resumeIn(const std::string& dir, double duration, const RunOptions& opt);
 
+/// Undo an interrupted write of `dir`'s results.h5 (a kill inside a flush), without running.
+int recoverIn(const std::string& dir);
+
 /// fetalsim's version, its git revision and its dependencies' versions, as TOML lines.
 std::string versionReport();
 
