@@ -4,6 +4,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
+  input_limits.cc
   mjcf_reader.cc
   model_file.cc
   models.cc

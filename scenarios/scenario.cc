@@ -1,22 +1,33 @@
 #include "scenarios/scenario.h"
 
+#include <cctype>
+#include <cfloat>
 #include <cmath>
 #include <filesystem>
-#include <regex>
-#include <fstream>
 #include <sstream>
 
 #include <toml++/toml.h>
 
+#include "scenarios/input_limits.h"
+
 namespace fetalsim::scenarios {
 
 namespace {
+
+// The smallest value of a number key whose range is open at 0 (a duration, a delay, a time
+// constant): (0, max] would let 1e-320 through, which passes every check and then fails deep in
+// the solver. docs/choices.md, "bad input".
+constexpr double kSmallestPositive = 1e-9;
 
 KeySpec num(std::string key, double def, double lo, double hi, std::string unit, std::string doc,
             bool open_low = false) {
   KeySpec k;
   k.key = std::move(key);
   k.default_value = def;
+  if (open_low && lo == 0) {
+    lo = kSmallestPositive;
+    open_low = false;
+  }
   k.min = lo;
   k.max = hi;
   k.min_open = open_low;
@@ -131,7 +142,58 @@ std::vector<KeySpec> buildSchema() {
 }
 
 std::string where(const std::string& origin, const std::string& key) {
-  return origin + ": key '" + key + "'";
+  return excerpt(origin) + ": key '" + excerpt(key) + "'";
+}
+
+std::string unknown(const std::string& origin, const std::string& key) {
+  return where(origin, key) + " is unknown (`fetalsim keys` lists the keys)";
+}
+
+std::string tomlString(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c < 0x20 || c == 0x7F) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04X", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+// A value quoted in a message.
+std::string echo(const Value& v) { return excerpt(formatValue(v)); }
+
+// Does `text` look like a decimal integer (that TOML refused as too large)? (No std::regex on
+// user text: libstdc++'s matcher recurses once per character.)
+bool integerLiteral(const std::string& text) {
+  std::size_t i = !text.empty() && (text[0] == '+' || text[0] == '-') ? 1 : 0;
+  if (i >= text.size() || !std::isdigit(static_cast<unsigned char>(text[i]))) return false;
+  for (; i < text.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(text[i])) && text[i] != '_') return false;
+  return true;
+}
+
+// output.<group> with a group name [a-z][a-z0-9_]*.
+bool isGroupTable(const std::string& key) {
+  const std::string prefix = "output.";
+  if (key.size() <= prefix.size() || key.compare(0, prefix.size(), prefix) != 0) return false;
+  if (!(key[prefix.size()] >= 'a' && key[prefix.size()] <= 'z')) return false;
+  for (std::size_t i = prefix.size(); i < key.size(); ++i) {
+    const char c = key[i];
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
+  }
+  return true;
 }
 
 std::string allowed(const KeySpec& k) {
@@ -139,13 +201,14 @@ std::string allowed(const KeySpec& k) {
   if (!k.choices.empty()) {
     os << "one of";
     for (std::size_t i = 0; i < k.choices.size(); ++i) os << (i ? ", " : " ") << '"' << k.choices[i] << '"';
+  } else if (std::holds_alternative<std::int64_t>(k.default_value)) {
+    os << "an integer in [" << static_cast<long long>(k.min) << ", " << static_cast<long long>(k.max) << "]";
   } else if (std::holds_alternative<bool>(k.default_value)) {
     os << "true or false";
   } else if (std::holds_alternative<std::string>(k.default_value)) {
     os << "a string";
   } else {
-    os << (std::holds_alternative<std::int64_t>(k.default_value) ? "an integer in " : "a number in ")
-       << (k.min_open ? "(" : "[") << k.min << ", " << k.max << "]";
+    os << "a number in " << (k.min_open ? "(" : "[") << k.min << ", " << k.max << "]";
     if (!k.unit.empty()) os << " " << k.unit;
   }
   return os.str();
@@ -155,17 +218,17 @@ std::string allowed(const KeySpec& k) {
 Value checked(const KeySpec& k, const Value& v, const std::string& origin) {
   const std::string w = where(origin, k.key);
   if (std::holds_alternative<bool>(k.default_value)) {
-    if (!std::holds_alternative<bool>(v)) throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+    if (!std::holds_alternative<bool>(v)) throw InputError(w + " must be " + allowed(k) + ", got " + echo(v));
     return v;
   }
   if (std::holds_alternative<std::string>(k.default_value)) {
     if (!std::holds_alternative<std::string>(v))
-      throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+      throw InputError(w + " must be " + allowed(k) + ", got " + echo(v));
     const auto& s = std::get<std::string>(v);
     if (k.choices.empty()) return v;
     for (const auto& c : k.choices)
       if (c == s) return v;
-    throw InputError(w + " must be " + allowed(k) + ", got \"" + s + "\"");
+    throw InputError(w + " must be " + allowed(k) + ", got " + echo(v));
   }
   double x;
   if (std::holds_alternative<std::int64_t>(v))
@@ -173,36 +236,75 @@ Value checked(const KeySpec& k, const Value& v, const std::string& origin) {
   else if (std::holds_alternative<double>(v))
     x = std::get<double>(v);
   else
-    throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+    throw InputError(w + " must be " + allowed(k) + ", got " + echo(v));
   const bool is_int = std::holds_alternative<std::int64_t>(k.default_value);
   if (is_int && !std::holds_alternative<std::int64_t>(v))
-    throw InputError(w + " must be " + allowed(k) + ", got " + formatValue(v));
+    throw InputError(w + " must be " + allowed(k) + ", got " + echo(v));
+  if (is_int) {  // compared as integers: exact for every int64
+    const std::int64_t i = std::get<std::int64_t>(v);
+    if (i < static_cast<std::int64_t>(k.min) || i > static_cast<std::int64_t>(k.max))
+      throw InputError(w + " = " + echo(v) + " is out of range: must be " + allowed(k));
+    return i;
+  }
   const bool low_ok = k.min_open ? x > k.min : x >= k.min;
   if (!std::isfinite(x) || !low_ok || x > k.max)
-    throw InputError(w + " = " + formatValue(v) + " is out of range: must be " + allowed(k));
-  if (is_int) return std::get<std::int64_t>(v);
+    throw InputError(w + " = " + echo(v) + " is out of range: must be " + allowed(k));
+  // A subnormal number passes [0, max] (solver.max_step = 1e-320) and then breaks the solver.
+  if (x != 0 && std::fabs(x) < DBL_MIN)
+    throw InputError(w + " = " + echo(v) + " is out of range: must be " + allowed(k) +
+                     ", and 0 or at least 2.2e-308 in magnitude (not subnormal)");
   return x;
 }
 
-Value fromNode(const toml::node& n, const std::string& origin, const std::string& key) {
+std::string nodeKind(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    default: return "an unsupported value";
+  }
+}
+
+// The value of key `spec` (named `key`): booleans, integers, floats and strings; a table, an
+// array, a date or a time is refused naming what the key expects.
+Value fromNode(const toml::node& n, const std::string& origin, const std::string& key, const KeySpec& spec) {
   if (auto b = n.as_boolean()) return b->get();
   if (auto i = n.as_integer()) return static_cast<std::int64_t>(i->get());
   if (auto f = n.as_floating_point()) return f->get();
   if (auto s = n.as_string()) return s->get();
-  throw InputError(where(origin, key) + " has an unsupported type (arrays, dates and inline "
-                                        "tables are not scenario values)");
+  KeySpec named = spec;
+  named.key = key;
+  throw InputError(where(origin, key) + " expects a value, " + allowed(named) + ", not " + nodeKind(n));
+}
+
+// Is `key` a table that holds keys (solver, output, output.q)?
+bool isTablePrefix(const std::string& key) {
+  const std::string dotted = key + ".";
+  for (const auto& k : keySchema())
+    if (k.key.compare(0, dotted.size(), dotted) == 0) return true;
+  return isGroupTable(key);
 }
 
 void collect(const toml::table& t, const std::string& prefix, const std::string& origin,
              std::vector<std::pair<std::string, Value>>& out) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    if (const toml::table* sub = node.as_table())
+    const KeySpec* spec = findKey(key);
+    if (const toml::table* sub = node.as_table()) {
+      if (spec) fromNode(node, origin, key, *spec);  // throws: a value is expected
+      if (sub->is_inline() && sub->empty())
+        throw InputError(where(origin, key) + " = {} is an empty table: a value is expected (`fetalsim keys` lists the keys)");
+      if (!isTablePrefix(key)) throw InputError(unknown(origin, key));
       collect(*sub, key, origin, out);
-    else
-      out.emplace_back(key, fromNode(node, origin, key));
+    } else {
+      if (!spec) throw InputError(unknown(origin, key));
+      out.emplace_back(key, fromNode(node, origin, key, *spec));
+    }
   }
 }
+
 
 }  // namespace
 
@@ -217,9 +319,12 @@ const KeySpec* outputGroupKey(const std::string& key) {
                                   "(q, u, energy, sites 100; dde 100; muscles, circuit 10; skin 0; circuit_params 0.01)");
   static const KeySpec window = num("output.<group>.window", 0.0, 0, 1e7, "s",
                                     "if > 0, store per-window means of the group's samples instead of the samples");
-  static const std::regex pattern(R"(output\.[a-z][a-z0-9_]*\.(rate|window))");
-  if (!std::regex_match(key, pattern)) return nullptr;
-  return key.compare(key.size() - 5, 5, ".rate") == 0 ? &rate : &window;
+  const auto dot = key.rfind('.');
+  if (dot == std::string::npos || !isGroupTable(key.substr(0, dot))) return nullptr;
+  const std::string leaf = key.substr(dot + 1);
+  if (leaf == "rate") return &rate;
+  if (leaf == "window") return &window;
+  return nullptr;
 }
 
 const KeySpec* findKey(const std::string& key) {
@@ -246,7 +351,7 @@ std::string formatValue(const Value& v) {
     if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
     os << s;
   } else {
-    os << '"' << std::get<std::string>(v) << '"';
+    os << tomlString(std::get<std::string>(v));  // TOML: quotes, backslashes and controls escaped
   }
   return os.str();
 }
@@ -261,13 +366,17 @@ Scenario::Scenario() {
 Scenario Scenario::fromString(const std::string& text, const std::string& origin) {
   Scenario sc;
   sc.origin_ = origin;
+  if (text.size() > kMaxScenarioBytes)
+    throw InputError(excerpt(origin) + ": the scenario is larger than the limit of " + std::to_string(kMaxScenarioBytes) +
+                     " bytes");
+  checkTomlNesting(text, origin);
   toml::table tbl;
   try {
     tbl = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column
-       << ": malformed TOML: " << e.description();
+    os << excerpt(origin) << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": malformed TOML: " << excerpt(e.description());
     throw InputError(os.str());
   }
   std::vector<std::pair<std::string, Value>> entries;
@@ -283,16 +392,12 @@ Scenario Scenario::fromString(const std::string& text, const std::string& origin
 }
 
 Scenario Scenario::fromFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the scenario file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return fromString(ss.str(), path);
+  return fromString(readInputFile(path, kMaxScenarioBytes, "scenario file"), path);
 }
 
 void Scenario::setValue(const std::string& key, const Value& v, const std::string& origin) {
   const KeySpec* k = findKey(key);
-  if (!k) throw InputError(where(origin, key) + " is unknown (`fetalsim keys` lists the keys)");
+  if (!k) throw InputError(unknown(origin, key));
   KeySpec named = *k;  // a pattern key's messages name the key as written
   named.key = key;
   values_[key] = checked(named, v, origin);
@@ -300,20 +405,43 @@ void Scenario::setValue(const std::string& key, const Value& v, const std::strin
 }
 
 void Scenario::set(const std::string& assignment) {
+  const std::string quoted = "--set '" + excerpt(assignment) + "'";
+  if (assignment.size() > kMaxSetBytes)
+    throw InputError(quoted + ": longer than the limit of " + std::to_string(kMaxSetBytes) + " bytes");
+  // TOML would read a second line as a second key, which the override would silently drop.
+  if (assignment.find_first_of("\n\r") != std::string::npos)
+    throw InputError(quoted + ": holds a line break; one --set sets one key (repeat --set for more)");
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError("--set '" + assignment + "': expected key=value");
-  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-  const std::string origin = "--set " + key;
+  if (eq == std::string::npos || eq == 0) throw InputError(quoted + ": expected key=value");
+  setText(assignment.substr(0, eq), assignment.substr(eq + 1), "--set");
+  resolvePaths({});  // relative to the working directory
+}
+
+void Scenario::setText(const std::string& key, const std::string& text, const std::string& origin) {
+  const KeySpec* spec = findKey(key);
+  if (!spec) throw InputError(unknown(origin, key));
+  const std::string toml_text = "v = " + text;
+  checkTomlNesting(toml_text, origin);
   Value v;
+  toml::table t;
+  bool parsed = true;
   try {
-    auto t = toml::parse("v = " + text);
-    v = fromNode(*t.get("v"), origin, key);
+    t = toml::parse(toml_text, origin);
   } catch (const toml::parse_error&) {
+    parsed = false;
+  }
+  if (parsed) {
+    if (t.size() != 1 || !t.get("v"))
+      throw InputError(where(origin, key) + " = '" + excerpt(text) + "' is more than one value");
+    v = fromNode(*t.get("v"), origin, key, *spec);
+  } else if (integerLiteral(text) && !std::holds_alternative<std::string>(spec->default_value)) {
+    KeySpec named = *spec;  // an integer TOML cannot hold (beyond int64): out of range, as written
+    named.key = key;
+    throw InputError(where(origin, key) + " = " + excerpt(text) + " is out of range: must be " + allowed(named));
+  } else {
     v = text;  // a bare word: a string
   }
-  setValue(key, v, "--set");
-  resolvePaths({});  // relative to the working directory
+  setValue(key, v, origin);
 }
 
 void Scenario::resolvePaths(const std::filesystem::path& base) {

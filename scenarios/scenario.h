@@ -50,7 +50,11 @@ class Scenario {
   static Scenario fromString(const std::string& toml, const std::string& origin);
 
   /// Apply one "key=value" override (value in TOML syntax; a bare word is a string).
+  /// One `--set key=value`: one line, one key, at most kMaxSetBytes (scenarios/input_limits.h).
   void set(const std::string& assignment);
+  /// Set `key` from the TOML text of a value (a bare word is a string); `origin` ("--set",
+  /// "--seed") names it in messages. An integer literal beyond int64 is out of range.
+  void setText(const std::string& key, const std::string& text, const std::string& origin);
   void setValue(const std::string& key, const Value& v, const std::string& origin);
 
   double number(const std::string& key) const;

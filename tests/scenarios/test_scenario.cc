@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "scenarios/input_limits.h"
 #include "scenarios/models.h"
 #include "scenarios/scenario.h"
 
@@ -42,7 +43,11 @@ TEST_CASE("an out-of-range value names the key and the allowed range") {
   CHECK(contains(e, "'solver.rtol'"));
   CHECK(contains(e, "out of range"));
   CHECK(contains(e, "[1e-14, 0.1]"));
-  CHECK(contains(errorOf("[run]\nduration = 0.0\n"), "(0, 1e+07]"));  // open lower bound
+  // Ranges open at 0 start at 1e-9 (docs/choices.md): 0, 1e-320 and 1e-10 are all refused.
+  CHECK(contains(errorOf("[run]\nduration = 0.0\n"), "[1e-09, 1e+07]"));
+  CHECK(contains(errorOf("[run]\nduration = 1e-320\n"), "[1e-09, 1e+07]"));
+  CHECK(contains(errorOf("[run]\nduration = 1e-10\n"), "out of range"));
+  CHECK(errorOf("[run]\nduration = 1e-9\n").empty());
   CHECK(contains(errorOf("[model]\nkind = \"fetus\"\n"), "one of \"body\""));
   CHECK(contains(errorOf("[solver]\nmax_steps = 2.5\n"), "an integer"));
   CHECK(contains(errorOf("[learning]\nenabled = 1\n"), "true or false"));
@@ -123,4 +128,83 @@ TEST_CASE("output groups: rates their owners declare unless set; a key naming no
   CHECK(contains(e, "no output group 'contact'"));
   CHECK(contains(e, "q, u, energy, sites, muscles, circuit, skin, circuit_params"));
   CHECK(contains(errorOf("[output.q]\nrate = -1.0\n"), "'output.q.rate' = -1.0 is out of range"));
+}
+
+TEST_CASE("subnormal numbers are refused for every number key") {
+  CHECK(contains(errorOf("[solver]\nmax_step = 1e-320\n"), "not subnormal"));
+  CHECK(contains(errorOf("[delay]\ngain = -4e-310\n"), "not subnormal"));
+  CHECK(errorOf("[solver]\nmax_step = 0.0\n").empty());
+  CHECK(errorOf("[delay]\ngain = 2.3e-308\n").empty());
+}
+
+TEST_CASE("a table, an array or a date where a value is expected is refused naming the key") {
+  CHECK(contains(errorOf("[solver]\nrtol = {}\n"), "'solver.rtol' expects a value"));
+  CHECK(contains(errorOf("[solver.rtol]\n"), "'solver.rtol' expects a value"));
+  CHECK(contains(errorOf("solver = {}\n"), "empty table"));
+  CHECK(contains(errorOf("[solver]\nrtol = [1e-6]\n"), "not an array"));
+  CHECK(contains(errorOf("[run]\nduration = 07:32:00\n"), "not a time"));
+  CHECK(contains(errorOf("[nosuch]\n"), "'nosuch' is unknown"));
+  CHECK(contains(errorOf("[output.q.x]\n"), "'output.q.x' is unknown"));
+  // Tables that hold keys, inline or not, are fine, empty or not.
+  CHECK(errorOf("[solver]\n[output.q]\n").empty());
+  CHECK(errorOf("solver = { rtol = 1e-6 }\noutput.q.rate = 10\n").empty());
+}
+
+TEST_CASE("one --set is one line and one key") {
+  Scenario sc;
+  CHECK_THROWS_WITH_AS(sc.set("run.duration=1\nrun.seed=2"), doctest::Contains("holds a line break"), InputError);
+  CHECK_THROWS_WITH_AS(sc.set("run.duration=1\r"), doctest::Contains("holds a line break"), InputError);
+  CHECK_THROWS_WITH_AS(sc.set("run.seed=" + std::string(70000, '1')), doctest::Contains("longer than the limit"), InputError);
+  CHECK(sc.number("run.duration") == 10.0);
+}
+
+TEST_CASE("integer keys: exact up to int64, beyond it out of range as written") {
+  Scenario sc;
+  sc.setText("run.seed", "8999999999999999", "--seed");
+  CHECK(sc.integer("run.seed") == 8999999999999999);
+  CHECK(contains(sc.toToml(), "seed = 8999999999999999 "));
+  CHECK_THROWS_WITH_AS(sc.setText("run.seed", "99999999999999999999", "--seed"),
+                       doctest::Contains("= 99999999999999999999 is out of range: must be an integer in [0, 9000000000000000]"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(sc.setText("run.seed", "9000000000000001", "--seed"), doctest::Contains("out of range"), InputError);
+  CHECK_THROWS_WITH_AS(sc.setText("run.seed", "-1", "--seed"), doctest::Contains("= -1 is out of range"), InputError);
+}
+
+TEST_CASE("strings are written to the resolved scenario as TOML strings") {
+  Scenario a;
+  a.set("model.file=/tmp/a \"quoted\" \\ name.toml");  // a bare word with quotes and a backslash
+  a.set("model.keyframe=\"tab\\there\"");
+  Scenario b = Scenario::fromString(a.toToml(), "resolved");
+  CHECK(b.text("model.file") == a.text("model.file"));
+  CHECK(b.text("model.keyframe") == "tab\there");
+}
+
+TEST_CASE("too deep or too large TOML is refused before it is parsed") {
+  std::string deep;
+  for (int i = 0; i < 50000; ++i) deep += "a.";
+  CHECK(contains(errorOf(deep + "a = 1\n"), "bad.toml:1: nested deeper than 64"));
+  std::string ok_key;  // 64 levels: the limit
+  for (int i = 0; i < 63; ++i) ok_key += "a.";
+  CHECK(contains(errorOf(ok_key + "a = 1\n"), "is unknown"));
+  CHECK(contains(errorOf(ok_key + "a.a = 1\n"), "nested deeper"));
+  // Dots and brackets in strings, comments and values do not count.
+  const std::string text = "# a.b.c.d [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\n"
+                           "[model]\nfile = \"" + std::string(100, '.') + std::string(100, '[') + "\"\n" +
+                           "keyframe = '''\n" + std::string(100, '{') + "'''\n" + "[delay]\nz0 = 1.5\n";
+  CHECK(errorOf(text).empty());
+  CHECK(contains(errorOf("[run]\nx = " + std::string(65, '[') + "\n"), "bad.toml:2: nested deeper"));
+  CHECK(contains(errorOf("a = " + std::string(40, '[') + "{b." + std::string(30, '[')), "nested deeper"));
+  CHECK(contains(errorOf(std::string((1 << 20) + 1, '#')), "larger than the limit"));
+}
+
+TEST_CASE("user text in messages is cut to 200 bytes and kept on one line") {
+  CHECK(excerpt("a\nb\t\x01") == "a\\nb\\t\\x01");
+  CHECK(excerpt(std::string(1000, 'x')) == std::string(200, 'x') + "… (1000 bytes in all)");
+  // Not inside a UTF-8 character: "é" is two bytes; byte 200 starts one.
+  std::string accents = "x";
+  for (int i = 0; i < 150; ++i) accents += "é";
+  CHECK(excerpt(accents) == accents.substr(0, 199) + "… (301 bytes in all)");
+  const std::string e = errorOf("[model]\nkind = \"" + std::string(100000, 'y') + "\"\n");
+  CHECK(e.size() < 500);
+  CHECK(contains(e, "… (100002 bytes in all)"));
 }
