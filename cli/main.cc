@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,13 +29,32 @@ std::string joinArgs(int argc, char** argv) {
   return s;
 }
 
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& sets, long long seed,
-                      double duration) {
+// --seed and --duration, when given, go through the keys' own checks (a value that is given is
+// never taken for "not given").
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& sets,
+                      const std::optional<std::string>& seed, const std::optional<double>& duration) {
   Scenario sc = Scenario::fromFile(file);
   for (const auto& s : sets) sc.set(s);
-  if (seed >= 0) sc.setValue("run.seed", static_cast<std::int64_t>(seed), "--seed");
-  if (duration > 0) sc.setValue("run.duration", duration, "--duration");
+  // The seed as the user wrote it: an integer literal read exactly (no trip through a double),
+  // refused with that text if it is out of range.
+  if (seed) sc.setText("run.seed", *seed, "--seed");
+  if (duration) sc.setValue("run.duration", *duration, "--duration");
   return sc;
+}
+
+// A message on one line whatever it quotes (the readers already cut and escape the user text
+// they quote; this keeps a message that did not on one line too).
+std::string oneLine(const std::string& msg) {
+  std::string out;
+  for (const char c : msg) {
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
+    else
+      out += c;
+  }
+  return out;
 }
 
 void printInfo(const Scenario& sc) {
@@ -97,7 +117,9 @@ void printKeys() {
     std::string range;
     if (!k.choices.empty()) {
       for (const auto& c : k.choices) range += (range.empty() ? "" : "|") + c;
-    } else if (std::holds_alternative<double>(k.default_value) || std::holds_alternative<std::int64_t>(k.default_value)) {
+    } else if (std::holds_alternative<std::int64_t>(k.default_value)) {
+      range = "[" + std::to_string(static_cast<long long>(k.min)) + ", " + std::to_string(static_cast<long long>(k.max)) + "]";
+    } else if (std::holds_alternative<double>(k.default_value)) {
       range = std::string(k.min_open ? "(" : "[") + scenarios::formatValue(k.min) + ", " +
               scenarios::formatValue(k.max) + "]";
     } else if (std::holds_alternative<bool>(k.default_value)) {
@@ -119,7 +141,7 @@ int main(int argc, char** argv) {
 
   std::string scenario_file, out_dir, run_dir;
   std::vector<std::string> sets;
-  long long seed = -1;
+  std::string seed_text;
   double duration = 0;
   bool quiet = false;
   long abort_after = 0;
@@ -130,8 +152,8 @@ int main(int argc, char** argv) {
   run->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   run->add_option("--out", out_dir, "output folder (default: runs/<scenario name>-seed<N>)");
   run->add_option("--set", sets, "override a key: --set solver.rtol=1e-9 (repeatable)")->allow_extra_args(false);
-  run->add_option("--seed", seed, "seed of the run (run.seed)");
-  run->add_option("--duration", duration, "simulated seconds (run.duration)");
+  CLI::Option* seed_opt = run->add_option("--seed", seed_text, "seed of the run (run.seed)");
+  CLI::Option* duration_opt = run->add_option("--duration", duration, "simulated seconds (run.duration)");
   run->add_flag("--quiet", quiet, "no progress line");
   run->add_option("--abort-after-checkpoint", abort_after,
                   "testing aid: end the process abruptly half an interval after checkpoint N")
@@ -139,7 +161,7 @@ int main(int argc, char** argv) {
 
   CLI::App* resume = app.add_subcommand("resume", "continue a run from its newest checkpoint");
   resume->add_option("dir", run_dir, "the run's output folder")->required();
-  resume->add_option("--duration", duration, "new end time (extends the run)");
+  CLI::Option* resume_duration_opt = resume->add_option("--duration", duration, "new end time (extends the run)");
   resume->add_flag("--quiet", quiet, "no progress line");
   resume->add_option("--abort-after-checkpoint", abort_after, "testing aid")->group("");
 
@@ -180,16 +202,26 @@ int main(int argc, char** argv) {
     opt.progress = !quiet;
     opt.abort_after_checkpoint = abort_after;
     if (*run) {
-      Scenario sc = loadScenario(scenario_file, sets, seed, duration);
+      Scenario sc = loadScenario(scenario_file, sets,
+                                 seed_opt->count() ? std::optional<std::string>(seed_text) : std::nullopt,
+                                 duration_opt->count() ? std::optional<double>(duration) : std::nullopt);
       if (out_dir.empty()) {
         std::string stem = std::filesystem::path(scenario_file).stem().string();
         out_dir = "runs/" + stem + "-seed" + std::to_string(sc.integer("run.seed"));
       }
       return scenarios::runInto(sc, out_dir, opt);
     }
-    if (*resume) return scenarios::resumeIn(run_dir, duration, opt);
+    if (*resume) {
+      if (resume_duration_opt->count()) {
+        // run.duration's range (positive, finite); that it is not below the time the run has
+        // reached is resumeIn's check.
+        Scenario check;
+        check.setValue("run.duration", duration, "--duration");
+      }
+      return scenarios::resumeIn(run_dir, resume_duration_opt->count() ? duration : 0.0, opt);
+    }
     if (*info) {
-      printInfo(loadScenario(scenario_file, sets, -1, 0));
+      printInfo(loadScenario(scenario_file, sets, std::nullopt, std::nullopt));
       return 0;
     }
     if (*validate) {
@@ -211,10 +243,10 @@ int main(int argc, char** argv) {
     printKeys();
     return 0;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "fetalsim: %s\n", e.what());
+    std::fprintf(stderr, "fetalsim: %s\n", oneLine(e.what()).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fetalsim: error: %s\n", e.what());
+    std::fprintf(stderr, "fetalsim: error: %s\n", oneLine(e.what()).c_str());
     return 1;
   }
 }
