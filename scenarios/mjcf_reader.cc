@@ -21,6 +21,7 @@
 
 #include "contact/mass_properties.h"
 #include "contact/mesh_io.h"
+#include "scenarios/input_limits.h"
 #include "scenarios/scenario.h"
 
 namespace fetalsim::scenarios {
@@ -70,15 +71,15 @@ struct Reader {
 
 std::string where(const Reader& r, const XMLElement* e) {
   std::ostringstream s;
-  s << r.file << ":" << e->GetLineNum() << ": <" << e->Name();
-  if (const char* n = e->Attribute("name")) s << " name=\"" << n << "\"";
+  s << excerpt(r.file) << ":" << e->GetLineNum() << ": <" << excerpt(e->Name());
+  if (const char* n = e->Attribute("name")) s << " name=\"" << excerpt(n) << "\"";
   s << ">";
   return s.str();
 }
 
 [[noreturn]] void fail(const Reader& r, const XMLElement* e, const std::string& attr,
                        const std::string& msg) {
-  throw InputError(where(r, e) + (attr.empty() ? "" : ": attribute '" + attr + "'") + ": " + msg);
+  throw InputError(where(r, e) + (attr.empty() ? "" : ": attribute '" + excerpt(attr) + "'") + ": " + msg);
 }
 
 // --- attributes ------------------------------------------------------------------------------
@@ -119,7 +120,7 @@ std::vector<double> parseNumbers(const Reader& r, const XMLElement* e, const cha
     const char* last = tok.c_str() + tok.size();
     double x = 0;
     const auto [end, ec] = std::from_chars(first, last, x);
-    if (ec != std::errc() || end != last || !std::isfinite(x)) fail(r, e, name, "bad number '" + tok + "'");
+    if (ec != std::errc() || end != last || !std::isfinite(x)) fail(r, e, name, "bad number '" + excerpt(tok) + "'");
     v.push_back(x);
   }
   return v;
@@ -163,7 +164,7 @@ bool flag(const Reader& r, const XMLElement* e, const char* name, bool fallback)
   if (!t) return fallback;
   if (!std::strcmp(t, "true")) return true;
   if (!std::strcmp(t, "false")) return false;
-  fail(r, e, name, std::string("expects true or false, got '") + t + "'");
+  fail(r, e, name, std::string("expects true or false, got '") + excerpt(t) + "'");
 }
 
 double angleUnit(const Reader& r) { return r.degree ? M_PI / 180.0 : 1.0; }
@@ -356,7 +357,7 @@ MassProperties combine(const std::vector<MassProperties>& parts) {
 void unique(Reader& r, const XMLElement* e, std::set<std::string>& names, const char* kind) {
   const char* n = e->Attribute("name");
   if (!n) return;
-  if (!names.insert(n).second) fail(r, e, "name", std::string("duplicate ") + kind + " name '" + n + "'");
+  if (!names.insert(n).second) fail(r, e, "name", std::string("duplicate ") + kind + " name '" + excerpt(n) + "'");
 }
 
 MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* part) {
@@ -384,7 +385,7 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* p
   else
     fail(
         r, e, "type",
-        "geom type '" + type + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane, mesh)");
+        "geom type '" + excerpt(type) + "' is not supported (sphere, capsule, cylinder, ellipsoid, box, plane, mesh)");
   if (g.type == MjcfGeom::Type::Plane && segment >= 0)
     fail(r, e, "type", "a plane is allowed in worldbody only");
   if (hasAttr(r, e, "mesh") != (g.type == MjcfGeom::Type::Mesh))
@@ -393,7 +394,7 @@ MjcfGeom readGeom(Reader& r, const XMLElement* e, int segment, MassProperties* p
     if (hasAttr(r, e, "fromto")) fail(r, e, "fromto", "not allowed for a mesh geom");
     g.mesh_name = text(r, e, "mesh", "");
     const auto m = r.meshes.find(g.mesh_name);
-    if (m == r.meshes.end()) fail(r, e, "mesh", "no <mesh> asset named '" + g.mesh_name + "'");
+    if (m == r.meshes.end()) fail(r, e, "mesh", "no <mesh> asset named '" + excerpt(g.mesh_name) + "'");
     g.mesh = m->second;
     g.X_BG = frame(r, e);
     // Exact polyhedral mass properties of the closed mesh, in the geom frame.
@@ -503,7 +504,7 @@ void readJoint(Reader& r, const JointRead& j, dynamics::Segment& seg, const Eige
       fail(r, e, "range", "a range but no limited=\"true\" or \"false\" (or compiler autolimits=\"true\")");
     has_limits = !range.empty();
   } else if (limited != "false")
-    fail(r, e, "limited", "expects true, false or auto, got '" + limited + "'");
+    fail(r, e, "limited", "expects true, false or auto, got '" + excerpt(limited) + "'");
   if (has_limits && range.empty()) fail(r, e, "range", "limited=\"true\" needs a range");
   const Vec3 pos = vec3(r, e, "pos", Vec3::Zero());
 
@@ -644,7 +645,7 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
       unique(r, c, r.joint_names, "joint");
       const std::string type = text(r, c, "type", "hinge");
       if (type != "hinge" && type != "ball" && type != "free")
-        fail(r, c, "type", "'" + type + "' joints are not supported (hinge, ball, free)");
+        fail(r, c, "type", "'" + excerpt(type) + "' joints are not supported (hinge, ball, free)");
       joints.push_back({c, type});
     } else if (n == "freejoint") {
       checkAttributes(r, c, {"name"}, {"group"});
@@ -664,14 +665,14 @@ void readBody(Reader& r, const XMLElement* e, int parent) {
     } else if (n == "camera" || n == "light") {
       // visual only
     } else {
-      fail(r, c, "", "element <" + n + "> in <body> is not supported");
+      fail(r, c, "", "element <" + excerpt(n) + "> in <body> is not supported");
     }
   }
   const std::string body_name = r.desc.body.segments[static_cast<std::size_t>(index)].name;
   if (joints.size() > 2 || (joints.size() == 2 && (joints[0].type != "hinge" || joints[1].type != "hinge")))
     fail(r, joints[1].element, "",
          "more than one joint in a body is supported only as two hinges (a universal joint; body '" +
-             body_name + "')");
+             excerpt(body_name) + "')");
 
   dynamics::Segment& seg = r.desc.body.segments[static_cast<std::size_t>(index)];
   if (joints.empty()) {
@@ -722,7 +723,7 @@ void readWorldbody(Reader& r, const XMLElement* e) {
     } else if (n == "camera" || n == "light") {
       // visual only
     } else {
-      fail(r, c, "", "element <" + n + "> in <worldbody> is not supported");
+      fail(r, c, "", "element <" + excerpt(n) + "> in <worldbody> is not supported");
     }
   }
 }
@@ -736,10 +737,10 @@ void readCompiler(Reader& r, const XMLElement* e) {
   else if (angle == "radian")
     r.degree = false;
   else
-    fail(r, e, "angle", "expects degree or radian, got '" + angle + "'");
+    fail(r, e, "angle", "expects degree or radian, got '" + excerpt(angle) + "'");
   r.eulerseq = text(r, e, "eulerseq", "xyz");
   if (r.eulerseq.size() != 3 || r.eulerseq.find_first_not_of("xyzXYZ") != std::string::npos)
-    fail(r, e, "eulerseq", "expects three of x, y, z, X, Y, Z, got '" + r.eulerseq + "'");
+    fail(r, e, "eulerseq", "expects three of x, y, z, X, Y, Z, got '" + excerpt(r.eulerseq) + "'");
   r.autolimits = flag(r, e, "autolimits", r.autolimits);
   r.meshdir = text(r, e, "meshdir", "");
   const std::string ifg = text(r, e, "inertiafromgeom", "auto");
@@ -750,9 +751,9 @@ void readCompiler(Reader& r, const XMLElement* e) {
   else if (ifg == "false")
     r.inertia_from_geom = Reader::FromGeom::False;
   else
-    fail(r, e, "inertiafromgeom", "expects true, false or auto, got '" + ifg + "'");
+    fail(r, e, "inertiafromgeom", "expects true, false or auto, got '" + excerpt(ifg) + "'");
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement())
-    fail(r, c, "", "element <" + std::string(c->Name()) + "> in <compiler> is not supported");
+    fail(r, c, "", "element <" + excerpt(c->Name()) + "> in <compiler> is not supported");
 }
 
 void readOption(Reader& r, const XMLElement* e) {
@@ -768,7 +769,7 @@ void readOption(Reader& r, const XMLElement* e) {
     fail(r, e, "wind", "fluid forces are not supported (must be 0)");
   for (const XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
     if (std::string(c->Name()) != "flag")
-      fail(r, c, "", "element <" + std::string(c->Name()) + "> in <option> is not supported");
+      fail(r, c, "", "element <" + excerpt(c->Name()) + "> in <option> is not supported");
     // fetalsim has no geom-geom contact and no constraint solver: contact, constraint and
     // energy flags do not change what is read.
     checkAttributes(r, c, {},
@@ -796,9 +797,9 @@ void readDefault(Reader& r, const XMLElement* e) {
     else if (n == "site")
       checkAttributes(r, c, kSiteAttrs);
     else
-      fail(r, c, "", "defaults for <" + n + "> are not supported (joint, geom, site)");
+      fail(r, c, "", "defaults for <" + excerpt(n) + "> are not supported (joint, geom, site)");
     if (c->Attribute("name")) fail(r, c, "name", "a default cannot carry a name");
-    if (r.defaults.count(n)) fail(r, c, "", "a second default <" + n + ">");
+    if (r.defaults.count(n)) fail(r, c, "", "a second default <" + excerpt(n) + ">");
     r.defaults[n] = c;
   }
 }
@@ -817,8 +818,20 @@ void readMeshAsset(Reader& r, const XMLElement* e) {
     path = dir / path;
   }
   const std::string name = e->Attribute("name") ? e->Attribute("name") : fs::path(file).stem().string();
-  if (r.meshes.count(name)) fail(r, e, "name", "duplicate mesh name '" + name + "'");
+  if (r.meshes.count(name)) fail(r, e, "name", "duplicate mesh name '" + excerpt(name) + "'");
   contact::SkinMesh mesh;
+  {
+    // A regular file of at most kMaxModelBytes (not a directory, device or pipe named x.obj).
+    std::error_code ec;
+    const fs::path p = path.lexically_normal();
+    const auto st = fs::status(p, ec);
+    if (!ec && fs::exists(st)) {
+      if (!fs::is_regular_file(st)) fail(r, e, "file", "'" + excerpt(p.string()) + "' is not a regular file");
+      const auto size = fs::file_size(p, ec);
+      if (!ec && size > kMaxModelBytes)
+        fail(r, e, "file", "'" + excerpt(p.string()) + "' is larger than the limit of " + std::to_string(kMaxModelBytes) + " bytes");
+    }
+  }
   try {
     mesh = contact::loadMesh(path.lexically_normal().string());
   } catch (const contact::MeshError& ex) {
@@ -845,7 +858,7 @@ void readAsset(Reader& r, const XMLElement* e) {
       readMeshAsset(r, c);
       continue;
     }
-    fail(r, c, "", "element <" + n + "> in <asset> is not supported");
+    fail(r, c, "", "element <" + excerpt(n) + "> in <asset> is not supported");
   }
 }
 
@@ -859,8 +872,8 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
     if (!key && (r.options.keyframe.empty() || (n && r.options.keyframe == n))) key = k;
   }
   if (!r.options.keyframe.empty() && !key)
-    throw InputError(r.file + ": keyframe '" + r.options.keyframe + "' not found (no <key name=\"" +
-                     r.options.keyframe + "\">)");
+    throw InputError(excerpt(r.file) + ": keyframe '" + excerpt(r.options.keyframe) + "' not found (no <key name=\"" +
+                     excerpt(r.options.keyframe) + "\">)");
   if (!key) return;
   auto& segs = r.desc.body.segments;
   std::size_t nq = 0, nv = 0;
@@ -883,7 +896,7 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
     Quat q = Quat::Identity();
     const auto quatAt = [&](std::size_t i) {
       Quat out(qpos[i], qpos[i + 1], qpos[i + 2], qpos[i + 3]);
-      if (out.norm() < 1e-14) fail(r, key, "qpos", "zero quaternion for joint of body '" + seg.name + "'");
+      if (out.norm() < 1e-14) fail(r, key, "qpos", "zero quaternion for joint of body '" + excerpt(seg.name) + "'");
       return out.normalized();
     };
     switch (seg.joint) {
@@ -938,18 +951,18 @@ void readKeyframes(Reader& r, const std::vector<const XMLElement*>& keys) {
 ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
   if (doc.Error()) {
     std::ostringstream s;
-    s << r.file << ":" << doc.ErrorLineNum() << ": malformed XML: " << doc.ErrorName();
+    s << excerpt(r.file) << ":" << doc.ErrorLineNum() << ": malformed XML: " << doc.ErrorName();
     // tinyxml2's ErrorStr repeats the name and the line; keep only its detail after them.
     const std::string detail = doc.ErrorStr() ? doc.ErrorStr() : "";
     const std::size_t at = detail.find("Line number=");
     const std::size_t colon = at == std::string::npos ? at : detail.find(": ", at);
-    if (colon != std::string::npos) s << " (" << detail.substr(colon + 2) << ")";
+    if (colon != std::string::npos) s << " (" << excerpt(detail.substr(colon + 2)) << ")";
     throw InputError(s.str());
   }
   const XMLElement* root = doc.RootElement();
   if (!root || std::string(root->Name()) != "mujoco")
-    throw InputError(r.file + ": the root element must be <mujoco>" +
-                     (root ? std::string(", not <") + root->Name() + ">" : std::string()));
+    throw InputError(excerpt(r.file) + ": the root element must be <mujoco>" +
+                     (root ? std::string(", not <") + excerpt(root->Name()) + ">" : std::string()));
   checkAttributes(r, root, {"model"});
   r.desc.name = root->Attribute("model") ? root->Attribute("model") : "MuJoCo Model";
   r.desc.origin = r.file;
@@ -973,24 +986,24 @@ ModelDescription readDocument(Reader& r, tinyxml2::XMLDocument& doc) {
       checkAttributes(r, c, {});
       for (const XMLElement* k = c->FirstChildElement(); k; k = k->NextSiblingElement()) {
         if (std::string(k->Name()) != "key")
-          fail(r, k, "", "element <" + std::string(k->Name()) + "> in <keyframe> is not supported");
+          fail(r, k, "", "element <" + excerpt(k->Name()) + "> in <keyframe> is not supported");
         unique(r, k, r.key_names, "key");
         keys.push_back(k);
       }
     } else if (n == "size" || n == "visual" || n == "statistic") {
       // memory sizes and visualisation: nothing to read
     } else {
-      fail(r, c, "", "element <" + n + "> is not supported");
+      fail(r, c, "", "element <" + excerpt(n) + "> is not supported");
     }
   }
-  if (worldbodies.empty()) throw InputError(r.file + ": no <worldbody>");
+  if (worldbodies.empty()) throw InputError(excerpt(r.file) + ": no <worldbody>");
   for (const XMLElement* a : assets) readAsset(r, a);
   for (const XMLElement* w : worldbodies) readWorldbody(r, w);
   readKeyframes(r, keys);
   try {
     dynamics::checkBodyDescription(r.desc.body);
   } catch (const std::invalid_argument& e) {
-    throw InputError(r.file + ": " + e.what());
+    throw InputError(excerpt(r.file) + ": " + e.what());
   }
   buildSkins(r.geoms, r.options, r.desc);
   return std::move(r.desc);
@@ -1048,6 +1061,9 @@ void buildSkins(const std::vector<MjcfGeom>& geoms, const MjcfOptions& o, ModelD
 
 ModelDescription readMjcfString(const std::string& xml, const std::string& origin, const MjcfOptions& options,
                                 std::vector<MjcfGeom>* geoms) {
+  if (xml.size() > kMaxModelBytes)
+    throw InputError(excerpt(origin) + ": the model file is larger than the limit of " + std::to_string(kMaxModelBytes) +
+                     " bytes");
   Reader r;
   r.file = origin;
   r.base_dir = std::filesystem::path(origin).parent_path().string();
@@ -1064,10 +1080,11 @@ ModelDescription readMjcf(const std::string& path, const MjcfOptions& options, s
   r.file = path;
   r.base_dir = std::filesystem::path(path).parent_path().string();
   r.options = options;
+  // Read here, not by tinyxml2's LoadFile: a directory, a file too large and an unreadable file
+  // are refused with an InputError naming them.
+  const std::string xml = readInputFile(path, kMaxModelBytes, "model file");
   tinyxml2::XMLDocument doc;
-  if (doc.LoadFile(path.c_str()) == tinyxml2::XML_ERROR_FILE_NOT_FOUND ||
-      doc.ErrorID() == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED)
-    throw InputError(path + ": cannot open the file");
+  doc.Parse(xml.c_str(), xml.size());
   ModelDescription d = readDocument(r, doc);
   if (geoms) *geoms = std::move(r.geoms);
   return d;

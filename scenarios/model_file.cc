@@ -1,5 +1,6 @@
 #include "scenarios/model_file.h"
 
+#include <cfloat>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "contact/mesh_io.h"
 #include "contact/shapes.h"
 #include "contact/tactile_placement.h"
+#include "scenarios/input_limits.h"
 #include "scenarios/mjcf_reader.h"
 #include "scenarios/scenario.h"
 
@@ -30,8 +32,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 std::string placeOf(const toml::node* n, const std::string& fallback) {
   if (n && n->source().path && n->source().begin.line > 0)
-    return *n->source().path + ":" + std::to_string(n->source().begin.line);
-  return fallback;
+    return excerpt(*n->source().path) + ":" + std::to_string(n->source().begin.line);
+  return excerpt(fallback);
 }
 
 // One table of the model file being read: values are taken by key, and finish() rejects the
@@ -44,7 +46,7 @@ class Entry {
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
     const toml::node* n = key.empty() ? nullptr : t_.get(key);
     const std::string place = placeOf(n ? n : &t_, origin_);
-    throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + key + "'") + " " + what);
+    throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + excerpt(key) + "'") + " " + what);
   }
   const std::string& where() const { return where_; }
   /// "file:line: table" of this table, for messages about it as a whole.
@@ -77,10 +79,14 @@ class Entry {
     else
       fail(key, "must be a number");
     const bool lo_ok = open_lo ? x > lo : x >= lo;
-    if (!std::isfinite(x) || !lo_ok || x > hi) {
+    // Subnormal numbers (nonzero, below DBL_MIN in magnitude) pass most ranges and then break
+    // the arithmetic (a radius of 1e-320 has no area): refused like a value out of range.
+    const bool subnormal = x != 0 && std::fabs(x) < DBL_MIN;
+    if (!std::isfinite(x) || !lo_ok || x > hi || subnormal) {
       std::ostringstream os;
       os << "= " << x << " is out of range: must be in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
       if (!unit.empty()) os << " " << unit;
+      if (subnormal) os << ", and 0 or at least 2.2e-308 in magnitude (not subnormal)";
       fail(key, os.str());
     }
     return x;
@@ -113,7 +119,7 @@ class Entry {
         if (c == v) return v;
       std::string list;
       for (const auto& c : choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
-      fail(key, "= \"" + v + "\" must be one of " + list);
+      fail(key, "= \"" + excerpt(v) + "\" must be one of " + list);
     }
     return v;
   }
@@ -161,7 +167,7 @@ class Entry {
       const std::string key(k.str());
       if (!used_.count(key)) {
         const std::string place = placeOf(&n, origin_);
-        throw InputError(place + ": " + where_ + ": key '" + key + "' is unknown (README.md, \"Model files\", lists the keys)");
+        throw InputError(place + ": " + where_ + ": key '" + excerpt(key) + "' is unknown (README.md, \"Model files\", lists the keys)");
       }
     }
   }
@@ -175,18 +181,25 @@ class Entry {
 // ---------------------------------------------------------------------------------------------
 // extends: read the base and lay the file over it.
 
-toml::table parseFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the model file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+// TOML text of a model: at most kMaxModelBytes and kMaxTomlNesting deep (checked before toml++
+// parses it: it recurses per level), parse errors as InputErrors naming file, line and column.
+toml::table parseModelToml(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxModelBytes)
+    throw InputError(excerpt(origin) + ": the model file is larger than the limit of " + std::to_string(kMaxModelBytes) +
+                     " bytes");
+  checkTomlNesting(text, origin);
   try {
-    return toml::parse(ss.str(), path);
+    return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
+    os << excerpt(origin) << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": malformed TOML: " << excerpt(e.description());
     throw InputError(os.str());
   }
+}
+
+toml::table parseFile(const std::string& path) {
+  return parseModelToml(readInputFile(path, kMaxModelBytes, "model file"), path);
 }
 
 std::string keyOfEntry(const toml::table& t, const std::string& array) {
@@ -222,16 +235,22 @@ void overlay(toml::table& base, toml::table& over) {
   }
 }
 
+// Longest chain of `extends` (a file, its base, the base's base, ...).
+constexpr std::size_t kMaxExtends = 32;
+
 toml::table loadWithBases(const std::string& path, std::vector<std::string>& chain) {
   const std::string canon = fs::weakly_canonical(fs::path(path)).string();
   for (const auto& c : chain)
-    if (c == canon) throw InputError(path + ": 'extends' forms a loop");
+    if (c == canon) throw InputError(excerpt(path) + ": 'extends' forms a loop");
+  if (chain.size() >= kMaxExtends)
+    throw InputError(excerpt(path) + ": 'extends' chains more than " + std::to_string(kMaxExtends) + " files");
   chain.push_back(canon);
   toml::table t = parseFile(path);
   const toml::node* ext = t.get("extends");
   if (!ext) return t;
   auto s = ext->as_string();
   if (!s) throw InputError(placeOf(ext, path) + ": key 'extends' must be a file name");
+  if (s->get().empty()) throw InputError(placeOf(ext, path) + ": key 'extends' must be a file name, not empty");
   const std::string base_path = (fs::path(path).parent_path() / s->get()).string();
   toml::table base = loadWithBases(base_path, chain);
   t.erase("extends");
@@ -606,6 +625,18 @@ void readMuscle(Entry& e, ModelDescription& md, const Names& names, std::set<std
   md.muscles.push_back(m);
 }
 
+// A mesh file must be a regular file of at most kMaxModelBytes (a directory, a device or a
+// pipe named x.obj would be read forever or fail obscurely).
+void checkMeshFile(Entry& e, const std::string& path) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return;  // loadMesh names the missing file
+  if (!fs::is_regular_file(st)) e.fail("file", "'" + excerpt(path) + "' is not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxModelBytes)
+    e.fail("file", "'" + excerpt(path) + "' is larger than the limit of " + std::to_string(kMaxModelBytes) + " bytes");
+}
+
 // [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
 // position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
 // region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
@@ -651,6 +682,7 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     } else {
       const std::string file = e.requiredText("file");
       const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
+      checkMeshFile(e, path.string());
       sk.mesh = contact::loadMesh(path.string());
       if (e.has("region")) {  // one region for the whole mesh, whatever its groups
         sk.mesh.regions = {region};
@@ -855,22 +887,15 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
 }  // namespace
 
 ModelDescription readModelText(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  toml::table t;
-  try {
-    t = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
-    throw InputError(os.str());
-  }
-  if (t.get("extends")) throw InputError(origin + ": 'extends' needs a model file, not text");
+  const toml::table t = parseModelToml(text, origin);
+  if (t.get("extends")) throw InputError(excerpt(origin) + ": 'extends' needs a model file, not text");
   return describe(t, origin, base_dir);
 }
 
 ModelDescription readModelFile(const std::string& path, const std::string& keyframe) {
   const std::string ext = fs::path(path).extension().string();
   if (ext == ".xml" || ext == ".XML") return readMjcf(path, keyframe);
-  if (!keyframe.empty()) throw InputError(path + ": 'model.keyframe' is for MJCF files");
+  if (!keyframe.empty()) throw InputError(excerpt(path) + ": 'model.keyframe' is for MJCF files");
   std::vector<std::string> chain;
   const toml::table t = loadWithBases(path, chain);
   return describe(t, path, fs::path(path).parent_path().string());

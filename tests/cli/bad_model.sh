@@ -44,4 +44,24 @@ expect mjcf_element    "tendon.xml:8: <tendon>: element <tendon> is not supporte
 printf '<mujoco>\n  <worldbody>\n    <body name="b">\n      <geom size="0.1"/>\n    </body>\n  </worldbody>\n</mujoco>\n' > "$tmp/welded.xml"
 expect mjcf_no_joint   "welded.xml: the body has no degrees of freedom" "$tmp/welded.xml"
 expect missing_file    "nope.toml: cannot open the model file" "$tmp/nope.toml"
+# Too deep for the TOML parser (it overflowed its stack), a directory, long text quoted in full.
+python3 -c "print('a.' * 50000 + 'a = 1')" > "$tmp/deep.toml"
+mkdir -p "$tmp/adir.toml" "$tmp/meshdir.obj"
+{ printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n'; python3 -c "print('x' * 100000 + ' = 1')"; } > "$tmp/long_key.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = "arm"\nshape = "mesh"\nfile = "meshdir.obj"\n' > "$tmp/mesh_dir.toml"
+expect deep_model      "deep.toml:1: nested deeper than 64 levels" "$tmp/deep.toml"
+expect model_directory "adir.toml: is a directory, not a model file" "$tmp/adir.toml"
+expect long_key        "key 'x*… (100000 bytes in all)' is unknown" "$tmp/long_key.toml"
+expect mesh_directory  "mesh_dir.toml:[0-9]*: \[\[skin\]\]: key 'file' '.*meshdir.obj' is not a regular file" "$tmp/mesh_dir.toml"
+# MJCF: tinyxml2 refuses elements nested more than 100 deep; long attribute values are cut.
+python3 -c "print('<mujoco>' + '<a>' * 200 + '</a>' * 200 + '</mujoco>')" > "$tmp/deep.xml"
+python3 -c "print('<mujoco><worldbody><body name=\"b\"><joint type=\"' + 's' * 100000 + '\"/><geom size=\"0.1\"/></body></worldbody></mujoco>')" > "$tmp/long.xml"
+mkdir -p "$tmp/xmldir.xml"
+expect mjcf_deep       "deep.xml:1: malformed XML: XML_ELEMENT_DEPTH_EXCEEDED" "$tmp/deep.xml"
+expect mjcf_long       "long.xml:1: <joint>: attribute 'type': 's*… (100000 bytes in all)' joints are not supported" "$tmp/long.xml"
+expect mjcf_directory  "xmldir.xml: is a directory, not a model file" "$tmp/xmldir.xml"
+out=$("$FETALSIM" run "$tmp/long_key.scenario.toml" --out "$tmp/run_again" 2>&1 >/dev/null)
+if [ "${#out}" -gt 500 ]; then echo "FAIL long_key: message of ${#out} characters"; fail=1; fi
+out=$("$FETALSIM" run "$tmp/mjcf_long.scenario.toml" --out "$tmp/run_again" 2>&1 >/dev/null)
+if [ "${#out}" -gt 500 ]; then echo "FAIL mjcf_long: message of ${#out} characters"; fail=1; fi
 exit $fail
