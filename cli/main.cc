@@ -1,9 +1,12 @@
 // fetalsim: the command line. Exit codes: 0 success, 1 a run failed (solver or I/O), 2 bad
 // input (scenario file, key, value, folder), 3 a validation case failed.
+#include <spawn.h>
 #include <sys/wait.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -42,6 +45,37 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& s
   return sc;
 }
 
+extern "C" char** environ;
+
+// Run /usr/bin/python3 with these arguments (no shell: folder names are arguments, never
+// command text) and return its exit status (1 if it could not start or was killed).
+int runPython(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::string prog = "/usr/bin/python3";
+  argv.push_back(prog.data());
+  std::vector<std::string> copy = args;
+  for (auto& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  pid_t pid = 0;
+  const int err = posix_spawn(&pid, prog.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (err != 0) {
+    std::fprintf(stderr, "fetalsim: error: cannot start %s: %s\n", prog.c_str(), std::strerror(err));
+    return 1;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      std::fprintf(stderr, "fetalsim: error: waiting for %s: %s\n", prog.c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  std::fprintf(stderr, "fetalsim: error: %s ended by signal %d\n", prog.c_str(), WTERMSIG(status));
+  return 1;
+}
+
 // A message on one line whatever it quotes (the readers already cut and escape the user text
 // they quote; this keeps a message that did not on one line too).
 std::string oneLine(const std::string& msg) {
@@ -56,6 +90,8 @@ std::string oneLine(const std::string& msg) {
   }
   return out;
 }
+
+std::string exactNumber(double x) { return scenarios::formatValue(x); }
 
 void printInfo(const Scenario& sc) {
   scenarios::CompiledModel cm = scenarios::compile(sc);
@@ -232,13 +268,14 @@ int main(int argc, char** argv) {
       return validation::runCases(case_names, stdout) ? 0 : 3;
     }
     if (*analyze || *compare) {
-      // The analyses are Python (numpy, h5py, matplotlib from Debian): run tools/analyze.py.
-      std::string cmd = std::string("/usr/bin/python3 '") + FETALSIM_TOOLS_DIR + "/analyze.py' " +
-                        (*analyze ? "analyze" : "compare");
-      for (const auto& d : analyze_dirs) cmd += " '" + d + "'";
-      cmd += " --from " + std::to_string(win_from) + " --to " + std::to_string(win_to) + " --bins " + std::to_string(bins);
-      const int rc = std::system(cmd.c_str());
-      return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+      // The analyses are Python (numpy, h5py, matplotlib from Debian): run tools/analyze.py,
+      // with its exit status.
+      std::vector<std::string> args = {std::string(FETALSIM_TOOLS_DIR) + "/analyze.py", *analyze ? "analyze" : "compare"};
+      // "--" ends the options: a folder named "-x" is a folder.
+      args.insert(args.end(), {"--from", exactNumber(win_from), "--to", exactNumber(win_to), "--bins",
+                               std::to_string(bins), "--"});
+      args.insert(args.end(), analyze_dirs.begin(), analyze_dirs.end());
+      return runPython(args);
     }
     printKeys();
     return 0;

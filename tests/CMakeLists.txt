@@ -71,4 +71,5 @@ add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.analyze_injection COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_injection.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/provenance.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
