@@ -65,3 +65,12 @@ add_subdirectory(bench)
 
 enable_testing()
 add_subdirectory(tests)
+
+# Fuzz targets for the input readers (libFuzzer: clang only). tools/fuzz.sh builds and runs them.
+option(FETALSIM_FUZZ "build the fuzz targets of the input readers (clang, tests/fuzz)" OFF)
+if(FETALSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FETALSIM_FUZZ needs clang++ (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_subdirectory(tests/fuzz)
+endif()
