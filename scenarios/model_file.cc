@@ -235,6 +235,9 @@ void overlay(toml::table& base, toml::table& over) {
   }
 }
 
+// Most triangles of a generated skin (the one-joint model's has 1104).
+constexpr double kMaxSkinFaces = 1e6;
+
 // Longest chain of `extends` (a file, its base, the base's base, ...).
 constexpr std::size_t kMaxExtends = 32;
 
@@ -651,6 +654,16 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       e.requiredText("shape", {"cylinder", "capsule", "ellipsoid", "superellipsoid", "box", "mesh"});
   const std::string region = e.text("region", "skin");
   auto res = [&](const char* key, long def, long lo) { return static_cast<int>(e.integer(key, def, lo, 100000)); };
+  // A generated skin of at most kMaxSkinFaces triangles (around = along = 100000 asked for 2e10
+  // and ran out of memory); `faces` is an upper estimate of the shape's count.
+  auto budget = [&](double faces) {
+    if (faces > kMaxSkinFaces) {
+      std::ostringstream os;
+      os << "asks for about " << faces << " triangles, more than the limit of " << kMaxSkinFaces
+         << " (lower around, along, rings or divisions)";
+      e.fail("", os.str());
+    }
+  };
   auto length = [&](const char* key) { return e.required(key, 0, 1e3, true, "m"); };
   try {
     if (shape == "cylinder") {
@@ -658,6 +671,7 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       // the segment joins its parent).
       const double r = length("radius"), l = length("length");
       const int around = res("around", 24, 3), along = res("along", 6, 1), rings = res("rings", 4, 1);
+      budget(2.0 * around * (along + rings));
       const std::string end_region = e.text("end_region", "top");
       sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
       const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
@@ -665,12 +679,15 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
       std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
     } else if (shape == "capsule") {
-      sk.mesh = contact::capsuleSkin(length("radius"), length("length"), res("around", 24, 3), res("along", 4, 1),
-                                     res("cap_rings", 6, 1), region);
+      const double radius = length("radius"), len = length("length");
+      const int around = res("around", 24, 3), along = res("along", 4, 1), cap_rings = res("cap_rings", 6, 1);
+      budget(2.0 * around * (along + 2.0 * cap_rings));
+      sk.mesh = contact::capsuleSkin(radius, len, around, along, cap_rings, region);
     } else if (shape == "ellipsoid" || shape == "superellipsoid") {
       const auto a = e.numbers("semi_axes", 3, 0, 1e3);
       if (a.empty()) e.fail("semi_axes", "is required");
       const int around = res("around", 32, 3), along = res("along", 16, 2);
+      budget(2.0 * around * along);
       sk.mesh = shape == "ellipsoid"
                     ? contact::ellipsoidSkin(a[0], a[1], a[2], around, along, region)
                     : contact::superellipsoidSkin(a[0], a[1], a[2], e.required("e1", 0, 10, true), e.required("e2", 0, 10, true),
@@ -678,7 +695,9 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     } else if (shape == "box") {
       const auto h = e.numbers("half_sizes", 3, 0, 1e3);
       if (h.empty()) e.fail("half_sizes", "is required");
-      sk.mesh = contact::boxSkin(h[0], h[1], h[2], res("divisions", 4, 1), region);
+      const int divisions = res("divisions", 4, 1);
+      budget(12.0 * divisions * divisions);
+      sk.mesh = contact::boxSkin(h[0], h[1], h[2], divisions, region);
     } else {
       const std::string file = e.requiredText("file");
       const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
@@ -704,6 +723,18 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
   md.skins.push_back(std::move(sk));
 }
 
+// Most tactile points of a model (the one-joint layouts have 109, M10's fetus 1,542): the
+// blue-noise placement of 10,000 points takes 1.5 s, of 100,000 16 s.
+constexpr double kMaxTactilePoints = 20000;
+
+void pointBudget(Entry& r, const std::string& key, double points) {
+  if (points > kMaxTactilePoints) {
+    std::ostringstream os;
+    os << "asks for about " << points << " tactile points in all, more than the limit of " << kMaxTactilePoints;
+    r.fail(key, os.str());
+  }
+}
+
 void readTactile(Entry& e, ModelDescription& md, const Names& names) {
   if (const toml::node* pn = e.node("points")) {
     const toml::array* a = pn->as_array();
@@ -719,6 +750,7 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       t.ring = static_cast<int>(p.integer("ring", 0, 0, 1000000));
       p.finish();
       md.tactile.push_back(t);
+      pointBudget(e, "points", static_cast<double>(md.tactile.size()));
     }
   }
   // Placement rules: per segment, counts or densities per region of its skin, blue noise,
@@ -737,16 +769,26 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       try {
         if (r.has("counts")) {
           std::vector<std::pair<std::string, int>> counts;
+          double total = static_cast<double>(md.tactile.size());
           for (const auto& [k, v] : *r.table("counts")) {
             auto i = v.as_integer();
             if (!i || i->get() < 0) r.fail("counts", "must give a count >= 0 for each region");
+            total += static_cast<double>(i->get());
+            pointBudget(r, "counts", total);
             counts.emplace_back(std::string(k.str()), static_cast<int>(i->get()));
           }
           placed = contact::placeByCount(sk->mesh, counts, seed);
         } else {
           std::vector<std::pair<std::string, double>> dens;
-          for (const auto& [k, v] : *r.table("per_cm2"))
-            dens.emplace_back(std::string(k.str()), 1e4 * r.numberOf(v, "per_cm2", 0, 1e6, false, "points/cm^2"));
+          const std::vector<double> areas = contact::regionAreas(sk->mesh);
+          double total = static_cast<double>(md.tactile.size());
+          for (const auto& [k, v] : *r.table("per_cm2")) {
+            const std::string region(k.str());
+            dens.emplace_back(region, 1e4 * r.numberOf(v, "per_cm2", 0, 1e6, false, "points/cm^2"));
+            for (std::size_t i = 0; i < sk->mesh.regions.size() && i < areas.size(); ++i)
+              if (sk->mesh.regions[i] == region) total += areas[i] * dens.back().second;
+            pointBudget(r, "per_cm2", total);
+          }
           placed = contact::placeByDensity(sk->mesh, dens, seed);
         }
       } catch (const std::invalid_argument& err) {
