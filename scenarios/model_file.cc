@@ -659,7 +659,8 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
   auto budget = [&](double faces) {
     if (faces > kMaxSkinFaces) {
       std::ostringstream os;
-      os << "asks for about " << faces << " triangles, more than the limit of " << kMaxSkinFaces
+      os << "asks for about " << static_cast<long long>(faces) << " triangles, more than the limit of "
+         << static_cast<long long>(kMaxSkinFaces)
          << " (lower around, along, rings or divisions)";
       e.fail("", os.str());
     }
@@ -730,7 +731,8 @@ constexpr double kMaxTactilePoints = 20000;
 void pointBudget(Entry& r, const std::string& key, double points) {
   if (points > kMaxTactilePoints) {
     std::ostringstream os;
-    os << "asks for about " << points << " tactile points in all, more than the limit of " << kMaxTactilePoints;
+    os << "asks for about " << static_cast<long long>(points) << " tactile points in all, more than the limit of "
+       << static_cast<long long>(kMaxTactilePoints);
     r.fail(key, os.str());
   }
 }

@@ -53,6 +53,11 @@ expect deep_model      "deep.toml:1: nested deeper than 64 levels" "$tmp/deep.to
 expect model_directory "adir.toml: is a directory, not a model file" "$tmp/adir.toml"
 expect long_key        "key 'x*… (100000 bytes in all)' is unknown" "$tmp/long_key.toml"
 expect mesh_directory  "mesh_dir.toml:[0-9]*: \[\[skin\]\]: key 'file' '.*meshdir.obj' is not a regular file" "$tmp/mesh_dir.toml"
+# Generated skins and tactile placement are bounded (10^6 triangles, 20,000 points).
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = "arm"\nshape = "cylinder"\nradius = 0.1\nlength = 1.0\naround = 100000\nalong = 100000\n' > "$tmp/huge_skin.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n[[skin]]\nsegment = "arm"\nshape = "capsule"\nradius = 1.0\nlength = 0.1\n[tactile]\nrule = [{ segment = "arm", per_cm2 = { skin = 1.0 } }]\n' > "$tmp/many_points.toml"
+expect huge_skin       "huge_skin.toml:[0-9]*: \[\[skin\]\] asks for about 20000800000 triangles, more than the limit of 1000000" "$tmp/huge_skin.toml"
+expect many_points     "many_points.toml:[0-9]*: \[tactile\].rule: key 'per_cm2' asks for about 13014[0-9] tactile points in all, more than the limit of 20000" "$tmp/many_points.toml"
 # MJCF: tinyxml2 refuses elements nested more than 100 deep; long attribute values are cut.
 python3 -c "print('<mujoco>' + '<a>' * 200 + '</a>' * 200 + '</mujoco>')" > "$tmp/deep.xml"
 python3 -c "print('<mujoco><worldbody><body name=\"b\"><joint type=\"' + 's' * 100000 + '\"/><geom size=\"0.1\"/></body></worldbody></mujoco>')" > "$tmp/long.xml"
