@@ -17,6 +17,11 @@ add_library(fetalsim_fuzz_readers STATIC
   ${CMAKE_SOURCE_DIR}/contact/skin.cc
   ${CMAKE_SOURCE_DIR}/dynamics/body.cc
 )
+# main's readers record the files they read (scenarios/input_files.cc, from the run-folder work):
+# linked in when present, so that the fuzz targets build before and after that merge.
+if(EXISTS ${CMAKE_SOURCE_DIR}/scenarios/input_files.cc)
+  target_sources(fetalsim_fuzz_readers PRIVATE ${CMAKE_SOURCE_DIR}/scenarios/input_files.cc)
+endif()
 # The library is instrumented for coverage but has no fuzzer main (fuzzer-no-link).
 target_compile_options(fetalsim_fuzz_readers PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                        -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
