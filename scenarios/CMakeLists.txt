@@ -5,6 +5,7 @@ pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
   input_files.cc
+  input_limits.cc
   results_journal.cc
   mjcf_reader.cc
   model_file.cc

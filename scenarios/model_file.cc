@@ -2,6 +2,7 @@
 
 #include "scenarios/input_files.h"
 
+#include <cfloat>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "contact/mesh_io.h"
 #include "contact/shapes.h"
 #include "contact/tactile_placement.h"
+#include "scenarios/input_limits.h"
 #include "scenarios/mjcf_reader.h"
 #include "scenarios/scenario.h"
 
@@ -32,8 +34,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 std::string placeOf(const toml::node* n, const std::string& fallback) {
   if (n && n->source().path && n->source().begin.line > 0)
-    return *n->source().path + ":" + std::to_string(n->source().begin.line);
-  return fallback;
+    return excerpt(*n->source().path) + ":" + std::to_string(n->source().begin.line);
+  return excerpt(fallback);
 }
 
 // One table of the model file being read: values are taken by key, and finish() rejects the
@@ -46,7 +48,7 @@ class Entry {
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
     const toml::node* n = key.empty() ? nullptr : t_.get(key);
     const std::string place = placeOf(n ? n : &t_, origin_);
-    throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + key + "'") + " " + what);
+    throw InputError(place + ": " + where_ + (key.empty() ? "" : ": key '" + excerpt(key) + "'") + " " + what);
   }
   const std::string& where() const { return where_; }
   /// "file:line: table" of this table, for messages about it as a whole.
@@ -79,10 +81,14 @@ class Entry {
     else
       fail(key, "must be a number");
     const bool lo_ok = open_lo ? x > lo : x >= lo;
-    if (!std::isfinite(x) || !lo_ok || x > hi) {
+    // Subnormal numbers (nonzero, below DBL_MIN in magnitude) pass most ranges and then break
+    // the arithmetic (a radius of 1e-320 has no area): refused like a value out of range.
+    const bool subnormal = x != 0 && std::fabs(x) < DBL_MIN;
+    if (!std::isfinite(x) || !lo_ok || x > hi || subnormal) {
       std::ostringstream os;
       os << "= " << x << " is out of range: must be in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
       if (!unit.empty()) os << " " << unit;
+      if (subnormal) os << ", and 0 or at least 2.2e-308 in magnitude (not subnormal)";
       fail(key, os.str());
     }
     return x;
@@ -115,7 +121,7 @@ class Entry {
         if (c == v) return v;
       std::string list;
       for (const auto& c : choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
-      fail(key, "= \"" + v + "\" must be one of " + list);
+      fail(key, "= \"" + excerpt(v) + "\" must be one of " + list);
     }
     return v;
   }
@@ -163,7 +169,7 @@ class Entry {
       const std::string key(k.str());
       if (!used_.count(key)) {
         const std::string place = placeOf(&n, origin_);
-        throw InputError(place + ": " + where_ + ": key '" + key + "' is unknown (README.md, \"Model files\", lists the keys)");
+        throw InputError(place + ": " + where_ + ": key '" + excerpt(key) + "' is unknown (README.md, \"Model files\", lists the keys)");
       }
     }
   }
@@ -177,19 +183,26 @@ class Entry {
 // ---------------------------------------------------------------------------------------------
 // extends: read the base and lay the file over it.
 
-toml::table parseFile(const std::string& path) {
-  recordInputFile(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the model file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+// TOML text of a model: at most kMaxModelBytes and kMaxTomlNesting deep (checked before toml++
+// parses it: it recurses per level), parse errors as InputErrors naming file, line and column.
+toml::table parseModelToml(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxModelBytes)
+    throw InputError(excerpt(origin) + ": the model file is larger than the limit of " + std::to_string(kMaxModelBytes) +
+                     " bytes");
+  checkTomlNesting(text, origin);
   try {
-    return toml::parse(ss.str(), path);
+    return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
+    os << excerpt(origin) << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": malformed TOML: " << excerpt(e.description());
     throw InputError(os.str());
   }
+}
+
+toml::table parseFile(const std::string& path) {
+  recordInputFile(path);
+  return parseModelToml(readInputFile(path, kMaxModelBytes, "model file"), path);
 }
 
 std::string keyOfEntry(const toml::table& t, const std::string& array) {
@@ -225,16 +238,25 @@ void overlay(toml::table& base, toml::table& over) {
   }
 }
 
+// Most triangles of a generated skin (the one-joint model's has 1104).
+constexpr double kMaxSkinFaces = 1e6;
+
+// Longest chain of `extends` (a file, its base, the base's base, ...).
+constexpr std::size_t kMaxExtends = 32;
+
 toml::table loadWithBases(const std::string& path, std::vector<std::string>& chain) {
   const std::string canon = fs::weakly_canonical(fs::path(path)).string();
   for (const auto& c : chain)
-    if (c == canon) throw InputError(path + ": 'extends' forms a loop");
+    if (c == canon) throw InputError(excerpt(path) + ": 'extends' forms a loop");
+  if (chain.size() >= kMaxExtends)
+    throw InputError(excerpt(path) + ": 'extends' chains more than " + std::to_string(kMaxExtends) + " files");
   chain.push_back(canon);
   toml::table t = parseFile(path);
   const toml::node* ext = t.get("extends");
   if (!ext) return t;
   auto s = ext->as_string();
   if (!s) throw InputError(placeOf(ext, path) + ": key 'extends' must be a file name");
+  if (s->get().empty()) throw InputError(placeOf(ext, path) + ": key 'extends' must be a file name, not empty");
   const std::string base_path = (fs::path(path).parent_path() / s->get()).string();
   toml::table base = loadWithBases(base_path, chain);
   t.erase("extends");
@@ -609,6 +631,18 @@ void readMuscle(Entry& e, ModelDescription& md, const Names& names, std::set<std
   md.muscles.push_back(m);
 }
 
+// A mesh file must be a regular file of at most kMaxModelBytes (a directory, a device or a
+// pipe named x.obj would be read forever or fail obscurely).
+void checkMeshFile(Entry& e, const std::string& path) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return;  // loadMesh names the missing file
+  if (!fs::is_regular_file(st)) e.fail("file", "'" + excerpt(path) + "' is not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxModelBytes)
+    e.fail("file", "'" + excerpt(path) + "' is larger than the limit of " + std::to_string(kMaxModelBytes) + " bytes");
+}
+
 // [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
 // position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
 // region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
@@ -623,6 +657,17 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       e.requiredText("shape", {"cylinder", "capsule", "ellipsoid", "superellipsoid", "box", "mesh"});
   const std::string region = e.text("region", "skin");
   auto res = [&](const char* key, long def, long lo) { return static_cast<int>(e.integer(key, def, lo, 100000)); };
+  // A generated skin of at most kMaxSkinFaces triangles (around = along = 100000 asked for 2e10
+  // and ran out of memory); `faces` is an upper estimate of the shape's count.
+  auto budget = [&](double faces) {
+    if (faces > kMaxSkinFaces) {
+      std::ostringstream os;
+      os << "asks for about " << static_cast<long long>(faces) << " triangles, more than the limit of "
+         << static_cast<long long>(kMaxSkinFaces)
+         << " (lower around, along, rings or divisions)";
+      e.fail("", os.str());
+    }
+  };
   auto length = [&](const char* key) { return e.required(key, 0, 1e3, true, "m"); };
   try {
     if (shape == "cylinder") {
@@ -630,6 +675,7 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       // the segment joins its parent).
       const double r = length("radius"), l = length("length");
       const int around = res("around", 24, 3), along = res("along", 6, 1), rings = res("rings", 4, 1);
+      budget(2.0 * around * (along + rings));
       const std::string end_region = e.text("end_region", "top");
       sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
       const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
@@ -637,12 +683,15 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
       std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
     } else if (shape == "capsule") {
-      sk.mesh = contact::capsuleSkin(length("radius"), length("length"), res("around", 24, 3), res("along", 4, 1),
-                                     res("cap_rings", 6, 1), region);
+      const double radius = length("radius"), len = length("length");
+      const int around = res("around", 24, 3), along = res("along", 4, 1), cap_rings = res("cap_rings", 6, 1);
+      budget(2.0 * around * (along + 2.0 * cap_rings));
+      sk.mesh = contact::capsuleSkin(radius, len, around, along, cap_rings, region);
     } else if (shape == "ellipsoid" || shape == "superellipsoid") {
       const auto a = e.numbers("semi_axes", 3, 0, 1e3);
       if (a.empty()) e.fail("semi_axes", "is required");
       const int around = res("around", 32, 3), along = res("along", 16, 2);
+      budget(2.0 * around * along);
       sk.mesh = shape == "ellipsoid"
                     ? contact::ellipsoidSkin(a[0], a[1], a[2], around, along, region)
                     : contact::superellipsoidSkin(a[0], a[1], a[2], e.required("e1", 0, 10, true), e.required("e2", 0, 10, true),
@@ -650,11 +699,14 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     } else if (shape == "box") {
       const auto h = e.numbers("half_sizes", 3, 0, 1e3);
       if (h.empty()) e.fail("half_sizes", "is required");
-      sk.mesh = contact::boxSkin(h[0], h[1], h[2], res("divisions", 4, 1), region);
+      const int divisions = res("divisions", 4, 1);
+      budget(12.0 * divisions * divisions);
+      sk.mesh = contact::boxSkin(h[0], h[1], h[2], divisions, region);
     } else {
       const std::string file = e.requiredText("file");
       const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
       recordInputFile(path.string());
+      checkMeshFile(e, path.string());
       sk.mesh = contact::loadMesh(path.string());
       if (e.has("region")) {  // one region for the whole mesh, whatever its groups
         sk.mesh.regions = {region};
@@ -676,6 +728,19 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
   md.skins.push_back(std::move(sk));
 }
 
+// Most tactile points of a model (the one-joint layouts have 109, M10's fetus 1,542): the
+// blue-noise placement of 10,000 points takes 1.5 s, of 100,000 16 s.
+constexpr double kMaxTactilePoints = 20000;
+
+void pointBudget(Entry& r, const std::string& key, double points) {
+  if (points > kMaxTactilePoints) {
+    std::ostringstream os;
+    os << "asks for about " << static_cast<long long>(points) << " tactile points in all, more than the limit of "
+       << static_cast<long long>(kMaxTactilePoints);
+    r.fail(key, os.str());
+  }
+}
+
 void readTactile(Entry& e, ModelDescription& md, const Names& names) {
   if (const toml::node* pn = e.node("points")) {
     const toml::array* a = pn->as_array();
@@ -691,6 +756,7 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       t.ring = static_cast<int>(p.integer("ring", 0, 0, 1000000));
       p.finish();
       md.tactile.push_back(t);
+      pointBudget(e, "points", static_cast<double>(md.tactile.size()));
     }
   }
   // Placement rules: per segment, counts or densities per region of its skin, blue noise,
@@ -709,16 +775,26 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       try {
         if (r.has("counts")) {
           std::vector<std::pair<std::string, int>> counts;
+          double total = static_cast<double>(md.tactile.size());
           for (const auto& [k, v] : *r.table("counts")) {
             auto i = v.as_integer();
             if (!i || i->get() < 0) r.fail("counts", "must give a count >= 0 for each region");
+            total += static_cast<double>(i->get());
+            pointBudget(r, "counts", total);
             counts.emplace_back(std::string(k.str()), static_cast<int>(i->get()));
           }
           placed = contact::placeByCount(sk->mesh, counts, seed);
         } else {
           std::vector<std::pair<std::string, double>> dens;
-          for (const auto& [k, v] : *r.table("per_cm2"))
-            dens.emplace_back(std::string(k.str()), 1e4 * r.numberOf(v, "per_cm2", 0, 1e6, false, "points/cm^2"));
+          const std::vector<double> areas = contact::regionAreas(sk->mesh);
+          double total = static_cast<double>(md.tactile.size());
+          for (const auto& [k, v] : *r.table("per_cm2")) {
+            const std::string region(k.str());
+            dens.emplace_back(region, 1e4 * r.numberOf(v, "per_cm2", 0, 1e6, false, "points/cm^2"));
+            for (std::size_t i = 0; i < sk->mesh.regions.size() && i < areas.size(); ++i)
+              if (sk->mesh.regions[i] == region) total += areas[i] * dens.back().second;
+            pointBudget(r, "per_cm2", total);
+          }
           placed = contact::placeByDensity(sk->mesh, dens, seed);
         }
       } catch (const std::invalid_argument& err) {
@@ -859,22 +935,15 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
 }  // namespace
 
 ModelDescription readModelText(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  toml::table t;
-  try {
-    t = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": malformed TOML: " << e.description();
-    throw InputError(os.str());
-  }
-  if (t.get("extends")) throw InputError(origin + ": 'extends' needs a model file, not text");
+  const toml::table t = parseModelToml(text, origin);
+  if (t.get("extends")) throw InputError(excerpt(origin) + ": 'extends' needs a model file, not text");
   return describe(t, origin, base_dir);
 }
 
 ModelDescription readModelFile(const std::string& path, const std::string& keyframe) {
   const std::string ext = fs::path(path).extension().string();
   if (ext == ".xml" || ext == ".XML") return readMjcf(path, keyframe);
-  if (!keyframe.empty()) throw InputError(path + ": 'model.keyframe' is for MJCF files");
+  if (!keyframe.empty()) throw InputError(excerpt(path) + ": 'model.keyframe' is for MJCF files");
   std::vector<std::string> chain;
   const toml::table t = loadWithBases(path, chain);
   return describe(t, path, fs::path(path).parent_path().string());

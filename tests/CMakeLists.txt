@@ -78,7 +78,7 @@ add_test(NAME cli.resume_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/re
 add_test(NAME cli.kill_resume_newton COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/default.toml 10 24 11 --set output.checkpoint_interval=0.25)
 add_test(NAME cli.kill_resume_fixed_point COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
-         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 10 24 5 --set output.checkpoint_interval=0.25
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 12 24 5 --set output.checkpoint_interval=0.25
          --set output.q.rate=1000 --set output.u.rate=1000)
 add_test(NAME cli.disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_full.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
@@ -88,4 +88,5 @@ add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.analyze_injection COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_injection.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/provenance.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
