@@ -1,10 +1,14 @@
 // fetalsim: the command line. Exit codes: 0 success, 1 a run failed (solver or I/O), 2 bad
 // input (scenario file, key, value, folder), 3 a validation case failed.
+#include <spawn.h>
 #include <sys/wait.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,14 +32,66 @@ std::string joinArgs(int argc, char** argv) {
   return s;
 }
 
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& sets, long long seed,
-                      double duration) {
+// --seed and --duration, when given, go through the keys' own checks (a value that is given is
+// never taken for "not given").
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& sets,
+                      const std::optional<std::string>& seed, const std::optional<double>& duration) {
   Scenario sc = Scenario::fromFile(file);
   for (const auto& s : sets) sc.set(s);
-  if (seed >= 0) sc.setValue("run.seed", static_cast<std::int64_t>(seed), "--seed");
-  if (duration > 0) sc.setValue("run.duration", duration, "--duration");
+  // The seed as the user wrote it: an integer literal read exactly (no trip through a double),
+  // refused with that text if it is out of range.
+  if (seed) sc.setText("run.seed", *seed, "--seed");
+  if (duration) sc.setValue("run.duration", *duration, "--duration");
   return sc;
 }
+
+extern "C" char** environ;
+
+// Run /usr/bin/python3 with these arguments (no shell: folder names are arguments, never
+// command text) and return its exit status (1 if it could not start or was killed).
+int runPython(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::string prog = "/usr/bin/python3";
+  argv.push_back(prog.data());
+  std::vector<std::string> copy = args;
+  for (auto& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  pid_t pid = 0;
+  const int err = posix_spawn(&pid, prog.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (err != 0) {
+    std::fprintf(stderr, "fetalsim: error: cannot start %s: %s\n", prog.c_str(), std::strerror(err));
+    return 1;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      std::fprintf(stderr, "fetalsim: error: waiting for %s: %s\n", prog.c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  std::fprintf(stderr, "fetalsim: error: %s ended by signal %d\n", prog.c_str(), WTERMSIG(status));
+  return 1;
+}
+
+// A message on one line whatever it quotes (the readers already cut and escape the user text
+// they quote; this keeps a message that did not on one line too).
+std::string oneLine(const std::string& msg) {
+  std::string out;
+  for (const char c : msg) {
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
+    else
+      out += c;
+  }
+  return out;
+}
+
+std::string exactNumber(double x) { return scenarios::formatValue(x); }
 
 void printInfo(const Scenario& sc) {
   scenarios::CompiledModel cm = scenarios::compile(sc);
@@ -97,7 +153,9 @@ void printKeys() {
     std::string range;
     if (!k.choices.empty()) {
       for (const auto& c : k.choices) range += (range.empty() ? "" : "|") + c;
-    } else if (std::holds_alternative<double>(k.default_value) || std::holds_alternative<std::int64_t>(k.default_value)) {
+    } else if (std::holds_alternative<std::int64_t>(k.default_value)) {
+      range = "[" + std::to_string(static_cast<long long>(k.min)) + ", " + std::to_string(static_cast<long long>(k.max)) + "]";
+    } else if (std::holds_alternative<double>(k.default_value)) {
       range = std::string(k.min_open ? "(" : "[") + scenarios::formatValue(k.min) + ", " +
               scenarios::formatValue(k.max) + "]";
     } else if (std::holds_alternative<bool>(k.default_value)) {
@@ -119,7 +177,7 @@ int main(int argc, char** argv) {
 
   std::string scenario_file, out_dir, run_dir;
   std::vector<std::string> sets;
-  long long seed = -1;
+  std::string seed_text;
   double duration = 0;
   bool quiet = false;
   long abort_after = 0;
@@ -130,8 +188,8 @@ int main(int argc, char** argv) {
   run->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   run->add_option("--out", out_dir, "output folder (default: runs/<scenario name>-seed<N>)");
   run->add_option("--set", sets, "override a key: --set solver.rtol=1e-9 (repeatable)")->allow_extra_args(false);
-  run->add_option("--seed", seed, "seed of the run (run.seed)");
-  run->add_option("--duration", duration, "simulated seconds (run.duration)");
+  CLI::Option* seed_opt = run->add_option("--seed", seed_text, "seed of the run (run.seed)");
+  CLI::Option* duration_opt = run->add_option("--duration", duration, "simulated seconds (run.duration)");
   run->add_flag("--quiet", quiet, "no progress line");
   run->add_option("--abort-after-checkpoint", abort_after,
                   "testing aid: end the process abruptly half an interval after checkpoint N")
@@ -139,9 +197,14 @@ int main(int argc, char** argv) {
 
   CLI::App* resume = app.add_subcommand("resume", "continue a run from its newest checkpoint");
   resume->add_option("dir", run_dir, "the run's output folder")->required();
-  resume->add_option("--duration", duration, "new end time (extends the run)");
+  CLI::Option* resume_duration_opt = resume->add_option("--duration", duration, "new end time (extends the run)");
   resume->add_flag("--quiet", quiet, "no progress line");
   resume->add_option("--abort-after-checkpoint", abort_after, "testing aid")->group("");
+
+  std::string recover_dir;
+  CLI::App* recover = app.add_subcommand(
+      "recover", "undo an interrupted write of a run's results.h5 (after a kill), without running");
+  recover->add_option("dir", recover_dir, "the run's output folder")->required();
 
   CLI::App* info = app.add_subcommand("info", "describe the model a scenario builds");
   info->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
@@ -180,16 +243,27 @@ int main(int argc, char** argv) {
     opt.progress = !quiet;
     opt.abort_after_checkpoint = abort_after;
     if (*run) {
-      Scenario sc = loadScenario(scenario_file, sets, seed, duration);
+      Scenario sc = loadScenario(scenario_file, sets,
+                                 seed_opt->count() ? std::optional<std::string>(seed_text) : std::nullopt,
+                                 duration_opt->count() ? std::optional<double>(duration) : std::nullopt);
       if (out_dir.empty()) {
         std::string stem = std::filesystem::path(scenario_file).stem().string();
         out_dir = "runs/" + stem + "-seed" + std::to_string(sc.integer("run.seed"));
       }
       return scenarios::runInto(sc, out_dir, opt);
     }
-    if (*resume) return scenarios::resumeIn(run_dir, duration, opt);
+    if (*resume) {
+      if (resume_duration_opt->count()) {
+        // run.duration's range (positive, finite); that it is not below the time the run has
+        // reached is resumeIn's check.
+        Scenario check;
+        check.setValue("run.duration", duration, "--duration");
+      }
+      return scenarios::resumeIn(run_dir, resume_duration_opt->count() ? duration : 0.0, opt);
+    }
+    if (*recover) return scenarios::recoverIn(recover_dir);
     if (*info) {
-      printInfo(loadScenario(scenario_file, sets, -1, 0));
+      printInfo(loadScenario(scenario_file, sets, std::nullopt, std::nullopt));
       return 0;
     }
     if (*validate) {
@@ -200,21 +274,22 @@ int main(int argc, char** argv) {
       return validation::runCases(case_names, stdout) ? 0 : 3;
     }
     if (*analyze || *compare) {
-      // The analyses are Python (numpy, h5py, matplotlib from Debian): run tools/analyze.py.
-      std::string cmd = std::string("/usr/bin/python3 '") + FETALSIM_TOOLS_DIR + "/analyze.py' " +
-                        (*analyze ? "analyze" : "compare");
-      for (const auto& d : analyze_dirs) cmd += " '" + d + "'";
-      cmd += " --from " + std::to_string(win_from) + " --to " + std::to_string(win_to) + " --bins " + std::to_string(bins);
-      const int rc = std::system(cmd.c_str());
-      return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+      // The analyses are Python (numpy, h5py, matplotlib from Debian): run tools/analyze.py,
+      // with its exit status.
+      std::vector<std::string> args = {std::string(FETALSIM_TOOLS_DIR) + "/analyze.py", *analyze ? "analyze" : "compare"};
+      // "--" ends the options: a folder named "-x" is a folder.
+      args.insert(args.end(), {"--from", exactNumber(win_from), "--to", exactNumber(win_to), "--bins",
+                               std::to_string(bins), "--"});
+      args.insert(args.end(), analyze_dirs.begin(), analyze_dirs.end());
+      return runPython(args);
     }
     printKeys();
     return 0;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "fetalsim: %s\n", e.what());
+    std::fprintf(stderr, "fetalsim: %s\n", oneLine(e.what()).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fetalsim: error: %s\n", e.what());
+    std::fprintf(stderr, "fetalsim: error: %s\n", oneLine(e.what()).c_str());
     return 1;
   }
 }
