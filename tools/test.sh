@@ -7,7 +7,7 @@
 # arguments it runs the whole suite; pass e.g. `-R cli.resume` to choose tests. Leaks inside
 # the uninstrumented system libraries (Simbody, SUNDIALS, HDF5) may be suppressed only in
 # tools/lsan.supp (one reason per entry), never in fetalsim's own code. Measured on the 2-core
-# machine: the build about 3.7 min, the suite about 1.6 min.
+# machine: the build about 3.7 min from scratch, the suite about 2.5 min.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" != "--sanitize" ]; then
