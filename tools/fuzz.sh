@@ -6,6 +6,8 @@
 # a timeout (one input over 30 s) or an out-of-memory (2 GB); the input is saved as
 # build-fuzz/<target>-crash-*. Add it to tests/fuzz/corpus/<target>/ once fixed.
 #   tools/fuzz.sh [SECONDS] [TARGET...]      TARGET: scenario, model, mjcf (default all)
+# libFuzzer's generator is seeded (FUZZ_SEED, default 1), so a run is repeatable up to how
+# many inputs the time allows.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs="${1:-30}"
@@ -24,7 +26,7 @@ for t in "${targets[@]}"; do
   [ "$t" = mjcf ] && dict=tests/fuzz/xml.dict
   mkdir -p "build-fuzz/corpus/$t"
   echo "fuzz.sh: $t for $secs s"
-  if ! "build-fuzz/fetalsim_fuzz_$t" -max_total_time="$secs" -timeout=30 -rss_limit_mb=2048 -max_len=65536 \
+  if ! "build-fuzz/fetalsim_fuzz_$t" -seed="${FUZZ_SEED:-1}" -max_total_time="$secs" -timeout=30 -rss_limit_mb=2048 -max_len=65536 \
       -dict="$dict" -print_final_stats=1 -artifact_prefix="build-fuzz/$t-" \
       "build-fuzz/corpus/$t" "tests/fuzz/corpus/$t" > "build-fuzz/$t.log" 2>&1; then
     echo "fuzz.sh: $t FAILED (build-fuzz/$t.log):"
