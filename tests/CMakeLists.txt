@@ -12,6 +12,7 @@ add_executable(fetalsim_tests
   dynamics/test_simple_model.cc
   scenarios/test_hdf5_sink.cc
   scenarios/test_results_journal.cc
+  scenarios/test_fetal_body.cc
   scenarios/test_mjcf_reader.cc
   scenarios/test_model_equivalence.cc
   scenarios/test_model_file.cc
