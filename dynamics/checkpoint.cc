@@ -54,6 +54,15 @@ std::uint64_t fnv1a64(const std::string& bytes) {
   return h;
 }
 
+void syncPath(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error("cannot open " + path + " to sync it: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && err != EINVAL) throw std::runtime_error("cannot sync " + path + ": " + std::strerror(err));
+}
+
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
                                       const std::string& payload) {
   std::filesystem::create_directories(dir);
@@ -85,13 +94,7 @@ std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uin
     throw std::runtime_error("cannot flush checkpoint " + tmp.string() + ": " + std::strerror(err));
   }
   std::filesystem::rename(tmp, final_path);
-  // The rename itself survives a power cut only once the folder is synced.
-  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_CLOEXEC); dfd >= 0) {
-    const int rc = ::fsync(dfd), err = errno;
-    ::close(dfd);
-    if (rc != 0 && err != EINVAL)
-      throw std::runtime_error("cannot sync the folder " + dir.string() + ": " + std::strerror(err));
-  }
+  syncPath(dir.string());  // the rename itself survives a power cut only once the folder is synced
   // Keep the newest two, so that a checkpoint being written never leaves none valid.
   auto all = listCheckpoints(dir);
   while (all.size() > 2) {

@@ -28,4 +28,8 @@ std::string readCheckpoint(const std::filesystem::path& file);
 
 std::uint64_t fnv1a64(const std::string& bytes);
 
+/// fsync a file or a folder by name (a folder on a file system that cannot sync folders is
+/// not an error); throws std::runtime_error naming it on failure.
+void syncPath(const std::string& path);
+
 }  // namespace fetalsim::dynamics

@@ -15,9 +15,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dynamics/checkpoint.h"  // fnv1a64
+#include "dynamics/checkpoint.h"  // fnv1a64, syncPath
 
 namespace fetalsim::scenarios {
+
+using dynamics::syncPath;
 
 namespace {
 
@@ -336,15 +338,6 @@ std::string takeDriverError() {
   return e;
 }
 
-void syncPath(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw std::runtime_error("cannot open " + path + " to sync it: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  // A folder on a file system that cannot sync folders (EINVAL) is not an error.
-  if (rc != 0 && err != EINVAL) throw std::runtime_error("cannot sync " + path + ": " + std::strerror(err));
-}
 
 FileJournal::FileJournal(std::string path) : path_(std::move(path)) {}
 

@@ -101,7 +101,4 @@ class FileJournal {
 /// HDF5 call; empty if none since the last call.
 std::string takeDriverError();
 
-/// fsync a file or a folder by name; throws std::runtime_error naming it on failure.
-void syncPath(const std::string& path);
-
 }  // namespace fetalsim::scenarios

@@ -53,9 +53,9 @@ void writeText(const fs::path& p, const std::string& text) {
       throw std::runtime_error("cannot write " + tmp.string());
     }
   }
-  syncPath(tmp.string());
+  dynamics::syncPath(tmp.string());
   fs::rename(tmp, p);
-  syncPath(p.parent_path().empty() ? "." : p.parent_path().string());
+  dynamics::syncPath(p.parent_path().empty() ? "." : p.parent_path().string());
 }
 
 // One writer per run folder: an exclusive flock on <dir>/lock, held while the process lives.
@@ -358,8 +358,8 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
   if (!payload && !problems.empty())
     throw InputError(dir_name + ": no valid checkpoint in " + (dir / "checkpoints").string() + " (" + problems.front() +
                      (problems.size() > 1 ? "; and " + std::to_string(problems.size() - 1) + " more" : "") + ")");
+  const auto head = payload ? dynamics::Simulation::peek(*payload) : dynamics::Simulation::CheckpointHead{};
   if (payload) {
-    const auto head = dynamics::Simulation::peek(*payload);
     if (new_duration && duration < head.t) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "--duration %.9g is below the time the run has reached (t = %.9g s at %s)",
@@ -385,7 +385,7 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
     std::printf("resume: %s has no checkpoint yet: starting it again from t = 0\n", dir_name.c_str());
     return startRun(sc, cm, dir, opt);
   }
-  const std::string tag = runTag(sc, cm), was = dynamics::Simulation::peek(*payload).tag;
+  const std::string tag = runTag(sc, cm), &was = head.tag;
   if (tag != was)
     throw InputError(dir_name + ": the run's inputs changed since " + which.filename().string() +
                      " was written (" + tagDifference(was, tag) +
