@@ -9,6 +9,7 @@
 #include <cstring>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -138,17 +139,35 @@ void printInfo(const Scenario& sc) {
         shape += (shape.empty() ? "" : ", ") + m.name + " " + std::to_string(m.rows) + "x" +
                  std::to_string(m.cols);
     }
-    std::printf("  %-14s %-28s %8g Hz%s  %12.0f B/s uncompressed\n", groups[g].name.c_str(), shape.c_str(),
-                rate, window > 0 ? (" (means over " + std::to_string(window) + " s)").c_str() : "", bytes);
+    char win[96] = "";
+    if (window > 0)
+      std::snprintf(win, sizeof win, groups[g].isReducer() ? ", reduced over %g s windows" : ", means over %g s", window);
+    std::printf("  %-22s %-28s %8g Hz%-28s %12.0f B/s\n", groups[g].name.c_str(), shape.c_str(), rate, win, bytes);
   }
   std::printf("  total %.0f B per simulated second uncompressed, %.3g MB for this run's %g s\n", total,
               total * s.duration / 1e6, s.duration);
+  // What sampling costs: the distinct sample times in one simulated second at which stages 1-6
+  // (measures: the skin's pressure field) or a full evaluation (sites) run, beside the
+  // integration's own evaluations.
+  std::set<double> sense, full;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const double rate = s.sampling[g].rate;
+    const auto needs = e.sampleNeeds(g);
+    if (rate <= 0 || needs < dynamics::Engine::SampleNeeds::Sense) continue;
+    for (std::uint64_t n = 0; static_cast<double>(n) / rate < 1.0 && n < 1000000; ++n)
+      (needs == dynamics::Engine::SampleNeeds::Evaluation ? full : sense).insert(static_cast<double>(n) / rate);
+  }
+  std::size_t sense_only = 0;
+  for (double t : sense) sense_only += full.count(t) ? 0 : 1;
+  std::printf("sampling cost per simulated second: %zu full evaluations (sites), %zu evaluations of stages 1-6 (measures)\n",
+              full.size(), sense_only);
 }
 
 void printKeys() {
   std::vector<scenarios::KeySpec> keys = scenarios::keySchema();
   keys.push_back(*scenarios::outputGroupKey("output.group.rate"));
   keys.push_back(*scenarios::outputGroupKey("output.group.window"));
+  for (const auto& k : scenarios::torqueKeySchema()) keys.push_back(k);
   for (const auto& k : keys) {
     std::string range;
     if (!k.choices.empty()) {
@@ -219,11 +238,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> analyze_dirs;
   double win_from = 9000, win_to = 10000;
   int bins = 24;
-  CLI::App* analyze = app.add_subcommand("analyze", "figures and tables of a one-joint-model run (M10 Fig. 8-9)");
+  std::string posture_times;
+  CLI::App* analyze = app.add_subcommand(
+      "analyze", "figures and tables of a run: one-joint model (M10 Fig. 8-9) or fetus (posture, contact map, touch)");
   analyze->add_option("dir", analyze_dirs, "run folder(s)")->required();
   analyze->add_option("--from", win_from, "start of the direction window [s]");
   analyze->add_option("--to", win_to, "end of the direction window [s]");
   analyze->add_option("--bins", bins, "histogram bins per axis");
+  analyze->add_option("--times", posture_times, "fetus: times of the posture figure, comma-separated [s] (default: four over the run)");
   CLI::App* compare = app.add_subcommand("compare", "Jensen-Shannon distance of two runs' direction distributions");
   compare->add_option("dirs", analyze_dirs, "two run folders")->required()->expected(2);
   compare->add_option("--from", win_from, "start of the window [s]");
@@ -279,7 +301,9 @@ int main(int argc, char** argv) {
       std::vector<std::string> args = {std::string(FETALSIM_TOOLS_DIR) + "/analyze.py", *analyze ? "analyze" : "compare"};
       // "--" ends the options: a folder named "-x" is a folder.
       args.insert(args.end(), {"--from", exactNumber(win_from), "--to", exactNumber(win_to), "--bins",
-                               std::to_string(bins), "--"});
+                               std::to_string(bins)});
+      if (!posture_times.empty()) args.insert(args.end(), {"--times", posture_times});
+      args.push_back("--");
       args.insert(args.end(), analyze_dirs.begin(), analyze_dirs.end());
       return runPython(args);
     }

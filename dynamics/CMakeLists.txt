@@ -13,6 +13,8 @@ add_library(fetalsim_dynamics STATIC
   muscle_bank_block.cc
   skin_block.cc
   spinal_circuit_block.cc
+  torque_actuator_block.cc
+  skin_measures.cc
 )
 target_include_directories(fetalsim_dynamics PUBLIC ${CMAKE_SOURCE_DIR})
 # One PUBLIC list, in this order, so that every executable's link line has the SUNDIALS

@@ -109,11 +109,16 @@ void Engine::finalize() {
     update_intervals_.push_back(iv);
   }
 
-  // Output groups: q, u and energy of the multibody, then each block's states.
+  // Output groups: q, u, energy, sites and poses of the multibody, then each block's states,
+  // the blocks' discrete parameters, and the blocks' measures and their window reducers.
+  auto add_group = [&](OutputGroupSpec g, GroupSource src) {
+    groups_.push_back(std::move(g));
+    group_source_.push_back(src);
+  };
   if (body_) {
-    groups_.push_back({"q", body_->coordinateNames()});
-    groups_.push_back({"u", body_->speedNames()});
-    groups_.push_back({"energy", {"kinetic", "gravity", "limits", "springs", "total"}});
+    add_group({"q", body_->coordinateNames()}, {GroupKind::Q});
+    add_group({"u", body_->speedNames()}, {GroupKind::U});
+    add_group({"energy", {"kinetic", "gravity", "limits", "springs", "total"}}, {GroupKind::Energy});
     if (!sites_.empty()) {
       std::vector<std::string> cols;
       for (const Site& st : sites_) {
@@ -122,15 +127,18 @@ void Engine::finalize() {
         for (const char* c : {"px", "py", "pz", "vx", "vy", "vz", "ax", "ay", "az"}) cols.push_back(st.name + "." + c);
       }
       sites_group_ = static_cast<long>(groups_.size());
-      groups_.push_back({"sites", cols});
+      add_group({"sites", cols}, {GroupKind::Sites});
     }
   } else if (!sites_.empty()) {
     throw std::invalid_argument("sites need a body");
   }
   first_block_group_ = groups_.size();
-  for (const auto& b : blocks_) {
-    groups_.push_back({b->name(), b->stateNames()});
-    groups_.back().default_rate = b->stateOutputRate();
+  // A block without states has no state group.
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (blocks_[i]->stateSize() == 0) continue;
+    OutputGroupSpec g{blocks_[i]->name(), blocks_[i]->stateNames()};
+    g.default_rate = blocks_[i]->stateOutputRate();
+    add_group(std::move(g), {GroupKind::BlockState, i});
   }
   // Discrete parameters (learned weights) of the blocks that have them: "<block>_params", a
   // matrix group shaped as the block declares.
@@ -147,8 +155,49 @@ void Engine::finalize() {
       throw std::invalid_argument("block '" + blocks_[i]->name() + "': its parameter matrices hold " +
                                   std::to_string(g.width()) + " values, not paramSize() = " +
                                   std::to_string(blocks_[i]->paramSize()));
-    groups_.push_back(std::move(g));
+    add_group(std::move(g), {GroupKind::BlockParams, i});
     param_group_block_.push_back(i);
+  }
+  // Measures and their reducers (a reducer's source is a measure of the same block).
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    const std::vector<MeasureGroup> ms = blocks_[i]->measureGroups();
+    std::vector<std::size_t> index(ms.size(), 0);
+    for (std::size_t m = 0; m < ms.size(); ++m) {
+      const MeasureGroup& mg = ms[m];
+      for (const auto& g : groups_)
+        if (g.name == mg.name) throw std::invalid_argument("block '" + blocks_[i]->name() + "': output group '" + mg.name + "' declared twice");
+      OutputGroupSpec g{mg.name, mg.columns};
+      g.default_rate = mg.default_rate;
+      if (mg.source < 0) {
+        index[m] = groups_.size();
+        add_group(std::move(g), {GroupKind::Measure, i, m});
+        continue;
+      }
+      const auto src = static_cast<std::size_t>(mg.source);
+      if (src >= m || ms[src].source >= 0)
+        throw std::invalid_argument("block '" + blocks_[i]->name() + "': reducer '" + mg.name +
+                                    "' must reduce a measure declared before it");
+      if (mg.reductions.size() != mg.columns.size() || !(mg.default_window > 0))
+        throw std::invalid_argument("block '" + blocks_[i]->name() + "': reducer '" + mg.name +
+                                    "' needs one reduction per column and a default window > 0");
+      for (const ColumnReduction& r : mg.reductions)
+        if (r.column >= ms[src].columns.size())
+          throw std::invalid_argument("block '" + blocks_[i]->name() + "': reducer '" + mg.name + "' reads no column " +
+                                      std::to_string(r.column) + " of '" + ms[src].name + "'");
+      g.source = static_cast<long>(index[src]);
+      g.reductions = mg.reductions;
+      g.default_window = mg.default_window;
+      add_group(std::move(g), {GroupKind::Measure, i, src});
+    }
+  }
+  // Segment poses, for drawing the body (analyze): position and orientation per segment.
+  if (body_) {
+    std::vector<std::string> cols;
+    for (const auto& seg : body_->description().segments)
+      for (const char* c : {"px", "py", "pz", "qw", "qx", "qy", "qz"}) cols.push_back(seg.name + "." + c);
+    OutputGroupSpec g{"poses", cols};
+    g.default_rate = 10.0;
+    add_group(std::move(g), {GroupKind::Poses});
   }
   finalized_ = true;
 }
@@ -308,19 +357,72 @@ std::size_t Engine::findGroup(const std::string& name) const {
   throw std::invalid_argument("no output group '" + name + "' (the model's groups: " + there + ")");
 }
 
+Engine::SampleNeeds Engine::sampleNeeds(std::size_t g) const {
+  switch (group_source_[g].kind) {
+    case GroupKind::Q:
+    case GroupKind::U:
+    case GroupKind::BlockState:
+    case GroupKind::BlockParams:
+      return SampleNeeds::Nothing;
+    case GroupKind::Energy:
+    case GroupKind::Poses:
+      return SampleNeeds::Kinematics;
+    case GroupKind::Measure:
+      return SampleNeeds::Sense;
+    case GroupKind::Sites:
+      return SampleNeeds::Evaluation;
+  }
+  return SampleNeeds::Evaluation;
+}
+
+void Engine::prepareSample(SampleNeeds level, double t, const double* y, const DelayBank& history, const double* d,
+                           Workspace& ws) const {
+  switch (level) {
+    case SampleNeeds::Nothing:
+      return;
+    case SampleNeeds::Kinematics:
+      if (body_) {
+        body_->setPositions(*ws.mb, t, y, ws.kinematics);
+        body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
+      }
+      return;
+    case SampleNeeds::Sense:
+      prepare(t, y, nullptr, history, d, ws, false);
+      return;
+    case SampleNeeds::Evaluation:
+      // A full evaluation gives u̇, hence the segments' accelerations.
+      evaluate(t, y, history, d, ws, ws.sample_ydot.data());
+      if (body_) body_->bodyAccelerations(*ws.mb, ws.sample_ydot.data() + nq_, ws.accelerations.data());
+      return;
+  }
+}
+
 void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d,
                     Workspace& ws, double* row) const {
-  if (body_ && g < first_block_group_) {
-    if (g == 0) {
+  prepareSample(sampleNeeds(g), t, y, history, d, ws);
+  sampleFrom(g, t, y, d, ws, row);
+}
+
+void Engine::sampleFrom(std::size_t g, double t, const double* y, const double* d, Workspace& ws,
+                        double* row) const {
+  const GroupSource& src = group_source_[g];
+  const BodyKinematics& kin = ws.kinematics;
+  switch (src.kind) {
+    case GroupKind::Q:
       std::copy(y, y + nq_, row);
-    } else if (g == 1) {
+      return;
+    case GroupKind::U:
       std::copy(y + nq_, y + nq_ + nu_, row);
-    } else if (static_cast<long>(g) == sites_group_) {
-      // A full evaluation gives u̇, hence the segments' accelerations; then per site
-      // p = o + R·s, v = v_o + ω × r, a = a_o + α × r + ω × (ω × r) with r = R·s.
-      evaluate(t, y, history, d, ws, ws.sample_ydot.data());
-      body_->bodyAccelerations(*ws.mb, ws.sample_ydot.data() + nq_, ws.accelerations.data());
-      const BodyKinematics& kin = ws.kinematics;
+      return;
+    case GroupKind::Energy:
+      row[0] = body_->kineticEnergy(*ws.mb);
+      row[1] = body_->gravityPotential(ws.kinematics);
+      row[2] = body_->limitPotential(y);
+      row[3] = body_->springPotential(y);
+      row[4] = row[0] + row[1] + row[2] + row[3];
+      return;
+    case GroupKind::Sites:
+      // Per site p = o + R·s, v = v_o + ω × r, a = a_o + α × r + ω × (ω × r) with r = R·s.
       for (std::size_t i = 0; i < sites_.size(); ++i) {
         const std::size_t b = sites_[i].segment;
         if (b == Site::kGround) {
@@ -340,25 +442,33 @@ void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& h
           row[9 * i + 6 + k] = a[k];
         }
       }
-    } else {
-      body_->setPositions(*ws.mb, t, y, ws.kinematics);
-      body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
-      row[0] = body_->kineticEnergy(*ws.mb);
-      row[1] = body_->gravityPotential(ws.kinematics);
-      row[2] = body_->limitPotential(y);
-      row[3] = body_->springPotential(y);
-      row[4] = row[0] + row[1] + row[2] + row[3];
+      return;
+    case GroupKind::Poses:
+      for (std::size_t b = 0; b < kin.segments(); ++b) {
+        const Eigen::Matrix3d R = kin.R_WB(b);
+        const Eigen::Quaterniond qt(R);
+        double* r = row + 7 * b;
+        for (int k = 0; k < 3; ++k) r[k] = kin.p[3 * b + k];
+        r[3] = qt.w();
+        r[4] = qt.x();
+        r[5] = qt.y();
+        r[6] = qt.z();
+      }
+      return;
+    case GroupKind::BlockState: {
+      const Slice sl = block_slices_[src.block];
+      std::copy(y + sl.offset, y + sl.offset + sl.size, row);
+      return;
     }
-    return;
+    case GroupKind::BlockParams: {
+      const Slice sl = block_params_[src.block];
+      std::copy(d + sl.offset, d + sl.offset + sl.size, row);
+      return;
+    }
+    case GroupKind::Measure:
+      blocks_[src.block]->measure(src.measure, context(src.block, t, d, ws), y + block_slices_[src.block].offset, row);
+      return;
   }
-  const std::size_t b = g - first_block_group_;
-  if (b < blocks_.size()) {
-    const Slice sl = block_slices_[b];
-    std::copy(y + sl.offset, y + sl.offset + sl.size, row);
-    return;
-  }
-  const Slice sl = block_params_[param_group_block_[b - blocks_.size()]];
-  std::copy(d + sl.offset, d + sl.offset + sl.size, row);
 }
 
 void Engine::normalize(double* y) const {

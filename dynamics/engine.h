@@ -42,7 +42,15 @@ struct OutputGroupSpec {
   std::vector<MatrixShape> matrices;  ///< matrix group: the row's partition (columns empty)
   double default_rate = 100.0;        ///< Hz, when a scenario does not set output.<name>.rate
 
+  /// A window reducer: each row reduces the samples of group `source` (taken at this
+  /// group's rate) over a window (its window setting, default default_window): one
+  /// reduction per column. -1: not a reducer.
+  long source = -1;
+  std::vector<ColumnReduction> reductions;
+  double default_window = 0;
+
   bool isMatrixGroup() const { return !matrices.empty(); }
+  bool isReducer() const { return source >= 0; }
   /// Index of the plain group's column `column`. Throws std::invalid_argument naming the
   /// group and the missing column.
   std::size_t findColumn(const std::string& column) const;
@@ -154,9 +162,20 @@ class Engine {
   /// there are. A lookup by name, for setting up (not for the hot path).
   std::size_t findGroup(const std::string& name) const;
   /// One row of output group g at (t, y) with discrete data d (the sites group evaluates the
-  /// right-hand side, reading delayed signals from `history`).
+  /// right-hand side, reading delayed signals from `history`). A reducer's row is one sample
+  /// of its source group.
   void sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
               double* row) const;
+  /// What sampling group g needs of an evaluation at the sample time, in increasing order:
+  /// nothing (copies of y or d), the kinematics (stages 1, 3), stages 1-6 (the blocks'
+  /// sense: measures), a full evaluation (the sites' accelerations).
+  enum class SampleNeeds { Nothing = 0, Kinematics = 1, Sense = 2, Evaluation = 3 };
+  SampleNeeds sampleNeeds(std::size_t g) const;
+  /// Prepare ws at (t, y) to `level`; then sampleFrom() gives the row of every group that
+  /// needs at most that level, without evaluating again (several groups due at one time).
+  void prepareSample(SampleNeeds level, double t, const double* y, const DelayBank& history, const double* d,
+                     Workspace& ws) const;
+  void sampleFrom(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row) const;
 
   /// Renormalise quaternions in y (at checkpoints and restarts).
   void normalize(double* y) const;
@@ -188,6 +207,13 @@ class Engine {
   std::vector<std::size_t> block_read_offset_;
   std::vector<std::size_t> force_block_;    // blocks that apply forces
   std::vector<OutputGroupSpec> groups_;
+  enum class GroupKind { Q, U, Energy, Sites, Poses, BlockState, BlockParams, Measure };
+  struct GroupSource {
+    GroupKind kind;
+    std::size_t block = 0;    // BlockState, BlockParams, Measure
+    std::size_t measure = 0;  // Measure: index in the block's measureGroups()
+  };
+  std::vector<GroupSource> group_source_;  // per group (a reducer: its source's)
   std::vector<Site> sites_;
   long sites_group_ = -1;
   std::size_t first_block_group_ = 0;

@@ -39,6 +39,29 @@ struct MatrixShape {
 /// engine workspace by OdeBlock::makeWorkspace() with every buffer sized at build time, written
 /// by the block's sense() and read by its later stages. Nothing in it outlives an evaluation's
 /// meaning: it is scratch, not state (checkpoints do not save it).
+/// How a window reducer combines one column of its source group's samples over a window.
+struct ColumnReduction {
+  enum class Op { Mean, Max, Events };
+  Op op = Op::Mean;
+  std::size_t column = 0;   ///< the source group's column
+  /// Events: count runs of consecutive samples with the column > 0.5 that last longer than
+  /// this (n samples last n / rate seconds), each once, in the window where it passes it.
+  double min_duration = 0;
+};
+
+/// An output group a block computes from its sense() stage (a measure: not states), or a
+/// window reducer of such a group. Plain groups only (one name per column).
+struct MeasureGroup {
+  std::string name;
+  std::vector<std::string> columns;
+  double default_rate = 0;  ///< Hz (a reducer: the rate of the grid it reduces)
+  /// A reducer: the index (in the block's measureGroups()) of the measure it reduces, one
+  /// reduction per column, and the default window (s, > 0). -1: a measure.
+  long source = -1;
+  std::vector<ColumnReduction> reductions;
+  double default_window = 0;
+};
+
 struct BlockWorkspace {
   virtual ~BlockWorkspace() = default;
 };
@@ -113,6 +136,11 @@ class OdeBlock {
   // (group <name>_params), each sampled at the rate the block declares here unless a scenario
   // sets output.<group>.rate.
   virtual double stateOutputRate() const { return 10.0; }  ///< Hz
+  /// Measures: output groups computed, at their sample times, from an evaluation's stages
+  /// 1-6 (the block's sense() has run on ctx.workspace); and window reducers of them.
+  virtual std::vector<MeasureGroup> measureGroups() const { return {}; }
+  /// One row of measure m (an index into measureGroups(), not a reducer).
+  virtual void measure(std::size_t m, const EvalContext& ctx, const double* y, double* row) const {}
   virtual double paramOutputRate() const { return 0.01; }  ///< Hz
   /// Seconds between updates (0: none). The update runs at t = k·interval with the context of
   /// an RHS evaluation at (t, y) and may change the parameters and its own state.

@@ -51,8 +51,13 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
   if (settings_.sampling.size() != engine.outputGroups().size())
     throw std::invalid_argument("Simulation: one sampling setting per output group expected");
   samplers_.resize(settings_.sampling.size());
-  for (std::size_t g = 0; g < samplers_.size(); ++g)
+  for (std::size_t g = 0; g < samplers_.size(); ++g) {
     samplers_[g].sum.assign(engine.outputGroups()[g].width(), 0.0);
+    samplers_[g].run.assign(engine.outputGroups()[g].width(), 0.0);
+    if (engine.outputGroups()[g].isReducer() && settings_.sampling[g].rate > 0 && !(settings_.sampling[g].window > 0))
+      throw std::invalid_argument("output group '" + engine.outputGroups()[g].name +
+                                  "' is a window reducer: its window must be > 0");
+  }
   std::size_t width = 0;
   for (const auto& g : engine.outputGroups()) width = std::max(width, g.width());
   row_.assign(width, 0.0);
@@ -112,40 +117,88 @@ void Simulation::start() {
 }
 
 // Every sample due up to t_to (the end of the last step, or the start), taken from CVODE's
-// interpolant over the last step; a sample at the step's end is the state itself.
+// interpolant over the last step; a sample at the step's end is the state itself. The samples
+// of all groups are taken in time order, and the groups due at one time share one
+// interpolation and one evaluation (sites, measures).
 void Simulation::takeSamples(OutputSink& sink, double t_to) {
   const auto& groups = engine_.outputGroups();
+  due_samples_.clear();
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const GroupSampling& gs = settings_.sampling[g];
     if (gs.rate <= 0) continue;
-    Sampler& s = samplers_[g];
-    const std::size_t width = groups[g].width();
-    for (double ts = static_cast<double>(s.next) / gs.rate; ts <= t_to;
-         ts = static_cast<double>(s.next) / gs.rate) {
-      if (ts == t_)
-        std::copy(y_.begin(), y_.end(), yi_.begin());
-      else
-        driver_.interpolate(ts, 0, yi_.data());
-      engine_.sample(g, ts, yi_.data(), bank_, d_.data(), sample_ws_, row_.data());
-      ++s.next;
-      if (gs.window <= 0) {
-        sink.append(g, ts, row_.data());
-        continue;
-      }
-      // Window reducer: the samples with ts in [w·window, (w+1)·window) averaged into one
-      // row, stamped with the window's end and emitted when the next window begins.
-      const auto w = static_cast<std::uint64_t>(std::floor(ts / gs.window));
-      if (w != s.window && s.count > 0) {
-        for (std::size_t c = 0; c < width; ++c) s.sum[c] /= static_cast<double>(s.count);
-        sink.append(g, static_cast<double>(s.window + 1) * gs.window, s.sum.data());
-        std::fill(s.sum.begin(), s.sum.end(), 0.0);
-        s.count = 0;
-      }
-      s.window = w;
-      for (std::size_t c = 0; c < width; ++c) s.sum[c] += row_[c];
-      ++s.count;
+    for (std::uint64_t n = samplers_[g].next;; ++n) {
+      const double ts = static_cast<double>(n) / gs.rate;
+      if (!(ts <= t_to)) break;
+      due_samples_.emplace_back(ts, g);
     }
   }
+  std::sort(due_samples_.begin(), due_samples_.end());
+  for (std::size_t i = 0; i < due_samples_.size();) {
+    const double ts = due_samples_[i].first;
+    std::size_t j = i;
+    auto level = Engine::SampleNeeds::Nothing;
+    for (; j < due_samples_.size() && due_samples_[j].first == ts; ++j)
+      level = std::max(level, engine_.sampleNeeds(due_samples_[j].second));
+    if (ts == t_)
+      std::copy(y_.begin(), y_.end(), yi_.begin());
+    else
+      driver_.interpolate(ts, 0, yi_.data());
+    engine_.prepareSample(level, ts, yi_.data(), bank_, d_.data(), sample_ws_);
+    for (; i < j; ++i) {
+      const std::size_t g = due_samples_[i].second;
+      engine_.sampleFrom(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data());
+      ++samplers_[g].next;
+      reduce(g, ts, row_.data(), sink);
+    }
+  }
+}
+
+// One sample of group g: appended as it is, or into the current window. Window reducers: the
+// samples with ts in [w·window, (w+1)·window) reduced into one row, stamped with the window's
+// end and emitted when the next window begins.
+void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink& sink) {
+  const GroupSampling& gs = settings_.sampling[g];
+  const OutputGroupSpec& spec = engine_.outputGroups()[g];
+  Sampler& s = samplers_[g];
+  const std::size_t width = spec.width();
+  if (gs.window <= 0) {
+    sink.append(g, ts, row);
+    return;
+  }
+  using Op = ColumnReduction::Op;
+  const auto w = static_cast<std::uint64_t>(std::floor(ts / gs.window));
+  if (w != s.window && s.count > 0) {
+    for (std::size_t c = 0; c < width; ++c)
+      if (!spec.isReducer() || spec.reductions[c].op == Op::Mean) s.sum[c] /= static_cast<double>(s.count);
+    sink.append(g, static_cast<double>(s.window + 1) * gs.window, s.sum.data());
+    std::fill(s.sum.begin(), s.sum.end(), 0.0);
+    s.count = 0;
+  }
+  s.window = w;
+  if (!spec.isReducer()) {
+    for (std::size_t c = 0; c < width; ++c) s.sum[c] += row[c];
+  } else {
+    for (std::size_t c = 0; c < width; ++c) {
+      const ColumnReduction& r = spec.reductions[c];
+      const double v = row[r.column];
+      switch (r.op) {
+        case Op::Mean:
+          s.sum[c] += v;
+          break;
+        case Op::Max:
+          s.sum[c] = s.count == 0 ? v : std::max(s.sum[c], v);
+          break;
+        case Op::Events: {
+          // A run of n samples lasts n / rate seconds: an event once n > min_duration·rate,
+          // counted at the sample that makes it one.
+          s.run[c] = v > 0.5 ? s.run[c] + 1.0 : 0.0;
+          if (s.run[c] == std::floor(r.min_duration * gs.rate) + 1.0) s.sum[c] += 1.0;
+          break;
+        }
+      }
+    }
+  }
+  ++s.count;
 }
 
 double Simulation::nextStop() const {
@@ -258,6 +311,7 @@ std::string Simulation::checkpoint(const OutputSink& sink) const {
     io::write(os, sm.window);
     io::write(os, sm.count);
     io::writeVector(os, sm.sum);
+    io::writeVector(os, sm.run);
   }
   const auto rows = sink.rows();
   io::write(os, static_cast<std::uint64_t>(rows.size()));
@@ -305,6 +359,7 @@ void Simulation::restore(const std::string& payload, OutputSink& sink) {
     sm.window = io::read<std::uint64_t>(is);
     sm.count = io::read<std::uint64_t>(is);
     sm.sum = io::readVector(is);
+    sm.run = io::readVector(is);
   }
   std::vector<std::uint64_t> rows(io::read<std::uint64_t>(is));
   for (auto& r : rows) r = io::read<std::uint64_t>(is);

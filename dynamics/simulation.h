@@ -26,7 +26,9 @@
 namespace fetalsim::dynamics {
 
 /// How often a group is sampled. rate = 0 turns the group off. window > 0 replaces the raw
-/// samples by per-window means of the samples (a reducer: one row per window).
+/// samples by per-window means of the samples (one row per window); a reducer group
+/// (OutputGroupSpec::isReducer) reduces its source's samples, taken at its rate, over windows
+/// of `window` seconds as its reductions say.
 inline SolverStats operator+(SolverStats a, const SolverStats& b) { return a += b; }
 
 struct GroupSampling {
@@ -113,8 +115,10 @@ class Simulation {
     std::uint64_t next = 0;          // index of the next sample (time = next / rate)
     std::uint64_t window = 0;        // current window index (reducers)
     std::uint64_t count = 0;         // samples in the current window
-    std::vector<double> sum;         // sums in the current window
+    std::vector<double> sum;         // sums (max, counts) in the current window
+    std::vector<double> run;         // reducer Events: consecutive samples in the current run
   };
+  void reduce(std::size_t g, double ts, const double* row, OutputSink& sink);
   void recordHistory(bool first);
   void takeSamples(OutputSink& sink, double t_to);
   double nextStop() const;
@@ -139,6 +143,7 @@ class Simulation {
   std::uint64_t checkpoints_written_ = 0;  // periodic checkpoints passed
   std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
   std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
+  std::vector<std::pair<double, std::size_t>> due_samples_;  // (time, group) due in a step
 };
 
 }  // namespace fetalsim::dynamics

@@ -26,6 +26,7 @@ SkinBlock::SkinBlock(SkinParams p)
   field_params_.wall = p_.wall;
   field_params_.wall_centre = p_.wall_centre;
   field_params_.fluid = p_.fluid;
+  setUpMeasures();
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
@@ -45,6 +46,9 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->p_wall.assign(faces_, 0.0);
   ws->p_point.assign(points_, 0.0);
   ws->part_force.assign(6 * p_.parts.size(), 0.0);
+  ws->p_self.assign(faces_, 0.0);
+  ws->self_other.assign(faces_, -1);
+  ws->self_other_region.assign(faces_, -1);
   return ws;
 }
 

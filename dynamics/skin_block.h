@@ -29,6 +29,21 @@ struct SkinPart {
   std::vector<contact::TactilePoint> points;
 };
 
+/// What the skin's measures (skin_measures.cc) look for: the hand-face contact of MODEL.md
+/// §1.3 between each named hand segment and the face region of the head's skin, with the
+/// pressure threshold and the least duration of an event. head < 0: no hand-face measures.
+struct SkinMeasureParams {
+  long head = -1;                 ///< segment index
+  int face_region = -1;           ///< index into the head skin's regions
+  std::vector<std::pair<std::string, std::size_t>> hands;  ///< column prefix, segment index
+  double threshold = 1.0;         ///< Pa
+  double event_min = 1.0;         ///< s
+  double contact_rate = 100.0;    ///< Hz, default of the per-sample group "contact"
+  double grid_rate = 1000.0;      ///< Hz, default of the reducers' grid
+  double window = 10.0;           ///< s, default of the reducers' windows
+  std::vector<std::string> segment_names;  ///< for the per-region columns
+};
+
 struct SkinParams {
   std::string name = "skin";
   std::vector<SkinPart> parts;
@@ -36,6 +51,7 @@ struct SkinParams {
   Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
   contact::FluidParams fluid;
   contact::MerkelParams merkel;
+  SkinMeasureParams measures;
 };
 
 /// The skin's per-evaluation data: pressure per face (Pa), wall pressure per face (Pa),
@@ -43,6 +59,12 @@ struct SkinParams {
 /// (torque about the segment origin, force; ground; 6 values).
 struct SkinWorkspace : BlockWorkspace {
   std::vector<double> p_face, p_wall, p_point, part_force;
+  // Self-contact (filled by the self-contact stage): per face its pressure (Pa), the other
+  // segment's index (-1: none) and the other skin's region index at the contact point; and
+  // the evaluation's totals (N).
+  std::vector<double> p_self;
+  std::vector<int> self_other, self_other_region;
+  double wall_force = 0, self_force = 0;
 };
 
 class SkinBlock : public OdeBlock {
@@ -66,6 +88,14 @@ class SkinBlock : public OdeBlock {
   bool appliesForces() const override { return true; }
   void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
 
+  /// Measures (skin_measures.cc): "contact" (wall and self-contact force, wall contact and
+  /// hand-face contact per sample), "contact_windows" (its per-window means, maxima, fractions
+  /// and event counts), "touch" (pressure and Merkel output per tactile point), "touch_windows"
+  /// (their per-window maximum and mean: the contact map), "touch_regions" (per segment and
+  /// region with points: mean pressure, mean and largest Merkel output).
+  std::vector<MeasureGroup> measureGroups() const override;
+  void measure(std::size_t m, const EvalContext& ctx, const double* y, double* row) const override;
+
   std::size_t points() const { return points_; }
   std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
@@ -76,6 +106,14 @@ class SkinBlock : public OdeBlock {
   contact::PressureField field_;
   contact::TactileSampling sampling_;
   contact::PressureFieldParams field_params_;
+  // Measures: each face's part, area and region; each point's (segment, region) group.
+  std::vector<std::size_t> face_part_;
+  std::vector<double> face_area_;
+  std::vector<int> face_region_;
+  std::vector<std::size_t> part_face0_;
+  std::vector<std::size_t> point_group_;
+  std::vector<std::string> point_group_names_;
+  void setUpMeasures();
 };
 
 }  // namespace fetalsim::dynamics

@@ -2,6 +2,7 @@
 
 #include "scenarios/input_files.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -16,6 +17,7 @@
 #include "dynamics/muscle_bank_block.h"
 #include "dynamics/skin_block.h"
 #include "dynamics/spinal_circuit_block.h"
+#include "dynamics/torque_actuator_block.h"
 #include "scenarios/model_file.h"
 
 namespace fetalsim::scenarios {
@@ -104,6 +106,40 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
     }
     os << "\n";
   }
+  // Per segment: joint DOF, skin faces, tactile points; per region: tactile points.
+  {
+    static const int dof[] = {0, 1, 2, 3, 6};
+    os << "per segment:    segment          joint      DOF  skin faces  tactile points\n";
+    std::size_t tot_dof = 0, tot_faces = 0, tot_points = 0;
+    for (std::size_t i = 0; i < md.body.segments.size(); ++i) {
+      const auto& sgm = md.body.segments[i];
+      std::size_t faces = 0, points = 0;
+      for (const auto& sk : md.skins)
+        if (sk.segment == static_cast<int>(i)) faces += sk.mesh.triangles.size();
+      for (const auto& t : md.tactile) points += t.segment == static_cast<int>(i) ? 1 : 0;
+      const int d = dof[static_cast<int>(sgm.joint)];
+      tot_dof += static_cast<std::size_t>(d);
+      tot_faces += faces;
+      tot_points += points;
+      std::snprintf(line, sizeof line, "                %-16s %-9s %4d  %10zu  %14zu\n", sgm.name.c_str(),
+                    joints[static_cast<int>(sgm.joint)], d, faces, points);
+      os << line;
+    }
+    std::snprintf(line, sizeof line, "                %-16s %-9s %4zu  %10zu  %14zu\n", "total", "", tot_dof, tot_faces, tot_points);
+    os << line;
+    if (!md.tactile.empty()) {
+      std::vector<std::string> names;
+      std::vector<std::size_t> counts;
+      for (const auto& t : md.tactile) {
+        const std::size_t r = regionIndex(names, t.region);
+        counts.resize(names.size(), 0);
+        ++counts[r];
+      }
+      os << "tactile points per region:";
+      for (std::size_t r = 0; r < names.size(); ++r) os << " " << names[r] << " " << counts[r] << (r + 1 < names.size() ? "," : "");
+      os << "\n";
+    }
+  }
   if (md.uterus.enabled)
     os << "uterus: sphere of radius " << md.uterus.radius << " m at (" << md.uterus.centre.x() << ", "
        << md.uterus.centre.y() << ", " << md.uterus.centre.z() << ")\n";
@@ -116,6 +152,96 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
     os << line;
   }
   return os.str();
+}
+
+// The hand-face contact measures' segments and region (MODEL.md §1.3) from the measures.*
+// keys. A default that the model lacks (the one-joint model has no head) turns the hand-face
+// columns off, with a note; a key set explicitly must name what the model has.
+void measureParams(const ModelDescription& md, const Scenario& sc, SkinMeasureParams& mp, std::string& report) {
+  for (const auto& s : md.body.segments) mp.segment_names.push_back(s.name);
+  mp.threshold = sc.number("measures.threshold");
+  mp.event_min = sc.number("measures.event_min");
+  auto segment = [&](const std::string& name) -> long {
+    for (std::size_t i = 0; i < md.body.segments.size(); ++i)
+      if (md.body.segments[i].name == name) return static_cast<long>(i);
+    return -1;
+  };
+  auto skinOf = [&](long seg) -> const SkinDesc* {
+    for (const SkinDesc& sk : md.skins)
+      if (sk.segment == seg) return &sk;
+    return nullptr;
+  };
+  // (Compared with the default value, not isDefault(): a resolved scenario read back by
+  // `resume` holds every key explicitly.)
+  auto off = [&](const std::string& key, const std::string& why) {
+    if (sc.text(key) != std::get<std::string>(findKey(key)->default_value))
+      throw InputError(sc.origin() + ": key '" + key + "': " + why);
+    report += "hand-face contact: not measured (" + why + ")\n";
+  };
+  const std::string head = sc.text("measures.head"), face = sc.text("measures.face_region");
+  const long h = segment(head);
+  const SkinDesc* hs = h >= 0 ? skinOf(h) : nullptr;
+  if (!hs) return off("measures.head", "the model has no skinned segment '" + head + "'");
+  const auto& regions = hs->mesh.regions;
+  const auto r = std::find(regions.begin(), regions.end(), face);
+  if (r == regions.end()) return off("measures.face_region", "the skin of '" + head + "' has no region '" + face + "'");
+  std::vector<std::pair<std::string, std::size_t>> hands;
+  std::stringstream list(sc.text("measures.hands"));
+  for (std::string name; std::getline(list, name, ',');) {
+    name.erase(0, name.find_first_not_of(' '));
+    name.erase(name.find_last_not_of(' ') + 1);
+    if (name.empty()) continue;
+    const long s = segment(name);
+    if (s < 0 || !skinOf(s)) return off("measures.hands", "the model has no skinned segment '" + name + "'");
+    hands.emplace_back(name, static_cast<std::size_t>(s));
+  }
+  if (hands.empty()) return off("measures.hands", "no hands named");
+  mp.head = h;
+  mp.face_region = static_cast<int>(r - regions.begin());
+  mp.hands = hands;
+  report += "hand-face contact: " + std::to_string(hands.size()) + " hands against region '" + face + "' of '" + head + "'\n";
+}
+
+// The scripted torques of the test actuator (torque.<name>.* keys) on the joints of `mb`.
+std::vector<ScriptedTorque> scriptedTorques(const Scenario& sc, const Multibody& mb) {
+  std::vector<ScriptedTorque> out;
+  const std::vector<std::string> speeds = mb.speedNames();
+  for (const std::string& name : sc.torqueNames()) {
+    const std::string k = "torque." + name + ".";
+    auto num = [&](const char* field) {
+      const std::string key = k + field;
+      if (sc.has(key)) return sc.number(key);
+      return std::get<double>(torqueKey(key)->default_value);
+    };
+    const std::string joint = sc.has(k + "joint") ? sc.text(k + "joint") : "";
+    if (joint.empty()) throw InputError(sc.origin() + ": key '" + k + "joint' is required: the segment whose joint the torque drives");
+    std::vector<std::size_t> dofs;
+    for (std::size_t i = 0; i < speeds.size(); ++i)
+      if (speeds[i].compare(0, joint.size() + 1, joint + ".") == 0) dofs.push_back(i);
+    if (dofs.empty()) {
+      std::string there;
+      for (const auto& s : mb.description().segments) there += (there.empty() ? "" : ", ") + s.name;
+      throw InputError(sc.origin() + ": key '" + k + "joint' = \"" + joint + "\": no segment of that name with a moving joint (the segments: " + there + ")");
+    }
+    const std::int64_t axis = sc.has(k + "axis") ? sc.integer(k + "axis") : 0;
+    if (axis >= static_cast<std::int64_t>(dofs.size()))
+      throw InputError(sc.origin() + ": key '" + k + "axis' = " + std::to_string(axis) + " is out of range: the joint of '" + joint +
+                       "' has " + std::to_string(dofs.size()) + " coordinate(s), axis 0.." + std::to_string(dofs.size() - 1));
+    ScriptedTorque t;
+    t.name = name;
+    t.mobility = dofs[static_cast<std::size_t>(axis)];
+    const std::string shape = sc.has(k + "shape") ? sc.text(k + "shape") : "step";
+    t.shape = shape == "sine" ? TorqueShape::Sine : shape == "ramp" ? TorqueShape::Ramp : shape == "pulse" ? TorqueShape::Pulse : TorqueShape::Step;
+    t.amplitude = num("amplitude");
+    t.frequency = num("frequency");
+    t.phase = num("phase");
+    t.start = num("start");
+    t.stop = num("stop");
+    t.rise = num("rise");
+    t.width = num("width");
+    out.push_back(t);
+  }
+  return out;
 }
 
 // A model description compiled into the engine: the Simbody tree and its sites, then (as the
@@ -205,6 +331,33 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   }
   tp.labels = region_names;
   if (n_tactile > 0) cm.statics.push_back(tp);
+  // The skins themselves, for drawing the body (analyze): vertices in their segment's frame,
+  // and triangles (indices into skin_vertices' rows) with their region (index into labels).
+  if (!md.skins.empty()) {
+    StaticTable sv{"skin_vertices", {"segment", "x", "y", "z"}, {}, {}};
+    StaticTable sf{"skin_faces", {"segment", "v0", "v1", "v2", "region"}, {}, {}};
+    for (const SkinDesc& sk : md.skins) {
+      const double v0 = static_cast<double>(sv.data.size() / 4);
+      for (const Eigen::Vector3d& v : sk.mesh.vertices) sv.data.insert(sv.data.end(), {static_cast<double>(sk.segment), v.x(), v.y(), v.z()});
+      for (std::size_t f = 0; f < sk.mesh.triangles.size(); ++f) {
+        const Eigen::Vector3i& tr = sk.mesh.triangles[f];
+        const int r = sk.mesh.face_region.empty() ? 0 : sk.mesh.face_region[f];
+        const double region = sk.mesh.regions.empty() ? -1.0 : static_cast<double>(regionIndex(region_names, sk.mesh.regions[static_cast<std::size_t>(r)]));
+        sf.data.insert(sf.data.end(), {static_cast<double>(sk.segment), v0 + tr[0], v0 + tr[1], v0 + tr[2], region});
+      }
+    }
+    sf.labels = region_names;
+    cm.statics.push_back(sv);
+    cm.statics.push_back(sf);
+    if (md.uterus.enabled)
+      cm.statics.push_back({"uterus", {"radius", "cx", "cy", "cz"}, {md.uterus.radius, md.uterus.centre.x(), md.uterus.centre.y(), md.uterus.centre.z()}, {}});
+    StaticTable segs{"segments", {"index", "parent"}, {}, {}};
+    for (std::size_t i = 0; i < md.body.segments.size(); ++i) {
+      segs.data.insert(segs.data.end(), {static_cast<double>(i), static_cast<double>(md.body.segments[i].parent)});
+      segs.labels.push_back(md.body.segments[i].name);
+    }
+    cm.statics.push_back(segs);
+  }
   skp.wall.radius = md.uterus.enabled ? md.uterus.radius : std::numeric_limits<double>::infinity();
   skp.wall.stiffness = sc.number("wall.stiffness");
   skp.wall.damping = sc.number("wall.damping");
@@ -213,6 +366,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   skp.fluid.drag = sc.number("fluid.drag");
   skp.merkel.p_half = sc.number("merkel.p_half");
   skp.merkel.cutoff_hz = sc.number("merkel.cutoff");
+  measureParams(md, sc, skp.measures, cm.report);
 
   // The spinal circuit: one unit per muscle (MODEL.md §5), the wiring from the model file, the
   // experiment's parameters from the scenario.
@@ -262,7 +416,17 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   // forces: left out.
   const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0;
   if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
-  cm.report = describeBuilt(md, mp);
+  std::vector<ScriptedTorque> torques = scriptedTorques(sc, cm.engine->multibody());
+  if (!torques.empty()) {
+    std::ostringstream tr;
+    for (const ScriptedTorque& t : torques)
+      tr << "torque " << t.name << ": " << cm.engine->multibody().speedNames()[t.mobility] << ", "
+         << sc.text("torque." + t.name + ".shape") << ", amplitude " << t.amplitude << " N·m, from " << t.start << " s"
+         << (t.stop > 0 ? " to " + formatValue(t.stop) + " s" : std::string(" on")) << "\n";
+    cm.engine->addBlock(std::make_unique<TorqueActuatorBlock>(std::move(torques)));
+    cm.report += tr.str();
+  }
+  cm.report = describeBuilt(md, mp) + cm.report;
   if (md.uterus.enabled && !md.skins.empty()) cm.report += describeFit(md, cm.engine->multibody());
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
@@ -310,6 +474,8 @@ CompiledModel compileModel(const Scenario& sc) {
   std::ostringstream desc;
   try {
     if (kind == "delay_equation") {
+      if (!sc.torqueNames().empty())
+        throw InputError(sc.origin() + ": key 'torque." + sc.torqueNames().front() + ".*': the delay equation has no body to drive");
       cm.engine = std::make_unique<Engine>(nullptr);
       LinearDelayParams p;
       p.name = "dde";
@@ -358,7 +524,9 @@ CompiledModel compileModel(const Scenario& sc) {
   std::string names;
   for (const auto& g : cm.engine->outputGroups()) {
     const std::string rate = "output." + g.name + ".rate", window = "output." + g.name + ".window";
-    rs.sampling.push_back({sc.isDefault(rate) ? g.default_rate : sc.number(rate), sc.isDefault(window) ? 0.0 : sc.number(window)});
+    rs.sampling.push_back({sc.isDefault(rate) ? g.default_rate : sc.number(rate), sc.isDefault(window) ? g.default_window : sc.number(window)});
+    if (g.isReducer() && rs.sampling.back().rate > 0 && !(rs.sampling.back().window > 0))
+      throw InputError(sc.origin() + ": key '" + window + "' must be > 0: the group '" + g.name + "' is a window reducer");
     names += (names.empty() ? "" : ", ") + g.name;
   }
   for (const std::string& key : sc.outputGroupKeys()) {
@@ -373,6 +541,12 @@ CompiledModel compileModel(const Scenario& sc) {
 }  // namespace
 
 void resolveOutputKeys(Scenario& sc, const CompiledModel& cm) {
+  // The scripted torques' fields that the scenario leaves at their defaults, written out.
+  for (const std::string& name : sc.torqueNames())
+    for (const KeySpec& k : torqueKeySchema()) {
+      const std::string key = "torque." + name + k.key.substr(k.key.rfind('.'));
+      if (!sc.has(key)) sc.setValue(key, k.default_value, "default");
+    }
   const auto& groups = cm.engine->outputGroups();
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const std::string rate = "output." + groups[g].name + ".rate", window = "output." + groups[g].name + ".window";

@@ -114,6 +114,12 @@ std::vector<KeySpec> buildSchema() {
   // --- touch (MODEL.md §3.2)
   s.push_back(num("merkel.p_half", 20.0, 0, 1e9, "Pa", "pressure of half-maximal Merkel drive", true));
   s.push_back(num("merkel.cutoff", 50.0, 0, 1e6, "Hz", "Merkel low-pass cut-off", true));
+  // --- measures of the fetal experiment (MODEL.md §1.3, §7.2)
+  s.push_back(text("measures.head", "head", "the segment whose skin's face region the hand-face contact looks for"));
+  s.push_back(text("measures.face_region", "face", "the head skin's region of the face"));
+  s.push_back(text("measures.hands", "hand_left,hand_right", "the hand segments, comma-separated (hand-face contact per hand)"));
+  s.push_back(num("measures.threshold", 1.0, 0, 1e9, "Pa", "contact: a face pressed above this (hand-face, wall)"));
+  s.push_back(num("measures.event_min", 1.0, 0, 1e6, "s", "a contact event lasts longer than this [M12: 1 s]"));
   // --- spinal circuit (MODEL.md §4.4, §5)
   s.push_back(num("neuro.i_tonic", 0.6, -10, 10, "",
                   "tonic input of the oscillators [M10 Table II: 0.6; the simple_*.toml scenarios use 1.0, see docs/results/regime_map.md]"));
@@ -187,6 +193,18 @@ bool integerLiteral(const std::string& text) {
 // output.<group> with a group name [a-z][a-z0-9_]*.
 bool isGroupTable(const std::string& key) {
   const std::string prefix = "output.";
+  if (key.size() <= prefix.size() || key.compare(0, prefix.size(), prefix) != 0) return false;
+  if (!(key[prefix.size()] >= 'a' && key[prefix.size()] <= 'z')) return false;
+  for (std::size_t i = prefix.size(); i < key.size(); ++i) {
+    const char c = key[i];
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
+  }
+  return true;
+}
+
+// torque.<name> with a name [a-z][a-z0-9_]*.
+bool isTorqueTable(const std::string& key) {
+  const std::string prefix = "torque.";
   if (key.size() <= prefix.size() || key.compare(0, prefix.size(), prefix) != 0) return false;
   if (!(key[prefix.size()] >= 'a' && key[prefix.size()] <= 'z')) return false;
   for (std::size_t i = prefix.size(); i < key.size(); ++i) {
@@ -284,7 +302,7 @@ bool isTablePrefix(const std::string& key) {
   const std::string dotted = key + ".";
   for (const auto& k : keySchema())
     if (k.key.compare(0, dotted.size(), dotted) == 0) return true;
-  return isGroupTable(key);
+  return isGroupTable(key) || isTorqueTable(key) || key == "torque";
 }
 
 void collect(const toml::table& t, const std::string& prefix, const std::string& origin,
@@ -327,9 +345,38 @@ const KeySpec* outputGroupKey(const std::string& key) {
   return nullptr;
 }
 
+const std::vector<KeySpec>& torqueKeySchema() {
+  static const std::vector<KeySpec> keys = {
+      text("torque.<name>.joint", "", "the segment whose joint (to its parent) the torque drives (required)"),
+      integer("torque.<name>.axis", 0, 0, 5,
+              "the joint's coordinate: pin 0; universal 0 (angle_x), 1 (angle_y); ball 0, 1, 2 (x, y, z of the joint's F frame)"),
+      choice("torque.<name>.shape", "step", {"step", "sine", "ramp", "pulse"},
+             "step A·e(t); sine A·e(t)·sin(2πf(t-start)+phase); ramp A·e(t)·(t-start)/(stop-start); pulse: raised-cosine "
+             "bumps of length width every 1/frequency (0: one bump at start); e(t): raised-cosine on at start, off at stop"),
+      num("torque.<name>.amplitude", 0.0, -100, 100, "N·m", "A"),
+      num("torque.<name>.frequency", 1.0, 0, 1e4, "Hz", "sine and pulse frequency"),
+      num("torque.<name>.phase", 0.0, -1e4, 1e4, "rad", "sine and pulse phase"),
+      num("torque.<name>.start", 0.0, 0, 1e7, "s", "switched on at"),
+      num("torque.<name>.stop", 0.0, 0, 1e7, "s", "switched off at (0: never)"),
+      num("torque.<name>.rise", 0.05, 0, 1e4, "s", "length of the raised-cosine on and off edges (0: jumps)"),
+      num("torque.<name>.width", 0.2, 0, 1e4, "s", "pulse: length of one bump", true),
+  };
+  return keys;
+}
+
+const KeySpec* torqueKey(const std::string& key) {
+  const auto dot = key.rfind('.');
+  if (dot == std::string::npos || !isTorqueTable(key.substr(0, dot))) return nullptr;
+  const std::string leaf = key.substr(dot + 1);
+  for (const KeySpec& k : torqueKeySchema())
+    if (k.key.substr(k.key.rfind('.') + 1) == leaf) return &k;
+  return nullptr;
+}
+
 const KeySpec* findKey(const std::string& key) {
   for (const auto& k : keySchema())
     if (k.key == key) return &k;
+  if (const KeySpec* t = torqueKey(key)) return t;
   return outputGroupKey(key);
 }
 
@@ -463,6 +510,18 @@ bool Scenario::isDefault(const std::string& key) const {
   return it == explicit_.end() || !it->second;
 }
 
+std::vector<std::string> Scenario::torqueNames() const {
+  std::vector<std::string> names;
+  for (const auto& [k, v] : values_) {
+    if (!torqueKey(k)) continue;
+    const std::string name = k.substr(7, k.rfind('.') - 7);
+    if (names.empty() || names.back() != name) names.push_back(name);
+  }
+  return names;
+}
+
+bool Scenario::has(const std::string& key) const { return values_.count(key) > 0; }
+
 std::vector<std::string> Scenario::outputGroupKeys() const {
   std::vector<std::string> keys;
   for (const auto& [k, v] : values_)
@@ -496,6 +555,18 @@ std::string Scenario::toToml() const {
     const KeySpec* k = outputGroupKey(key);
     os << leaf << " = " << formatValue(values_.at(key)) << "  # " << (leaf == "rate" ? "sampling rate (0 = not stored)" : "per-window means if > 0")
        << " [" << k->unit << "]\n";
+  }
+  // The scripted torques (torque.<name>.<field>), as set.
+  for (const auto& [key, v] : values_) {
+    const KeySpec* k = torqueKey(key);
+    if (!k) continue;
+    const auto dot = key.rfind('.');
+    const std::string t = key.substr(0, dot), leaf = key.substr(dot + 1);
+    if (t != table) {
+      os << "\n[" << t << "]\n";
+      table = t;
+    }
+    os << leaf << " = " << formatValue(v) << "  # " << k->doc << (k->unit.empty() ? "" : " [" + k->unit + "]") << "\n";
   }
   return os.str();
 }

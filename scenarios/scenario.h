@@ -39,6 +39,10 @@ const std::vector<KeySpec>& keySchema();
 const KeySpec* findKey(const std::string& key);
 /// The pattern key output.<group>.rate or .window that `key` is, or null.
 const KeySpec* outputGroupKey(const std::string& key);
+/// The scripted torques' pattern keys torque.<name>.<field> (the test actuator), and the one
+/// that `key` is, or null.
+const std::vector<KeySpec>& torqueKeySchema();
+const KeySpec* torqueKey(const std::string& key);
 
 class Scenario {
  public:
@@ -62,6 +66,10 @@ class Scenario {
   bool flag(const std::string& key) const;
   const std::string& text(const std::string& key) const;
   bool isDefault(const std::string& key) const;
+  /// Names of the scripted torques (tables torque.<name>) this scenario sets, in key order.
+  std::vector<std::string> torqueNames() const;
+  /// Whether `key` has a value (every schema key has; a pattern key only once set).
+  bool has(const std::string& key) const;
   /// The output.<group>.rate/.window keys this scenario holds, in key order.
   std::vector<std::string> outputGroupKeys() const;
 

@@ -5,6 +5,7 @@ add_executable(fetalsim_tests
   dynamics/test_cvode_cpodes.cc
   dynamics/test_cvode_driver.cc
   dynamics/test_delay_bank.cc
+  dynamics/test_measures.cc
   dynamics/test_multibody.cc
   dynamics/test_no_allocation.cc
   dynamics/test_nvector_ops.cc
@@ -71,6 +72,7 @@ add_test(NAME cli.bad_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_mod
 add_test(NAME cli.example_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/example_model.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
+add_test(NAME cli.measures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/measures.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_weights.sh ${FETALSIM_BIN}

@@ -7,6 +7,9 @@
       link's direction over [T0, T1], M10 Fig. 8), wno_top_ring.csv/png (the learned W_NO from
       the 12 tactile points of the side's top ring to the 12 oscillators, M10 Fig. 9),
       timeseries.png (link direction, oscillator outputs, muscle activations), summary.csv.
+  analyze.py analyze RUN_DIR [--times T,T,...]   (a run of a many-segment body: the fetus)
+      RUN_DIR/analysis/: posture.png, contact_map.png, tactile.png, contact_windows.csv
+      (tools/analyze_body.py); the posture at the times given (default: four over the run).
   analyze.py compare RUN_DIR1 RUN_DIR2 [--from T0] [--to T1] [--bins N]
       Jensen-Shannon divergence (bits, 0..1) between the two runs' direction distributions.
 
@@ -197,14 +200,28 @@ def main():
     ap.add_argument("--from", dest="t0", type=float, default=9000.0)
     ap.add_argument("--to", dest="t1", type=float, default=10000.0)
     ap.add_argument("--bins", type=int, default=24)
+    ap.add_argument("--times", default="", help="posture times of a body run, comma-separated [s]")
     a = ap.parse_args()
     for d in a.dirs:
         if not os.path.exists(os.path.join(d, "results.h5")):
             print(f"analyze: {d}: no results.h5", file=sys.stderr)
             sys.exit(2)
     if a.command == "analyze":
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import analyze_body  # noqa: E402
+
+        try:
+            times = [float(x) for x in a.times.split(",") if x.strip()]
+        except ValueError:
+            print(f"analyze: --times {a.times!r}: comma-separated numbers expected", file=sys.stderr)
+            sys.exit(2)
         for d in a.dirs:
-            analyze(d, a.t0, a.t1, a.bins)
+            with h5py.File(os.path.join(d, "results.h5"), "r") as f:
+                body = analyze_body.is_body_run(f)
+            if body:
+                analyze_body.analyze_body(d, times)
+            else:
+                analyze(d, a.t0, a.t1, a.bins)
     else:
         if len(a.dirs) != 2:
             print("compare: two run folders expected", file=sys.stderr)

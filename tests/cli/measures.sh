@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# The test actuator and the measures (issue 9) on a small body (tests/data/measures.toml): a
+# scripted push holds the arm against the wall for about 2 s, then short pulses tap it.
+# (1) Each window reducer equals an offline computation from the fine series stored beside
+#     it at the same rate (contact at 1 kHz -> contact_windows; segment_forces at 100 Hz ->
+#     segment_forces_windows): means to 1e-12 relative (the same sums, in the same order, so
+#     in practice exactly), maxima and event counts exactly; the run has wall contact, one
+#     event longer than 1 s and taps shorter than 1 s.
+# (2) A run interrupted after a checkpoint that falls inside a window and inside a contact
+#     run, and resumed, equals the uninterrupted run (strict comparison).
+# (3) `fetalsim info` prints the per-segment table and the sampling cost; bad torque keys
+#     exit 2 naming the key; `fetalsim analyze` draws the body's figures.
+set -eu
+FETALSIM="$1"; SRC="$2"
+SCEN="$SRC/tests/data/measures.toml"
+H5COMPARE=(/usr/bin/python3 "$SRC/tests/tools/h5compare.py")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$FETALSIM" run "$SCEN" --out "$tmp/full" --quiet > /dev/null
+
+/usr/bin/python3 - "$tmp/full/results.h5" <<'PY'
+import math, sys
+import h5py
+import numpy as np
+
+f = h5py.File(sys.argv[1], "r")
+def cols(g):
+    return [c.decode() if isinstance(c, bytes) else str(c) for c in g.attrs["columns"]]
+
+def offline(fine, fine_t, rate, window, spec):
+    """spec: list of (op, column, min_duration). Windows [w·W, (w+1)·W) of the samples, emitted
+    when a later window has a sample; events: runs of samples > 0.5 longer than min_duration
+    (n / rate > D), counted at the sample that makes them one."""
+    rows, times = [], []
+    run = [0] * len(spec)
+    acc, count, cur = None, 0, None
+    for t, r in zip(fine_t, fine):
+        w = math.floor(t / window)
+        if cur is not None and w != cur and count > 0:
+            rows.append([a / count if op == "mean" else a for a, (op, _, _) in zip(acc, spec)])
+            times.append((cur + 1) * window)
+            acc, count = None, 0
+        cur = w
+        if acc is None:
+            acc = [0.0] * len(spec)
+        for i, (op, c, d) in enumerate(spec):
+            v = r[c]
+            if op == "mean":
+                acc[i] += v
+            elif op == "max":
+                acc[i] = v if count == 0 else max(acc[i], v)
+            else:
+                run[i] = run[i] + 1 if v > 0.5 else 0
+                if run[i] == math.floor(d * rate) + 1:
+                    acc[i] += 1.0
+        count += 1
+    return np.array(times), np.array(rows)
+
+def check(fine_name, red_name, spec_of):
+    fine_g, red_g = f[fine_name], f[red_name]
+    assert fine_g.attrs["rate_hz"] == red_g.attrs["rate_hz"], "the test stores the fine series at the grid's rate"
+    rate, window = red_g.attrs["rate_hz"], red_g.attrs["window_s"]
+    fc, rc = cols(fine_g), cols(red_g)
+    spec = [spec_of(c, fc) for c in rc]
+    t, rows = offline(fine_g["data"][:], fine_g["time"][:], rate, window, spec)
+    got_t, got = red_g["time"][:], red_g["data"][:]
+    assert got.shape == rows.shape, (red_name, got.shape, rows.shape)
+    assert np.array_equal(got_t, t), (red_name, got_t, t)
+    for i, (op, _, _) in enumerate(spec):
+        if op == "mean":
+            err = np.max(np.abs(got[:, i] - rows[:, i]) / np.maximum(np.abs(rows[:, i]), 1e-300))
+            assert err <= 1e-12, (red_name, rc[i], err)
+        else:
+            assert np.array_equal(got[:, i], rows[:, i]), (red_name, rc[i], got[:, i], rows[:, i])
+    return rc, got
+
+def contact_spec(name, fc):
+    for suffix, op in (("_mean", "mean"), ("_max", "max"), ("_fraction", "mean"), ("_events", "events")):
+        if name.endswith(suffix):
+            return (op, fc.index(name[: -len(suffix)]), 1.0)
+    raise AssertionError(name)
+
+rc, got = check("contact", "contact_windows", contact_spec)
+frac, ev = got[:, rc.index("wall_contact_fraction")], got[:, rc.index("wall_contact_events")]
+assert frac.max() == 1.0 and ev.sum() == 1, (frac, ev)  # the push: one event longer than 1 s
+late = got[3:, :]  # the taps, from 3 s: contact, but no event
+assert late[:, rc.index("wall_contact_fraction")].max() > 0 and late[:, rc.index("wall_contact_events")].sum() == 0, late
+assert got[:, rc.index("wall_force_max")].max() > 0.05
+# Hand-face contact columns exist (self-contact fills them; here the hand never meets the head).
+assert "hfc_hand_left_fraction" in rc and "hfc_hand_left_events" in rc
+rc2, _ = check("segment_forces", "segment_forces_windows",
+               lambda name, fc: ("max" if name.endswith("_max") else "mean", fc.index(name.rsplit("_", 1)[0]), 0.0))
+print(f"reducers equal the offline computation: {len(rc)} + {len(rc2)} columns, wall contact per window {frac.round(3).tolist()}, events {ev.tolist()}")
+PY
+
+# (2) Interrupted at checkpoint 2 (t = 1.4 s: inside the 1 s window [1, 2) and inside the push's
+# contact run, before it passes 1 s at about 1.44 s: a lost run length would move the event to
+# the next window), resumed.
+"$FETALSIM" run "$SCEN" --out "$tmp/ref" --set output.checkpoint_interval=0.7 --quiet > /dev/null
+set +e
+"$FETALSIM" run "$SCEN" --out "$tmp/cut" --set output.checkpoint_interval=0.7 --quiet --abort-after-checkpoint 2 > /dev/null 2>&1
+rc=$?
+set -e
+[ "$rc" -eq 137 ] || { echo "FAIL: the aborted run exited $rc, not 137"; exit 1; }
+"$FETALSIM" resume "$tmp/cut" --quiet > /dev/null
+"${H5COMPARE[@]}" "$tmp/ref/results.h5" "$tmp/cut/results.h5"
+echo "interrupted inside a window and a contact run, resumed: equal to the uninterrupted run"
+
+# (3) info, bad keys, analyze.
+"$FETALSIM" info "$SCEN" > "$tmp/info.txt"
+for pat in "per segment:" "hand_left .*weld" "total .* 2 " "torque push: upper_arm.rate, step" \
+           "contact_windows .*reduced over 1 s windows" "sampling cost per simulated second: 100 full evaluations" \
+           "hand-face contact: 1 hands against region 'face' of 'head'"; do
+  grep -q -- "$pat" "$tmp/info.txt" || { echo "FAIL: info lacks '$pat'"; cat "$tmp/info.txt"; exit 1; }
+done
+expect_bad() {
+  local pat="$1"; shift
+  set +e
+  msg=$("$FETALSIM" info "$SCEN" "$@" 2>&1)
+  rc=$?
+  set -e
+  [ "$rc" -eq 2 ] || { echo "FAIL: $* exited $rc, not 2"; exit 1; }
+  echo "$msg" | grep -q -- "$pat" || { echo "FAIL: $* said: $msg"; exit 1; }
+}
+expect_bad "key 'torque.push.joint' = \"elbow\": no segment of that name" --set torque.push.joint=elbow
+expect_bad "key 'torque.push.axis' = 1 is out of range: the joint of 'upper_arm' has 1 coordinate" --set torque.push.axis=1
+expect_bad "key 'torque.x.joint' is required" --set torque.x.amplitude=0.1
+expect_bad "key 'torque.push.shape' must be one of" --set torque.push.shape=square
+expect_bad "torque 'push': stop = " --set torque.push.stop=0.35
+expect_bad "key 'measures.head': the model has no skinned segment 'skull'" --set measures.head=skull
+"$FETALSIM" analyze "$tmp/full" --times 0,1.5,4 > /dev/null
+for fig in posture.png contact_map.png tactile.png contact_windows.csv; do
+  [ -s "$tmp/full/analysis/$fig" ] || { echo "FAIL: analyze did not write $fig"; exit 1; }
+done
+echo "info, bad torque keys, analyze: fine"
