@@ -185,12 +185,20 @@ def contact_map(run_dir, f, body, out, name):
     r = uterus_radius(f) or 0.075
     V = body.world_vertices(0)
     for a, (vals, label) in enumerate([(wall, "wall force"), (self_, "self-contact force")]):
-        face_vals = vals[body.f_seg]
-        vmax = max(vals.max(), 1e-12)
-        draw_skin(axs[a], V, body.tri, face_vals, (1, 2), "inferno", 0.0, vmax)
-        setup_axes(axs[a], (1, 2), r, f"largest {label} per segment\n(max {vmax:.3g} N; {src or 'not stored'})")
-        sm = plt.cm.ScalarMappable(cmap="inferno", norm=plt.Normalize(0, vmax))
-        fig.colorbar(sm, ax=axs[a], shrink=0.7).ax.tick_params(labelsize=6)
+        vmax = vals.max()
+        if vmax > 0:
+            # Log colours over three decades below the largest: a violent start (the wall
+            # pushing the head in) must not hide the light contacts.
+            lo = vmax * 1e-3
+            face_vals = np.log10(np.maximum(vals[body.f_seg], lo))
+            draw_skin(axs[a], V, body.tri, face_vals, (1, 2), "YlOrRd", np.log10(lo), np.log10(vmax))
+            sm = plt.cm.ScalarMappable(cmap="YlOrRd", norm=matplotlib.colors.LogNorm(lo, vmax))
+            fig.colorbar(sm, ax=axs[a], shrink=0.7, label="N").ax.tick_params(labelsize=6)
+            what = f"max {vmax:.3g} N"
+        else:
+            draw_skin(axs[a], V, body.tri, np.zeros(len(body.tri)), (1, 2), "Greys", 0, 4)
+            what = "none"
+        setup_axes(axs[a], (1, 2), r, f"largest {label} per segment\n({what}; {src or 'not stored'})")
     if have_points:
         tp = f["model/tactile_points"][:]
         g = f["touch_windows"]
@@ -199,7 +207,7 @@ def contact_map(run_dir, f, body, out, name):
         pmax = data[:, :K].max(axis=0)
         mmean = data[:, K:].mean(axis=0)
         P = body.world_points(tp[:, 6].astype(int), tp[:, 0:3], 0)
-        for a, (vals, label, cmap) in enumerate([(pmax, "largest pressure [Pa]", "inferno"), (mmean, "mean Merkel output", "viridis")]):
+        for a, (vals, label, cmap) in enumerate([(pmax, "largest pressure [Pa]", "YlOrRd"), (mmean, "mean Merkel output", "viridis")]):
             ax = axs[2 + a]
             draw_skin(ax, V, body.tri, np.zeros(len(body.tri)), (1, 2), "Greys", 0, 4, alpha=0.25)
             order = np.argsort(P[:, 0])
@@ -247,9 +255,12 @@ def tactile(f, out, name):
             g = f["contact_windows"]
             t, d, cols = g["time"][:], g["data"][:], columns(g)
             w = g.attrs["window_s"]
+            k = 0
             for ci, c in enumerate(cols):
                 if c.endswith("_fraction"):
-                    ax.step(t, d[:, ci], where="pre", lw=0.9, label=c)
+                    # one horizontal bar per window, [end - window, end]
+                    ax.hlines(d[:, ci], t - w, t, lw=1.6, color=f"C{k}", label=c)
+                    k += 1
             ax.set_ylabel(f"fraction per {w:g} s", fontsize=7)
             ax.set_ylim(-0.05, 1.05)
         elif p == "touch_regions":
