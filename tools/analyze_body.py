@@ -207,7 +207,7 @@ def contact_map(run_dir, f, body, out, name):
         pmax = data[:, :K].max(axis=0)
         mmean = data[:, K:].mean(axis=0)
         P = body.world_points(tp[:, 6].astype(int), tp[:, 0:3], 0)
-        for a, (vals, label, cmap) in enumerate([(pmax, "largest pressure [Pa]", "YlOrRd"), (mmean, "mean Merkel output", "viridis")]):
+        for a, (vals, label, cmap) in enumerate([(pmax, "largest pressure [Pa]", "plasma"), (mmean, "mean Merkel output", "viridis")]):
             ax = axs[2 + a]
             draw_skin(ax, V, body.tri, np.zeros(len(body.tri)), (1, 2), "Greys", 0, 4, alpha=0.25)
             order = np.argsort(P[:, 0])

@@ -3,7 +3,8 @@
 # scripted push holds the arm against the wall for about 2 s, then short pulses tap it.
 # (1) Each window reducer equals an offline computation from the fine series stored beside
 #     it at the same rate (contact at 1 kHz -> contact_windows; segment_forces at 100 Hz ->
-#     segment_forces_windows): means to 1e-12 relative (the same sums, in the same order, so
+#     segment_forces_windows; touch at 100 Hz -> touch_windows, and the per-region means and
+#     maxima of touch_regions from touch's per-point samples at its times): means to 1e-12 relative (the same sums, in the same order, so
 #     in practice exactly), maxima and event counts exactly; the run has wall contact, one
 #     event longer than 1 s and taps shorter than 1 s.
 # (2) A run interrupted after a checkpoint that falls inside a window and inside a contact
@@ -90,6 +91,33 @@ assert got[:, rc.index("wall_force_max")].max() > 0.05
 assert "hfc_hand_left_fraction" in rc and "hfc_hand_left_events" in rc
 rc2, _ = check("segment_forces", "segment_forces_windows",
                lambda name, fc: ("max" if name.endswith("_max") else "mean", fc.index(name.rsplit("_", 1)[0]), 0.0))
+# touch (per point pressure and Merkel output, 100 Hz) -> touch_windows (per point max and mean)
+rc3, got3 = check("touch", "touch_windows",
+                  lambda name, fc: ("max" if name.endswith("_max") else "mean", fc.index(name.rsplit("_", 1)[0]), 0.0))
+assert got3[:, : len(rc3) // 2].max() > 1.0, "the points feel the wall"
+# touch_regions (10 Hz) against the per-point touch samples at the same times: per segment and
+# region, the mean pressure, the mean and the largest Merkel output.
+tp = f["model/tactile_points"][:]
+reg = [c.decode() if isinstance(c, bytes) else str(c) for c in f["model/tactile_points"].attrs["labels"]]
+seg = [c.decode() if isinstance(c, bytes) else str(c) for c in f["model/segments"].attrs["labels"]]
+K = tp.shape[0]
+tg, tr = f["touch"], f["touch_regions"]
+t_touch, d_touch = tg["time"][:], tg["data"][:]
+t_reg, d_reg, c_reg = tr["time"][:], tr["data"][:], cols(tr)
+idx = np.searchsorted(t_touch, t_reg)
+assert np.array_equal(t_touch[idx], t_reg)
+n_regions = 0
+for ci in range(0, len(c_reg), 3):
+    name = c_reg[ci].rsplit(".", 1)[0]
+    s_name, r_name = name.split("/")
+    pts = [k for k in range(K) if seg[int(tp[k, 6])] == s_name and reg[int(tp[k, 3])] == r_name]
+    assert pts, name
+    P, M = d_touch[idx][:, pts], d_touch[idx][:, [K + k for k in pts]]
+    assert np.allclose(d_reg[:, ci], P.sum(axis=1) / len(pts), rtol=1e-12, atol=0), name
+    assert np.allclose(d_reg[:, ci + 1], M.sum(axis=1) / len(pts), rtol=1e-12, atol=0), name
+    assert np.array_equal(d_reg[:, ci + 2], M.max(axis=1)), name
+    n_regions += 1
+assert n_regions == 3, n_regions
 print(f"reducers equal the offline computation: {len(rc)} + {len(rc2)} columns, wall contact per window {frac.round(3).tolist()}, events {ev.tolist()}")
 PY
 
