@@ -16,7 +16,7 @@ namespace fetalsim::dynamics {
 namespace {
 constexpr char kMagic[8] = {'F', 'S', 'C', 'K', 'P', 'T', '0', '1'};
 // 2: the payload starts with the run's tag and time (Simulation::peek).
-// 3: each sampler also saves its reducer's run lengths (window reducers' event counts).
+// 3: each sampler also saves its reducers' state (event run lengths, jerk's last acceleration).
 constexpr std::uint32_t kVersion = 3;
 
 std::string fileName(std::uint64_t index) {

@@ -128,6 +128,17 @@ void Engine::finalize() {
       }
       sites_group_ = static_cast<long>(groups_.size());
       add_group({"sites", cols}, {GroupKind::Sites});
+      // The jerk index per site (MODEL.md §1.3): per-window mean of ‖d³p/dt³‖ from the
+      // accelerations on a fine grid (off unless a scenario sets output.jerk_windows.rate).
+      OutputGroupSpec jerk{"jerk_windows", {}};
+      for (std::size_t i = 0; i < sites_.size(); ++i) {
+        jerk.columns.push_back(sites_[i].name + ".jerk_mean");
+        jerk.reductions.push_back({ColumnReduction::Op::Jerk, 9 * i + 6, 0.0});
+      }
+      jerk.source = sites_group_;
+      jerk.default_rate = 0.0;
+      jerk.default_window = 10.0;
+      add_group(std::move(jerk), {GroupKind::Sites});
     }
   } else if (!sites_.empty()) {
     throw std::invalid_argument("sites need a body");

@@ -14,6 +14,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynamics/forces.h"
@@ -41,17 +42,23 @@ struct MatrixShape {
 /// meaning: it is scratch, not state (checkpoints do not save it).
 /// How a window reducer combines one column of its source group's samples over a window.
 struct ColumnReduction {
-  enum class Op { Mean, Max, Events };
+  enum class Op { Mean, Max, Events, Jerk };
   Op op = Op::Mean;
   std::size_t column = 0;   ///< the source group's column
   /// Events: count runs of consecutive samples with the column > 0.5 that last longer than
   /// this (n samples last n / rate seconds), each once, in the window where it passes it.
+  /// Jerk: the mean over the window of ‖a_k − a_(k−1)‖·rate, a = the three columns from
+  /// `column` (a site's acceleration) at consecutive grid samples (the jerk index, MODEL.md
+  /// §1.3).
   double min_duration = 0;
 };
 
 /// An output group a block computes from its sense() stage (a measure: not states), or a
 /// window reducer of such a group. Plain groups only (one name per column).
 struct MeasureGroup {
+  MeasureGroup() = default;
+  MeasureGroup(std::string name_, std::vector<std::string> columns_, double rate)
+      : name(std::move(name_)), columns(std::move(columns_)), default_rate(rate) {}
   std::string name;
   std::vector<std::string> columns;
   double default_rate = 0;  ///< Hz (a reducer: the rate of the grid it reduces)

@@ -54,6 +54,7 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
   for (std::size_t g = 0; g < samplers_.size(); ++g) {
     samplers_[g].sum.assign(engine.outputGroups()[g].width(), 0.0);
     samplers_[g].run.assign(engine.outputGroups()[g].width(), 0.0);
+    samplers_[g].prev.assign(4 * engine.outputGroups()[g].width(), 0.0);
     if (engine.outputGroups()[g].isReducer() && settings_.sampling[g].rate > 0 && !(settings_.sampling[g].window > 0))
       throw std::invalid_argument("output group '" + engine.outputGroups()[g].name +
                                   "' is a window reducer: its window must be > 0");
@@ -168,8 +169,13 @@ void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink&
   using Op = ColumnReduction::Op;
   const auto w = static_cast<std::uint64_t>(std::floor(ts / gs.window));
   if (w != s.window && s.count > 0) {
-    for (std::size_t c = 0; c < width; ++c)
+    for (std::size_t c = 0; c < width; ++c) {
       if (!spec.isReducer() || spec.reductions[c].op == Op::Mean) s.sum[c] /= static_cast<double>(s.count);
+      if (spec.isReducer() && spec.reductions[c].op == Op::Jerk) {
+        s.sum[c] = s.run[c] > 0 ? s.sum[c] / s.run[c] : std::numeric_limits<double>::quiet_NaN();
+        s.run[c] = 0;
+      }
+    }
     sink.append(g, static_cast<double>(s.window + 1) * gs.window, s.sum.data());
     std::fill(s.sum.begin(), s.sum.end(), 0.0);
     s.count = 0;
@@ -193,6 +199,21 @@ void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink&
           // counted at the sample that makes it one.
           s.run[c] = v > 0.5 ? s.run[c] + 1.0 : 0.0;
           if (s.run[c] == std::floor(r.min_duration * gs.rate) + 1.0) s.sum[c] += 1.0;
+          break;
+        }
+        case Op::Jerk: {
+          // Backward difference of the accelerations at consecutive grid samples.
+          double* p = &s.prev[4 * c];
+          const double* a = row + r.column;
+          if (p[3] > 0) {
+            const double dx = a[0] - p[0], dy = a[1] - p[1], dz = a[2] - p[2];
+            s.sum[c] += std::sqrt(dx * dx + dy * dy + dz * dz) * gs.rate;
+            s.run[c] += 1.0;
+          }
+          p[0] = a[0];
+          p[1] = a[1];
+          p[2] = a[2];
+          p[3] = 1.0;
           break;
         }
       }
@@ -312,6 +333,7 @@ std::string Simulation::checkpoint(const OutputSink& sink) const {
     io::write(os, sm.count);
     io::writeVector(os, sm.sum);
     io::writeVector(os, sm.run);
+    io::writeVector(os, sm.prev);
   }
   const auto rows = sink.rows();
   io::write(os, static_cast<std::uint64_t>(rows.size()));
@@ -360,6 +382,7 @@ void Simulation::restore(const std::string& payload, OutputSink& sink) {
     sm.count = io::read<std::uint64_t>(is);
     sm.sum = io::readVector(is);
     sm.run = io::readVector(is);
+    sm.prev = io::readVector(is);
   }
   std::vector<std::uint64_t> rows(io::read<std::uint64_t>(is));
   for (auto& r : rows) r = io::read<std::uint64_t>(is);

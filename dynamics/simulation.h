@@ -116,7 +116,10 @@ class Simulation {
     std::uint64_t window = 0;        // current window index (reducers)
     std::uint64_t count = 0;         // samples in the current window
     std::vector<double> sum;         // sums (max, counts) in the current window
-    std::vector<double> run;         // reducer Events: consecutive samples in the current run
+    std::vector<double> run;         // reducer Events: consecutive samples in the current run;
+                                     // Jerk: jerk samples in the current window
+    std::vector<double> prev;        // reducer Jerk: 4 per column, the last acceleration and
+                                     // whether there is one
   };
   void reduce(std::size_t g, double ts, const double* row, OutputSink& sink);
   void recordHistory(bool first);

@@ -4,7 +4,8 @@
 # (1) Each window reducer equals an offline computation from the fine series stored beside
 #     it at the same rate (contact at 1 kHz -> contact_windows; segment_forces at 100 Hz ->
 #     segment_forces_windows; touch at 100 Hz -> touch_windows, and the per-region means and
-#     maxima of touch_regions from touch's per-point samples at its times): means to 1e-12 relative (the same sums, in the same order, so
+#     maxima of touch_regions from touch's per-point samples at its times; sites at 1 kHz ->
+#     jerk_windows, the jerk index): means to 1e-12 relative (the same sums, in the same order, so
 #     in practice exactly), maxima and event counts exactly; the run has wall contact, one
 #     event longer than 1 s and taps shorter than 1 s.
 # (2) A run interrupted after a checkpoint that falls inside a window and inside a contact
@@ -29,18 +30,23 @@ def cols(g):
     return [c.decode() if isinstance(c, bytes) else str(c) for c in g.attrs["columns"]]
 
 def offline(fine, fine_t, rate, window, spec):
+    """(op "jerk": the mean over the window of ‖a_k − a_(k−1)‖·rate, a = columns c..c+2.)"""
     """spec: list of (op, column, min_duration). Windows [w·W, (w+1)·W) of the samples, emitted
     when a later window has a sample; events: runs of samples > 0.5 longer than min_duration
     (n / rate > D), counted at the sample that makes them one."""
     rows, times = [], []
     run = [0] * len(spec)
+    prev = [None] * len(spec)
+    njerk = [0] * len(spec)
     acc, count, cur = None, 0, None
     for t, r in zip(fine_t, fine):
         w = math.floor(t / window)
         if cur is not None and w != cur and count > 0:
-            rows.append([a / count if op == "mean" else a for a, (op, _, _) in zip(acc, spec)])
+            rows.append([a / count if op == "mean" else (a / njerk[i] if op == "jerk" else a)
+                         for i, (a, (op, _, _)) in enumerate(zip(acc, spec))])
             times.append((cur + 1) * window)
             acc, count = None, 0
+            njerk = [0] * len(spec)
         cur = w
         if acc is None:
             acc = [0.0] * len(spec)
@@ -50,6 +56,13 @@ def offline(fine, fine_t, rate, window, spec):
                 acc[i] += v
             elif op == "max":
                 acc[i] = v if count == 0 else max(acc[i], v)
+            elif op == "jerk":
+                a = r[c : c + 3]
+                if prev[i] is not None:
+                    dx, dy, dz = a[0] - prev[i][0], a[1] - prev[i][1], a[2] - prev[i][2]
+                    acc[i] += math.sqrt(dx * dx + dy * dy + dz * dz) * rate
+                    njerk[i] += 1
+                prev[i] = a.copy()
             else:
                 run[i] = run[i] + 1 if v > 0.5 else 0
                 if run[i] == math.floor(d * rate) + 1:
@@ -68,7 +81,7 @@ def check(fine_name, red_name, spec_of):
     assert got.shape == rows.shape, (red_name, got.shape, rows.shape)
     assert np.array_equal(got_t, t), (red_name, got_t, t)
     for i, (op, _, _) in enumerate(spec):
-        if op == "mean":
+        if op in ("mean", "jerk"):
             err = np.max(np.abs(got[:, i] - rows[:, i]) / np.maximum(np.abs(rows[:, i]), 1e-300))
             assert err <= 1e-12, (red_name, rc[i], err)
         else:
@@ -118,6 +131,10 @@ for ci in range(0, len(c_reg), 3):
     assert np.array_equal(d_reg[:, ci + 2], M.max(axis=1)), name
     n_regions += 1
 assert n_regions == 3, n_regions
+# sites (1 kHz) -> jerk_windows (the jerk index per site)
+rc4, got4 = check("sites", "jerk_windows", lambda name, fc: ("jerk", fc.index(name.split(".")[0] + ".ax"), 0.0))
+assert got4.min() > 0, got4
+print(f"jerk index of the hand per 1 s window: {got4[:, 0].round(3).tolist()} m/s^3")
 print(f"reducers equal the offline computation: {len(rc)} + {len(rc2)} columns, wall contact per window {frac.round(3).tolist()}, events {ev.tolist()}")
 PY
 
@@ -137,7 +154,7 @@ echo "interrupted inside a window and a contact run, resumed: equal to the unint
 # (3) info, bad keys, analyze.
 "$FETALSIM" info "$SCEN" > "$tmp/info.txt"
 for pat in "per segment:" "hand_left .*weld" "total .* 2 " "torque push: upper_arm.rate, step" \
-           "contact_windows .*reduced over 1 s windows" "sampling cost per simulated second: 100 full evaluations" \
+           "contact_windows .*reduced over 1 s windows" "sampling cost per simulated second: 1000 full evaluations (sites), 0 evaluations of stages 1-6" \
            "hand-face contact: 1 hands against region 'face' of 'head'"; do
   grep -q -- "$pat" "$tmp/info.txt" || { echo "FAIL: info lacks '$pat'"; cat "$tmp/info.txt"; exit 1; }
 done
