@@ -4,6 +4,7 @@
 // sample time (CVODE's interpolant between accepted steps): a contact that lasts less than one
 // grid period can be missed, and a contact's duration is known to one grid period.
 #include <algorithm>
+#include <limits>
 #include <map>
 
 #include "dynamics/skin_block.h"
@@ -189,10 +190,15 @@ void SkinBlock::measure(std::size_t m, const EvalContext& ctx, const double* y, 
     }
     return;
   }
+  // The Merkel outputs are read from the block's states in y; where the sensors live outside
+  // the solver (no states in y), they are NaN here until the measures read the between-step
+  // states.
+  const bool merkel_in_y = stateSize() == kStates * points_;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   if (m == 4) {
     for (std::size_t k = 0; k < points_; ++k) {
       row[k] = ws.p_point[k];
-      row[points_ + k] = y[kStates * k];
+      row[points_ + k] = merkel_in_y ? y[kStates * k] : nan;
     }
     return;
   }
@@ -203,7 +209,7 @@ void SkinBlock::measure(std::size_t m, const EvalContext& ctx, const double* y, 
     for (std::size_t k = 0; k < points_; ++k) {
       const std::size_t g = point_group_[k];
       double* r = row + 3 * g;
-      const double merkel = y[kStates * k];
+      const double merkel = merkel_in_y ? y[kStates * k] : nan;
       r[0] += ws.p_point[k];
       r[1] += merkel;
       r[2] = count[g] == 0 ? merkel : std::max(r[2], merkel);
