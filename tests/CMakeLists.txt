@@ -38,6 +38,7 @@ add_executable(fetalsim_contact_tests
   contact/test_pressure_field.cc
   contact/test_shapes.cc
   contact/test_tactile_placement.cc
+  contact/test_self_contact.cc
 )
 target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
 doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")

@@ -1,0 +1,453 @@
+#include "contact/self_contact.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace fetalsim::contact {
+
+// ---------------------------------------------------------------------------------------------
+// Point-triangle distance: the closest point by the Voronoi regions of the triangle's
+// vertices, edges and face (Ericson, Real-Time Collision Detection, 2005, §5.1.5).
+double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return ap.norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return bp.norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return cp.norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  const double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+namespace {
+
+// SDFGen's robust 2-D orientation with a consistent tie-break (Bridson, makelevelset3.cpp): the
+// sign of the doubled signed area of (0, p1, p2), never 0 unless p1 == p2, so that a ray
+// through an edge or a vertex is counted by exactly one of the triangles sharing it.
+int orientation(double x1, double y1, double x2, double y2, double& twice_signed_area) {
+  twice_signed_area = y1 * x2 - x1 * y2;
+  if (twice_signed_area > 0) return 1;
+  if (twice_signed_area < 0) return -1;
+  if (y2 > y1) return 1;
+  if (y2 < y1) return -1;
+  if (x1 > x2) return 1;
+  if (x1 < x2) return -1;
+  return 0;
+}
+
+// Is (x0, y0) in the triangle (x1, y1), (x2, y2), (x3, y3)? Barycentric weights into a, b, c.
+bool pointInTriangle2d(double x0, double y0, double x1, double y1, double x2, double y2, double x3, double y3,
+                       double& a, double& b, double& c) {
+  x1 -= x0, x2 -= x0, x3 -= x0;
+  y1 -= y0, y2 -= y0, y3 -= y0;
+  const int sa = orientation(x2, y2, x3, y3, a);
+  if (sa == 0) return false;
+  if (orientation(x3, y3, x1, y1, b) != sa) return false;
+  if (orientation(x1, y1, x2, y2, c) != sa) return false;
+  const double sum = a + b + c;
+  a /= sum, b /= sum, c /= sum;
+  return true;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The signed distance grid (Bridson's makelevelset3): (1) exact distances at the nodes within
+// one cell of each triangle's box, (2) ray-crossing counts along +x per (j, k) row, (3) fast
+// sweeping in the 8 diagonal orders, twice, each node trying its neighbours' closest
+// triangles, (4) the sign from the parity of crossings left of each node.
+SdfGrid::SdfGrid(const SkinMesh& mesh, double h, double margin) {
+  if (!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("SDF grid spacing must be > 0");
+  if (!(margin >= 0) || !std::isfinite(margin)) throw std::invalid_argument("SDF grid margin must be >= 0");
+  if (mesh.triangles.empty() || mesh.vertices.empty()) throw std::invalid_argument("SDF of a mesh without triangles");
+  Eigen::Vector3d lo = mesh.vertices[0], hi = lo;
+  for (const auto& v : mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  h_ = h;
+  inv_h_ = 1.0 / h;
+  origin_ = lo - Eigen::Vector3d::Constant(margin);
+  const Eigen::Vector3d ext = (hi - lo) + Eigen::Vector3d::Constant(2 * margin);
+  const double n_i = std::ceil(ext.x() / h) + 1, n_j = std::ceil(ext.y() / h) + 1, n_k = std::ceil(ext.z() / h) + 1;
+  if (n_i * n_j * n_k > 64e6)
+    throw std::invalid_argument("SDF grid of " + std::to_string(static_cast<long long>(n_i * n_j * n_k)) +
+                                " nodes is above the limit of 64 million (raise the spacing)");
+  ni_ = std::max(2, static_cast<int>(n_i));
+  nj_ = std::max(2, static_cast<int>(n_j));
+  nk_ = std::max(2, static_cast<int>(n_k));
+  const std::size_t n = static_cast<std::size_t>(ni_) * nj_ * nk_;
+  std::vector<double> phi(n, (ni_ + nj_ + nk_) * h);
+  tri_.assign(n, -1);
+  std::vector<int> crossings(n, 0);
+  auto node = [&](int i, int j, int k) -> Eigen::Vector3d { return origin_ + h * Eigen::Vector3d(i, j, k); };
+  const auto& V = mesh.vertices;
+  const int nt = static_cast<int>(mesh.triangles.size());
+  constexpr int kBand = 1;
+  for (int t = 0; t < nt; ++t) {
+    const Eigen::Vector3i& tr = mesh.triangles[t];
+    const Eigen::Vector3d fp = (V[tr[0]] - origin_) * inv_h_, fq = (V[tr[1]] - origin_) * inv_h_,
+                          fr = (V[tr[2]] - origin_) * inv_h_;
+    const Eigen::Vector3d flo = fp.cwiseMin(fq).cwiseMin(fr), fhi = fp.cwiseMax(fq).cwiseMax(fr);
+    // (1) exact distances near the triangle
+    auto clampi = [](int x, int n_) { return std::min(std::max(x, 0), n_ - 1); };
+    const int i0 = clampi(static_cast<int>(flo.x()) - kBand, ni_), i1 = clampi(static_cast<int>(fhi.x()) + kBand + 1, ni_);
+    const int j0 = clampi(static_cast<int>(flo.y()) - kBand, nj_), j1 = clampi(static_cast<int>(fhi.y()) + kBand + 1, nj_);
+    const int k0 = clampi(static_cast<int>(flo.z()) - kBand, nk_), k1 = clampi(static_cast<int>(fhi.z()) + kBand + 1, nk_);
+    for (int k = k0; k <= k1; ++k)
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
+          const double d = pointTriangleDistance(node(i, j, k), V[tr[0]], V[tr[1]], V[tr[2]]);
+          const std::size_t id = index(i, j, k);
+          if (d < phi[id]) {
+            phi[id] = d;
+            tri_[id] = t;
+          }
+        }
+    // (2) crossings of the rows (j, k) along +x: the crossing lies in (i − 1, i], counted at i
+    const int cj0 = clampi(static_cast<int>(std::ceil(flo.y())), nj_), cj1 = clampi(static_cast<int>(std::floor(fhi.y())), nj_);
+    const int ck0 = clampi(static_cast<int>(std::ceil(flo.z())), nk_), ck1 = clampi(static_cast<int>(std::floor(fhi.z())), nk_);
+    for (int k = ck0; k <= ck1; ++k)
+      for (int j = cj0; j <= cj1; ++j) {
+        double a, b, c;
+        if (pointInTriangle2d(j, k, fp.y(), fp.z(), fq.y(), fq.z(), fr.y(), fr.z(), a, b, c)) {
+          const double fi = a * fp.x() + b * fq.x() + c * fr.x();
+          const int ii = static_cast<int>(std::ceil(fi));
+          if (ii < 0)
+            ++crossings[index(0, j, k)];
+          else if (ii < ni_)
+            ++crossings[index(ii, j, k)];
+        }
+      }
+  }
+  // (3) fast sweeping: a node takes a neighbour's closest triangle if it is closer (only
+  // when the neighbour's differs from its own: the distance would be the same).
+  auto check = [&](const Eigen::Vector3d& x, std::size_t id, std::size_t nb) {
+    const int t = tri_[nb];
+    if (t < 0 || t == tri_[id]) return;
+    const Eigen::Vector3i& tr = mesh.triangles[t];
+    const double d = pointTriangleDistance(x, V[tr[0]], V[tr[1]], V[tr[2]]);
+    if (d < phi[id]) {
+      phi[id] = d;
+      tri_[id] = t;
+    }
+  };
+  auto sweep = [&](int di, int dj, int dk) {
+    const int ia = di > 0 ? 1 : ni_ - 2, ib = di > 0 ? ni_ : -1;
+    const int ja = dj > 0 ? 1 : nj_ - 2, jb = dj > 0 ? nj_ : -1;
+    const int ka = dk > 0 ? 1 : nk_ - 2, kb = dk > 0 ? nk_ : -1;
+    for (int k = ka; k != kb; k += dk)
+      for (int j = ja; j != jb; j += dj)
+        for (int i = ia; i != ib; i += di) {
+          const Eigen::Vector3d x = node(i, j, k);
+          const std::size_t id = index(i, j, k);
+          check(x, id, index(i - di, j, k));
+          check(x, id, index(i, j - dj, k));
+          check(x, id, index(i - di, j - dj, k));
+          check(x, id, index(i, j, k - dk));
+          check(x, id, index(i - di, j, k - dk));
+          check(x, id, index(i, j - dj, k - dk));
+          check(x, id, index(i - di, j - dj, k - dk));
+        }
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    sweep(+1, +1, +1);
+    sweep(-1, -1, -1);
+    sweep(+1, +1, -1);
+    sweep(-1, -1, +1);
+    sweep(+1, -1, +1);
+    sweep(-1, +1, -1);
+    sweep(+1, -1, -1);
+    sweep(-1, +1, +1);
+  }
+  // (4) sign: inside where an odd number of crossings lie at or left of the node
+  for (int k = 0; k < nk_; ++k)
+    for (int j = 0; j < nj_; ++j) {
+      int total = 0;
+      for (int i = 0; i < ni_; ++i) {
+        const std::size_t id = index(i, j, k);
+        total += crossings[id];
+        if (total % 2 == 1) phi[id] = -phi[id];
+      }
+    }
+  phi_.assign(phi.begin(), phi.end());
+}
+
+double SdfGrid::query(const double* p, double* grad, int* tri) const {
+  const double fx = (p[0] - origin_[0]) * inv_h_, fy = (p[1] - origin_[1]) * inv_h_, fz = (p[2] - origin_[2]) * inv_h_;
+  if (!(fx >= 0 && fy >= 0 && fz >= 0 && fx <= ni_ - 1 && fy <= nj_ - 1 && fz <= nk_ - 1))
+    return std::numeric_limits<double>::infinity();
+  const int i = std::min(static_cast<int>(fx), ni_ - 2), j = std::min(static_cast<int>(fy), nj_ - 2),
+            k = std::min(static_cast<int>(fz), nk_ - 2);
+  const double tx = fx - i, ty = fy - j, tz = fz - k;
+  const std::size_t sj = static_cast<std::size_t>(ni_), sk = sj * static_cast<std::size_t>(nj_);
+  const float* c = phi_.data() + index(i, j, k);
+  const double v000 = c[0], v100 = c[1], v010 = c[sj], v110 = c[sj + 1];
+  const double v001 = c[sk], v101 = c[sk + 1], v011 = c[sk + sj], v111 = c[sk + sj + 1];
+  // Along x on the four edges, then y, then z.
+  const double e00 = v000 + tx * (v100 - v000), e10 = v010 + tx * (v110 - v010);
+  const double e01 = v001 + tx * (v101 - v001), e11 = v011 + tx * (v111 - v011);
+  const double f0 = e00 + ty * (e10 - e00), f1 = e01 + ty * (e11 - e01);
+  const double phi = f0 + tz * (f1 - f0);
+  const double dx00 = v100 - v000, dx10 = v110 - v010, dx01 = v101 - v001, dx11 = v111 - v011;
+  const double gx0 = dx00 + ty * (dx10 - dx00), gx1 = dx01 + ty * (dx11 - dx01);
+  grad[0] = (gx0 + tz * (gx1 - gx0)) * inv_h_;
+  grad[1] = ((e10 - e00) + tz * ((e11 - e01) - (e10 - e00))) * inv_h_;
+  grad[2] = (f1 - f0) * inv_h_;
+  if (tri) tri[0] = tri_[index(i + (tx > 0.5), j + (ty > 0.5), k + (tz > 0.5))];
+  return phi;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+constexpr std::size_t kClusterFaces = 32;
+
+// Split the faces order[begin, end) by the median centroid along the longest axis of their box
+// until at most kClusterFaces remain; leaves in depth-first order.
+template <class Leaf>
+void splitFaces(const SkinMesh& m, std::vector<int>& order, std::size_t begin, std::size_t end, Leaf&& leaf) {
+  Eigen::Vector3d lo = m.faces[static_cast<std::size_t>(order[begin])].centroid, hi = lo;
+  for (std::size_t k = begin; k < end; ++k) {
+    lo = lo.cwiseMin(m.faces[static_cast<std::size_t>(order[k])].centroid);
+    hi = hi.cwiseMax(m.faces[static_cast<std::size_t>(order[k])].centroid);
+  }
+  if (end - begin <= kClusterFaces) {
+    leaf(begin, end, lo, hi);
+    return;
+  }
+  int axis;
+  (hi - lo).maxCoeff(&axis);
+  const std::size_t mid = begin + (end - begin) / 2;
+  std::nth_element(order.begin() + static_cast<long>(begin), order.begin() + static_cast<long>(mid),
+                   order.begin() + static_cast<long>(end), [&](int a, int b) {
+                     return m.faces[static_cast<std::size_t>(a)].centroid[axis] < m.faces[static_cast<std::size_t>(b)].centroid[axis];
+                   });
+  splitFaces(m, order, begin, mid, leaf);
+  splitFaces(m, order, mid, end, leaf);
+}
+}  // namespace
+
+SelfContact::SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
+                         const std::vector<std::pair<int, int>>& ignore, double grid, double margin) {
+  if (parts.size() != segments.size()) throw std::invalid_argument("self-contact: one segment per skin part");
+  for (std::size_t pi = 0; pi < parts.size(); ++pi) {
+    const SkinMesh& m = *parts[pi];
+    Part p;
+    p.sdf = SdfGrid(m, grid, margin);
+    p.segment = segments[pi];
+    p.first_face = faces_;
+    p.size = m.faces.size();
+    faces_ += p.size;
+    p.face.resize(4 * p.size);
+    p.face_index.resize(p.size);
+    for (std::size_t f = 0; f < p.size; ++f) p.face_index[f] = static_cast<int>(f);
+    if (p.size > 0)
+      splitFaces(m, p.face_index, 0, p.size, [&](std::size_t b, std::size_t e, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+        Cluster c;
+        for (int r = 0; r < 3; ++r) {
+          c.c[r] = 0.5 * (lo[r] + hi[r]);
+          c.e[r] = 0.5 * (hi[r] - lo[r]);
+        }
+        c.radius = 0.5 * (hi - lo).norm();
+        c.begin = b;
+        c.end = e;
+        p.clusters.push_back(c);
+      });
+    for (std::size_t k = 0; k < p.size; ++k) {
+      const SkinFace& sf = m.faces[static_cast<std::size_t>(p.face_index[k])];
+      for (int r = 0; r < 3; ++r) p.face[r * p.size + k] = sf.centroid[r];
+      p.face[3 * p.size + k] = sf.area;
+    }
+    p.face_region.assign(m.triangles.size(), 0);
+    for (std::size_t t = 0; t < m.face_region.size() && t < m.triangles.size(); ++t) p.face_region[t] = m.face_region[t];
+    p.box_lo = p.box_hi = m.vertices[0];
+    for (const auto& v : m.vertices) {
+      p.box_lo = p.box_lo.cwiseMin(v);
+      p.box_hi = p.box_hi.cwiseMax(v);
+    }
+    p.box_c = 0.5 * (p.box_lo + p.box_hi);
+    p.box_e = 0.5 * (p.box_hi - p.box_lo);
+    parts_.push_back(std::move(p));
+  }
+  auto ignored = [&](int sa, int sb) {
+    for (const auto& [x, y] : ignore)
+      if ((x == sa && y == sb) || (x == sb && y == sa)) return true;
+    return sa == sb;
+  };
+  for (std::size_t a = 0; a < parts_.size(); ++a)
+    for (std::size_t b = a + 1; b < parts_.size(); ++b)
+      if (!ignored(parts_[a].segment, parts_[b].segment)) allowed_.emplace_back(static_cast<int>(a), static_cast<int>(b));
+}
+
+SelfContactScratch SelfContact::makeScratch() const {
+  SelfContactScratch s;
+  s.box_W.assign(6 * parts_.size(), 0.0);
+  s.pairs.assign(2 * allowed_.size(), 0);
+  s.candidates = 0;
+  return s;
+}
+
+// Broad phase: each skin's box turned into ground (centre R·c + p, half extents |R|·e), then
+// the allowed pairs whose ground boxes overlap. With at most 171 pairs for 19 segments this
+// brute force costs well under a microsecond (docs/choices.md compares FCL's managers).
+void SelfContact::findCandidates(const PartMotion* motion, SelfContactScratch& s) const {
+  for (std::size_t pi = 0; pi < parts_.size(); ++pi) {
+    const Part& p = parts_[pi];
+    const double* R = motion[pi].R_WB;
+    const double* o = motion[pi].p_WB;
+    double* box = &s.box_W[6 * pi];
+    for (int r = 0; r < 3; ++r) {
+      const double c = o[r] + R[3 * r] * p.box_c[0] + R[3 * r + 1] * p.box_c[1] + R[3 * r + 2] * p.box_c[2];
+      const double e = std::fabs(R[3 * r]) * p.box_e[0] + std::fabs(R[3 * r + 1]) * p.box_e[1] +
+                       std::fabs(R[3 * r + 2]) * p.box_e[2];
+      box[r] = c - e;
+      box[3 + r] = c + e;
+    }
+  }
+  std::size_t n = 0;
+  for (const auto& [a, b] : allowed_) {
+    const double* ba = &s.box_W[6 * a];
+    const double* bb = &s.box_W[6 * b];
+    if (ba[0] <= bb[3] && bb[0] <= ba[3] && ba[1] <= bb[4] && bb[1] <= ba[4] && ba[2] <= bb[5] && bb[2] <= ba[5]) {
+      s.pairs[2 * n] = a;
+      s.pairs[2 * n + 1] = b;
+      ++n;
+    }
+  }
+  s.candidates = n;
+}
+
+SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfContactParams& p,
+                                          const SelfContactScratch& s, const SelfContactOutput& out) const {
+  std::fill(out.p_self, out.p_self + faces_, 0.0);
+  std::fill(out.other_segment, out.other_segment + faces_, -1);
+  std::fill(out.other_region, out.other_region + faces_, -1);
+  SelfContactTotals tot;
+  for (std::size_t c = 0; c < s.candidates; ++c) {
+    const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
+    oneWay(a, b, motion, p, out, tot);
+    oneWay(b, a, motion, p, out, tot);
+  }
+  return tot;
+}
+
+// Faces of A inside B. A's centroid c_A (A's frame) is x = R_BA·c_A + t_BA in B's frame, with
+// R_BA = R_Bᵀ·R_A and t_BA = R_Bᵀ·(p_A − p_B). Inside B (φ < 0): δ = −φ, the gradient g in
+// ground, the penetration rate δ̇ = −g·(v_A(c) − v_B(c)) from both segments' velocities at the
+// point c (ground), p = E·δ·(1 + d·δ̇)₊, and f = ½·p·A·g on A at c, −f on B at c.
+void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
+                         const SelfContactOutput& out, SelfContactTotals& tot) const {
+  const Part& A = parts_[a];
+  const Part& B = parts_[b];
+  const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
+  double R[9], t[3];  // R_BA (row-major), t_BA
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
+    t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
+  }
+  // A's box in B's frame against B's box: nothing to do if apart.
+  for (int i = 0; i < 3; ++i) {
+    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
+    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
+                     std::fabs(R[3 * i + 2]) * A.box_e[2];
+    if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return;
+  }
+  const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
+  const double* cx = A.face.data();
+  const double* cy = cx + A.size;
+  const double* cz = cy + A.size;
+  const double* area = cz + A.size;
+  const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
+               hi2 = B.box_hi[2];
+  double F[3] = {0, 0, 0}, TA[3] = {0, 0, 0}, TB[3] = {0, 0, 0};  // force on A; torques about p_A, p_B
+  // A cluster of A's faces is skipped if its box (in B's frame) misses B's box, or if B's
+  // distance at its centre exceeds what any of its centroids can be closer by: the trilinear
+  // interpolant is √3-Lipschitz (each gradient component is a mean of node differences ≤ h),
+  // plus one spacing for the swept (not exact) node distances away from the surface.
+  const double slack = B.sdf.spacing();
+  for (const Cluster& cl : A.clusters) {
+    const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
+                          t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],
+                          t[2] + R[6] * cl.c[0] + R[7] * cl.c[1] + R[8] * cl.c[2]};
+    bool apart = false;
+    for (int i = 0; i < 3 && !apart; ++i) {
+      const double e = std::fabs(R[3 * i]) * cl.e[0] + std::fabs(R[3 * i + 1]) * cl.e[1] + std::fabs(R[3 * i + 2]) * cl.e[2];
+      apart = xc[i] - e > B.box_hi[i] || xc[i] + e < B.box_lo[i];
+    }
+    if (apart) continue;
+    double gc[3];
+    const double phi_c = B.sdf.query(xc, gc);  // +inf outside B's grid: not a reason to skip
+    if (std::isfinite(phi_c) && phi_c > 1.7320508075688772 * cl.radius + slack) continue;
+    tot.tested += cl.end - cl.begin;
+    for (std::size_t f = cl.begin; f < cl.end; ++f) {
+      const double x[3] = {t[0] + R[0] * cx[f] + R[1] * cy[f] + R[2] * cz[f],
+                           t[1] + R[3] * cx[f] + R[4] * cy[f] + R[5] * cz[f],
+                           t[2] + R[6] * cx[f] + R[7] * cy[f] + R[8] * cz[f]};
+      if (x[0] < lo0 || x[0] > hi0 || x[1] < lo1 || x[1] > hi1 || x[2] < lo2 || x[2] > hi2) continue;
+      ++tot.in_box;
+      double g[3];
+      int tri;
+      const double phi = B.sdf.query(x, g, &tri);
+      if (!(phi < 0)) continue;
+      const double delta = -phi;
+      // Ground: the gradient, the point, and the velocities of the point on A and on B.
+      double gw[3], c[3], rA[3], rB[3];
+      for (int i = 0; i < 3; ++i) {
+        gw[i] = RB[3 * i] * g[0] + RB[3 * i + 1] * g[1] + RB[3 * i + 2] * g[2];
+        rA[i] = RA[3 * i] * cx[f] + RA[3 * i + 1] * cy[f] + RA[3 * i + 2] * cz[f];
+        c[i] = pA[i] + rA[i];
+        rB[i] = c[i] - pB[i];
+      }
+      const double dv[3] = {vA[0] + wA[1] * rA[2] - wA[2] * rA[1] - (vB[0] + wB[1] * rB[2] - wB[2] * rB[1]),
+                            vA[1] + wA[2] * rA[0] - wA[0] * rA[2] - (vB[1] + wB[2] * rB[0] - wB[0] * rB[2]),
+                            vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
+      const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
+      const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
+      const double Af = area[f];
+      tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
+      if (!(pr > 0)) continue;
+      const std::size_t gf = A.first_face + static_cast<std::size_t>(A.face_index[f]);
+      if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
+        out.other_segment[gf] = B.segment;
+        out.other_region[gf] = B.face_region[static_cast<std::size_t>(tri)];
+      }
+      if (out.p_self[gf] == 0) ++tot.faces;
+      out.p_self[gf] += pr;
+      tot.force += pr * Af;
+      const double k = 0.5 * pr * Af;
+      const double fw[3] = {k * gw[0], k * gw[1], k * gw[2]};
+      F[0] += fw[0], F[1] += fw[1], F[2] += fw[2];
+      TA[0] += rA[1] * fw[2] - rA[2] * fw[1];
+      TA[1] += rA[2] * fw[0] - rA[0] * fw[2];
+      TA[2] += rA[0] * fw[1] - rA[1] * fw[0];
+      TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
+      TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
+      TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
+    }
+  }
+  double* fa = out.part_force + 6 * a;
+  double* fb = out.part_force + 6 * b;
+  for (int i = 0; i < 3; ++i) {
+    fa[i] += TA[i];
+    fa[3 + i] += F[i];
+    fb[i] -= TB[i];
+    fb[3 + i] -= F[i];
+  }
+}
+
+}  // namespace fetalsim::contact

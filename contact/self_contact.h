@@ -1,0 +1,166 @@
+#pragma once
+// Self-contact between the skins of the body's segments (MODEL.md §2, item 3): where a face
+// centroid of one skin lies inside another segment's closed skin, by δ > 0, the face feels the
+// penalty pressure p = E_body·δ·(1 + d_body·δ̇)₊ (Hunt-Crossley: zero at first touch, never
+// pulling). Segments joined by a joint, and pairs excluded by the model, do not collide.
+//
+// Built once, per skin: a signed distance grid of the closed mesh in the segment frame
+// (`SdfGrid`: exact point-triangle distances within one cell of the surface, closest
+// triangles propagated over the box by fast sweeping, sign by ray-crossing parity along x, as
+// R. Bridson's makelevelset3 / SDFGen), queried by trilinear interpolation with its exact
+// gradient. Per evaluation (const, allocation-free; scratch from the caller): a broad phase
+// over the segments' boxes in ground (candidate pairs), then per candidate pair (A, B) both
+// directions: every face centroid of A inside B's box is looked up in B's grid, and the other
+// way round.
+//
+// Forces: the face of A at centroid c (ground) with depth δ = −φ_B(c) gets the force
+// f = ½·p·A·∇φ_B (the grid's gradient, in ground; |∇φ| ≈ 1) on A at c, and −f on B at the same
+// point c, so each pair's net force and torque vanish to rounding. The contact patch is seen
+// from both skins (A's faces in B and B's faces in A), each carrying half of the interface
+// force, so the pair's force is the mean of the two skins' pressure integrals (≈ ∫p dA once).
+// Along ∇φ_B the elastic part is the gradient of U = ¼·E·A·δ² per face and direction: exactly
+// conservative; the damping part only dissipates (docs/choices.md).
+//
+// Plain data, Eigen; no Simbody, CVODE or dynamics/ type.
+
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "contact/pressure_field.h"
+#include "contact/skin.h"
+
+namespace fetalsim::contact {
+
+/// Signed distance to a closed triangle mesh on a regular grid (negative inside), in the mesh's
+/// frame: nodes at origin + (i, j, k)·h, i fastest. Each node also keeps its closest triangle.
+class SdfGrid {
+ public:
+  SdfGrid() = default;
+  /// Build for `mesh` (closed, outward) over its bounding box enlarged by `margin` (m) on every
+  /// side, with node spacing `h` (m). @throws std::invalid_argument if h ≤ 0, margin < 0,
+  /// the mesh has no triangles or the grid would exceed 64 million nodes.
+  SdfGrid(const SkinMesh& mesh, double h, double margin);
+
+  /// φ at p (mesh frame) by trilinear interpolation, and its gradient (exact for the
+  /// interpolant) into grad[3]. Outside the grid's box returns +infinity (grad untouched).
+  /// If tri is not null, the closest triangle at the nearest node.
+  double query(const double* p, double* grad, int* tri = nullptr) const;
+
+  const Eigen::Vector3d& origin() const { return origin_; }
+  double spacing() const { return h_; }
+  int ni() const { return ni_; }
+  int nj() const { return nj_; }
+  int nk() const { return nk_; }
+  /// Node value and closest triangle (for tests).
+  double node(int i, int j, int k) const { return phi_[index(i, j, k)]; }
+  int nodeTriangle(int i, int j, int k) const { return tri_[index(i, j, k)]; }
+
+ private:
+  std::size_t index(int i, int j, int k) const {
+    return static_cast<std::size_t>(i) + static_cast<std::size_t>(ni_) * (static_cast<std::size_t>(j) + static_cast<std::size_t>(nj_) * k);
+  }
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  double h_ = 0, inv_h_ = 0;
+  int ni_ = 0, nj_ = 0, nk_ = 0;
+  std::vector<float> phi_;
+  std::vector<int> tri_;
+};
+
+/// Distance from p to the triangle (a, b, c) (Ericson 2005, §5.1.5).
+double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c);
+
+struct SelfContactParams {
+  double stiffness = 2e6;  ///< E_body, Pa/m
+  double damping = 0.5;    ///< d_body, s/m
+};
+
+/// Per-evaluation scratch, sized by SelfContact::makeScratch(): each part's box in ground and
+/// the candidate pairs of the broad phase.
+struct SelfContactScratch {
+  std::vector<double> box_W;  ///< per part: min xyz, max xyz (ground)
+  std::vector<int> pairs;     ///< candidate pairs: part a, part b
+  std::size_t candidates = 0;
+};
+
+/// Where one evaluation writes, all indexed by global face (faces numbered part after part, as
+/// PressureField): p_self (Pa) and, per face, the other segment (−1: none) and the region of
+/// the other skin at the contact point (an index into that skin's SkinMesh::regions; −1: none).
+/// part_force: 6 per part (torque about the segment origin, force; ground), ADDED to.
+struct SelfContactOutput {
+  double* p_self = nullptr;
+  int* other_segment = nullptr;
+  int* other_region = nullptr;
+  double* part_force = nullptr;
+};
+
+/// Per-evaluation totals.
+struct SelfContactTotals {
+  double force = 0;   ///< Σ over faces of p_self·A, N
+  double energy = 0;  ///< elastic potential Σ ¼·E·A·δ² over faces and directions, J
+  std::size_t faces = 0;  ///< faces in contact (p_self > 0)
+  std::size_t tested = 0, in_box = 0;  ///< faces transformed, and looked up in the other skin's grid
+};
+
+class SelfContact {
+ public:
+  /// parts: the skins in part order (closed meshes, segment frame); segments: each part's
+  /// segment index (reported as the other segment); ignore: segment pairs that never collide
+  /// (joined, excluded). grid: SDF node spacing (m), margin: grid box beyond each skin (m).
+  /// @throws std::invalid_argument as SdfGrid, or if the sizes disagree.
+  SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
+              const std::vector<std::pair<int, int>>& ignore, double grid, double margin);
+
+  std::size_t parts() const { return parts_.size(); }
+  std::size_t faces() const { return faces_; }
+  /// Part pairs the broad phase tests (all pairs minus the ignored ones), a < b.
+  const std::vector<std::pair<int, int>>& allowedPairs() const { return allowed_; }
+  const SdfGrid& grid(std::size_t part) const { return parts_[part].sdf; }
+
+  SelfContactScratch makeScratch() const;
+
+  /// Broad phase: the allowed pairs whose boxes (each skin's bounding box, turned into ground)
+  /// overlap, into s.pairs / s.candidates. motion: one per part.
+  void findCandidates(const PartMotion* motion, SelfContactScratch& s) const;
+  /// Narrow phase over s's candidate pairs: zeroes and fills out's per-face arrays and adds the
+  /// forces to out.part_force.
+  SelfContactTotals calcDepths(const PartMotion* motion, const SelfContactParams& p, const SelfContactScratch& s,
+                               const SelfContactOutput& out) const;
+  /// Both.
+  SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
+                         const SelfContactOutput& out) const {
+    findCandidates(motion, s);
+    return calcDepths(motion, p, s, out);
+  }
+
+ private:
+  // A cluster of nearby faces (at most kClusterFaces, by recursive median splits): the box of
+  // their centroids (centre, half extents, half diagonal) and their range in the part's
+  // cluster-ordered face table.
+  struct Cluster {
+    double c[3], e[3], radius;
+    std::size_t begin, end;
+  };
+  struct Part {
+    SdfGrid sdf;
+    int segment = 0;
+    std::size_t first_face = 0, size = 0;
+    std::vector<double> face;      // rows: cx cy cz area, each `size` long, in cluster order
+    std::vector<int> face_index;   // cluster order -> the part's face (triangle) index
+    std::vector<Cluster> clusters;
+    std::vector<int> face_region;  // per triangle: region index
+    Eigen::Vector3d box_lo, box_hi, box_c, box_e;  // the skin's bounding box (segment frame)
+  };
+  // Faces of part a inside part b: adds into out and the totals.
+  void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
+              const SelfContactOutput& out, SelfContactTotals& tot) const;
+
+  std::vector<Part> parts_;
+  std::vector<std::pair<int, int>> allowed_;
+  std::size_t faces_ = 0;
+};
+
+}  // namespace fetalsim::contact

@@ -1,0 +1,247 @@
+// Self-contact: the signed distance grid against analytic distances, a sphere pressed into a
+// flat skin patch against the penalty integral, equal and opposite forces, and the pairs that
+// must not collide.
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "contact/self_contact.h"
+#include "contact/shapes.h"
+
+using namespace fetalsim::contact;
+
+namespace {
+
+// One rigid pose and motion, in the plain arrays PartMotion points to.
+struct Motion {
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), w = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+  PartMotion view() const { return {R.data(), p.data(), w.data(), v.data()}; }
+};
+
+struct Out {
+  std::vector<double> p_self, force;
+  std::vector<int> other, region;
+  Out(std::size_t faces, std::size_t parts) : p_self(faces), force(6 * parts, 0.0), other(faces), region(faces) {}
+  SelfContactOutput view() { return {p_self.data(), other.data(), region.data(), force.data()}; }
+};
+
+// Distance from x to a capsule along z (cap centres at ±l/2, radius r).
+double capsuleDistance(const Eigen::Vector3d& x, double r, double l) {
+  const double z = std::clamp(x.z(), -l / 2, l / 2);
+  return (x - Eigen::Vector3d(0, 0, z)).norm() - r;
+}
+
+}  // namespace
+
+TEST_CASE("self-contact SDF: trilinear signed distance against a sphere and a capsule") {
+  // The mesh is inscribed in the analytic shape (its vertices on it): between vertices its
+  // faces lie inside by at most the sagitta r·(1 − cos(π/around)) (about 2e-5 m here), and the
+  // grid's trilinear interpolation of the mesh's distance adds, away from the medial axis,
+  // about h²·κ/8 (6e-6 m at h = 1 mm, r = 2 cm). Measured: sphere max 3.0e-5 m, capsule
+  // 2.4e-5 m within 6 mm of the surface (both < 5e-5 m).
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double h = 0.001;
+  {
+    const double r = 0.02;
+    const SkinMesh m = ellipsoidSkin(r, r, r, 96, 48, "skin");
+    const SdfGrid sdf(m, h, 2 * h);
+    double worst = 0, worst_cos = 1;
+    int inside = 0;
+    for (int s = 0; s < 20000; ++s) {
+      const Eigen::Vector3d x(0.0215 * u(rng), 0.0215 * u(rng), 0.0215 * u(rng));  // in the grid
+      const double exact = x.norm() - r;
+      if (std::fabs(exact) > 0.006) continue;
+      double g[3];
+      const double phi = sdf.query(x.data(), g);
+      REQUIRE(std::isfinite(phi));
+      worst = std::max(worst, std::fabs(phi - exact));
+      inside += phi < 0;
+      // The gradient near the surface is the outward normal (to the grid's resolution).
+      if (std::fabs(exact) < 0.003) worst_cos = std::min(worst_cos, Eigen::Vector3d(g[0], g[1], g[2]).normalized().dot(x.normalized()));
+    }
+    MESSAGE("sphere r = 2 cm, h = 1 mm: max |phi - exact| = " << worst << " m, gradient within "
+                                                                 << std::acos(worst_cos) * 180 / M_PI << " deg of the normal");
+    CHECK(worst < 5e-5);
+    CHECK(worst_cos > std::cos(20 * M_PI / 180));
+    CHECK(inside > 1000);
+    // Deep inside and outside the box.
+    double g[3];
+    const double c[3] = {0, 0, 0}, far[3] = {1, 0, 0};
+    CHECK(sdf.query(c, g) == doctest::Approx(-r).epsilon(0.01));
+    CHECK(std::isinf(sdf.query(far, g)));
+  }
+  {
+    const double r = 0.012, l = 0.03;
+    const SkinMesh m = capsuleSkin(r, l, 64, 8, 16, "skin");
+    const SdfGrid sdf(m, h, 2 * h);
+    double worst = 0;
+    for (int s = 0; s < 20000; ++s) {
+      const Eigen::Vector3d x(0.0135 * u(rng), 0.0135 * u(rng), 0.0285 * u(rng));
+      const double exact = capsuleDistance(x, r, l);
+      if (std::fabs(exact) > 0.006) continue;
+      double g[3];
+      worst = std::max(worst, std::fabs(sdf.query(x.data(), g) - exact));
+    }
+    MESSAGE("capsule r = 12 mm, h = 1 mm: max |phi - exact| = " << worst << " m");
+    CHECK(worst < 1e-4);
+  }
+}
+
+TEST_CASE("self-contact: a sphere pressed into a flat skin patch gives E times the integral of the depth") {
+  // A box skin (top face z = 0 after the shift) and a sphere of radius R whose bottom is d
+  // below it. The patch is seen from both skins, each carrying half the force:
+  //   sphere faces in the box: depth below the plane over the cap, F1 = E·∫δ dA = π·E·R·d²;
+  //   box faces in the sphere: radial depth R − ρ over the disc r < a, its vertical part
+  //   F2 = E·∫(R − ρ)·(R − d)/ρ dA (quadrature);
+  // the sphere feels F = (F1 + F2)/2 upwards, the box the opposite.
+  const double R = 0.02, d = 0.003, E = 2e6;
+  SkinMesh box = boxSkin(0.03, 0.03, 0.01, 60, "patch");
+  transformMesh(box, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.01));
+  const SkinMesh sphere = ellipsoidSkin(R, R, R, 128, 64, "ball");
+  SelfContact sc({&box, &sphere}, {0, 1}, {}, 0.001, 0.002);
+  REQUIRE(sc.allowedPairs().size() == 1);
+  Motion mb, ms;
+  ms.p = Eigen::Vector3d(0.0013, -0.0007, R - d);  // off the grid's symmetry
+  const PartMotion mo[2] = {mb.view(), ms.view()};
+  SelfContactScratch s = sc.makeScratch();
+  Out out(sc.faces(), 2);
+  SelfContactParams prm;
+  prm.stiffness = E;
+  const SelfContactTotals tot = sc.calc(mo, prm, s, out.view());
+  REQUIRE(s.candidates == 1);
+  const double F1 = M_PI * E * R * d * d;
+  const double a = std::sqrt(2 * R * d - d * d);
+  double F2 = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const double r = a * (k + 0.5) / n, rho = std::hypot(r, R - d);
+    F2 += E * (R - rho) * (R - d) / rho * 2 * M_PI * r * (a / n);
+  }
+  const double expected = 0.5 * (F1 + F2);
+  MESSAGE("F1 = " << F1 << " N, F2 = " << F2 << " N, sphere force z = " << out.force[11] << " N against " << expected);
+  CHECK(out.force[11] == doctest::Approx(expected).epsilon(0.02));  // part 1: torque 6-8, force 9-11
+  CHECK(out.force[5] == doctest::Approx(-expected).epsilon(0.02));
+  CHECK(std::fabs(out.force[9]) < 1e-2 * expected);
+  CHECK(std::fabs(out.force[10]) < 1e-2 * expected);
+  // Both skins feel it, on their own faces, naming the other segment and its region.
+  int on_box = 0, on_sphere = 0;
+  for (std::size_t f = 0; f < sc.faces(); ++f) {
+    if (out.p_self[f] <= 0) continue;
+    const bool box_face = f < box.faces.size();
+    (box_face ? on_box : on_sphere)++;
+    CHECK(out.other[f] == (box_face ? 1 : 0));
+    CHECK(out.region[f] == 0);
+    CHECK(out.p_self[f] <= E * d * 1.01);
+  }
+  CHECK(on_box > 100);
+  CHECK(on_sphere > 100);
+  CHECK(tot.faces == static_cast<std::size_t>(on_box + on_sphere));
+  // Σ p·A is the two skins' integrals: F1 plus the disc's radial integral (> F2).
+  CHECK(tot.force == doctest::Approx(F1 + F2).epsilon(0.03));
+  // The elastic energy ¼·E·Σ A·δ² grows as d³: at d/2 about one eighth.
+  ms.p.z() = R - d / 2;
+  const PartMotion mo2[2] = {mb.view(), ms.view()};
+  Out out2(sc.faces(), 2);
+  const SelfContactTotals tot2 = sc.calc(mo2, prm, s, out2.view());
+  CHECK(tot2.energy / tot.energy == doctest::Approx(0.125).epsilon(0.1));
+}
+
+TEST_CASE("self-contact: each pair's forces are equal and opposite (net force and torque zero)") {
+  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
+  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
+  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
+  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int touching = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    Motion m[3];
+    for (int k = 0; k < 3; ++k) {
+      m[k].R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+      m[k].p = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+      m[k].w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+      m[k].v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+    }
+    const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+    SelfContactScratch s = sc.makeScratch();
+    Out out(sc.faces(), 3);
+    const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
+    if (tot.force <= 0) continue;
+    ++touching;
+    const Eigen::Vector3d o(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));  // any point
+    Eigen::Vector3d F = Eigen::Vector3d::Zero(), T = Eigen::Vector3d::Zero();
+    double scale = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d tk(out.force[6 * k], out.force[6 * k + 1], out.force[6 * k + 2]);
+      const Eigen::Vector3d fk(out.force[6 * k + 3], out.force[6 * k + 4], out.force[6 * k + 5]);
+      F += fk;
+      T += tk + (m[k].p - o).cross(fk);
+      scale = std::max(scale, fk.norm());
+    }
+    CHECK(F.norm() < 1e-12 * scale);
+    CHECK(T.norm() < 1e-12 * scale * 0.5);  // lever arms below 0.5 m
+  }
+  CHECK(touching >= 10);
+}
+
+TEST_CASE("self-contact: joined and excluded segment pairs do not collide") {
+  // Three balls all overlapping: segments 0-1 joined, 1-2 excluded; only 0-2 collides.
+  const SkinMesh b = ellipsoidSkin(0.02, 0.02, 0.02, 32, 16, "ball");
+  SelfContact sc({&b, &b, &b}, {0, 1, 2}, {{1, 0}, {1, 2}}, 0.001, 0.002);
+  REQUIRE(sc.allowedPairs().size() == 1);
+  CHECK(sc.allowedPairs()[0] == std::pair<int, int>(0, 2));
+  Motion m[3];
+  m[1].p = Eigen::Vector3d(0.01, 0, 0);
+  m[2].p = Eigen::Vector3d(0.02, 0.01, 0);
+  const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+  SelfContactScratch s = sc.makeScratch();
+  Out out(sc.faces(), 3);
+  sc.calc(mo, SelfContactParams{}, s, out.view());
+  const std::size_t nf = b.faces.size();
+  for (std::size_t f = 0; f < sc.faces(); ++f) {
+    if (f >= nf && f < 2 * nf) CHECK(out.p_self[f] == 0);  // the middle ball touches nobody
+    if (out.p_self[f] > 0) CHECK(out.other[f] == (f < nf ? 2 : 0));
+  }
+  for (int i = 0; i < 6; ++i) CHECK(out.force[6 + i] == 0);
+  CHECK(out.force[3] < 0);  // ball 0 pushed away from ball 2 (at +x)
+  // Apart: no candidates at all.
+  m[2].p = Eigen::Vector3d(0.2, 0, 0);
+  const PartMotion apart[3] = {m[0].view(), m[1].view(), m[2].view()};
+  sc.findCandidates(apart, s);
+  CHECK(s.candidates == 0);
+}
+
+TEST_CASE("self-contact: the other skin's region comes from the closest triangle") {
+  // A ball whose upper half is region 1: a small ball touching it from above reads region 1,
+  // from below region 0.
+  SkinMesh big = ellipsoidSkin(0.02, 0.02, 0.02, 48, 24, "lower");
+  big.regions = {"lower", "upper"};
+  big.face_region.assign(big.triangles.size(), 0);
+  for (std::size_t t = 0; t < big.triangles.size(); ++t)
+    if (big.faces[t].centroid.z() > 0) big.face_region[t] = 1;
+  const SkinMesh small = ellipsoidSkin(0.005, 0.005, 0.005, 24, 12, "tip");
+  SelfContact sc({&big, &small}, {3, 7}, {}, 0.001, 0.002);
+  for (double side : {+1.0, -1.0}) {
+    Motion m[2];
+    m[1].p = Eigen::Vector3d(0, 0, side * 0.024);
+    const PartMotion mo[2] = {m[0].view(), m[1].view()};
+    SelfContactScratch s = sc.makeScratch();
+    Out out(sc.faces(), 2);
+    sc.calc(mo, SelfContactParams{}, s, out.view());
+    int n = 0;
+    for (std::size_t f = big.faces.size(); f < sc.faces(); ++f)
+      if (out.p_self[f] > 0) {
+        ++n;
+        CHECK(out.other[f] == 3);
+        CHECK(out.region[f] == (side > 0 ? 1 : 0));
+      }
+    CHECK(n > 0);
+  }
+}
