@@ -113,7 +113,7 @@ void Engine::finalize() {
   if (body_) {
     groups_.push_back({"q", body_->coordinateNames()});
     groups_.push_back({"u", body_->speedNames()});
-    groups_.push_back({"energy", {"kinetic", "gravity", "limits", "springs", "total"}});
+    groups_.push_back({"energy", {"kinetic", "gravity", "limits", "springs", "contact", "total"}});
     if (!sites_.empty()) {
       std::vector<std::string> cols;
       for (const Site& st : sites_) {
@@ -347,7 +347,11 @@ void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& h
       row[1] = body_->gravityPotential(ws.kinematics);
       row[2] = body_->limitPotential(y);
       row[3] = body_->springPotential(y);
-      row[4] = row[0] + row[1] + row[2] + row[3];
+      // The blocks' contact potentials (wall and self-contact springs) at these kinematics.
+      row[4] = 0.0;
+      for (std::size_t i = 0; i < blocks_.size(); ++i)
+        if (block_senses_[i]) row[4] += blocks_[i]->potentialEnergy(context(i, t, d, ws), y + block_slices_[i].offset);
+      row[5] = row[0] + row[1] + row[2] + row[3] + row[4];
     }
     return;
   }

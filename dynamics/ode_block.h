@@ -97,6 +97,9 @@ class OdeBlock {
   /// Stage 7: forces the block applies to the body (into its own buffer), if any.
   virtual bool appliesForces() const { return false; }
   virtual void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const {}
+  /// The potential energy of the block's forces at the current kinematics (J), for the energy
+  /// output's "contact" column (0: none or not conservative). May call the block's sense().
+  virtual double potentialEnergy(const EvalContext& ctx, const double* y) const { return 0.0; }
 
   // --- discrete updates between steps (learning) ---------------------------------------------
   /// Parameters read by the RHS (ctx.params) and changed only between steps, and the update's

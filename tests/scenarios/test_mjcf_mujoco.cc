@@ -141,7 +141,7 @@ Trajectory runFetalsim(const scenarios::ModelDescription& desc, const std::strin
       }
     }
     tr.qpos.push_back(qpos);
-    tr.energy.push_back(sink.at(2, r, 4));  // energy group: kinetic, gravity, limits, springs, total
+    tr.energy.push_back(sink.at(2, r, 5));  // energy group: kinetic, gravity, limits, springs, contact, total
   }
   return tr;
 }

@@ -364,8 +364,9 @@ TEST_CASE("MJCF: a scenario's model.file may be an MJCF file, and model.keyframe
   const std::size_t rows = sink.times(g).size();
   REQUIRE(rows > 1);
   // MuJoCo's energy of the key; the sample at t = 0 comes from CVODE's interpolant (rtol 1e-9).
-  CHECK(sink.at(g, 0, 4) == doctest::Approx(3.794027452359826).epsilon(1e-9));
-  CHECK(std::abs(sink.at(g, rows - 1, 4) - sink.at(g, 0, 4)) < 1e-6);
+  const std::size_t total = cm.engine->outputGroups()[g].findColumn("total");
+  CHECK(sink.at(g, 0, total) == doctest::Approx(3.794027452359826).epsilon(1e-9));
+  CHECK(std::abs(sink.at(g, rows - 1, total) - sink.at(g, 0, total)) < 1e-6);
   CHECK_THROWS_AS(scenarios::compile(scenarios::Scenario::fromString(
                       "[model]\nfile = \"" + file + "\"\nkeyframe = \"nope\"\n", "mjcf.toml")),
                   InputError);
@@ -457,6 +458,7 @@ TEST_CASE("MJCF: geoms become each segment's skin, one region per geom; ground s
     CHECK(sink.at(gs, r, 5) == 0.0);
   }
   // The fluid on the skins only takes energy out.
-  for (std::size_t r = 1; r < rows; ++r) CHECK(sink.at(ge, r, 4) <= sink.at(ge, r - 1, 4) + 1e-9);
-  CHECK(sink.at(ge, rows - 1, 4) < sink.at(ge, 0, 4) - 1e-4);
+  const std::size_t total = cm.engine->outputGroups()[ge].findColumn("total");
+  for (std::size_t r = 1; r < rows; ++r) CHECK(sink.at(ge, r, total) <= sink.at(ge, r - 1, total) + 1e-9);
+  CHECK(sink.at(ge, rows - 1, total) < sink.at(ge, 0, total) - 1e-4);
 }
