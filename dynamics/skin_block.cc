@@ -26,6 +26,14 @@ SkinBlock::SkinBlock(SkinParams p)
   field_params_.wall = p_.wall;
   field_params_.wall_centre = p_.wall_centre;
   field_params_.fluid = p_.fluid;
+  for (const SkinPart& part : p_.parts)
+    for (const auto& f : part.mesh.faces) face_area_.push_back(f.area);
+  if (p_.self_contact) {
+    std::vector<int> segments;
+    for (const SkinPart& part : p_.parts) segments.push_back(static_cast<int>(part.segment));
+    self_ = std::make_unique<contact::SelfContact>(meshes(p_.parts), segments, p_.self_contact_ignore,
+                                                   p_.self_contact_grid, p_.self_contact_margin);
+  }
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
@@ -45,6 +53,11 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->p_wall.assign(faces_, 0.0);
   ws->p_point.assign(points_, 0.0);
   ws->part_force.assign(6 * p_.parts.size(), 0.0);
+  ws->p_self.assign(faces_, 0.0);
+  ws->self_other.assign(faces_, -1);
+  ws->self_other_region.assign(faces_, -1);
+  ws->motion.assign(p_.parts.size(), contact::PartMotion{});
+  if (self_) ws->self_scratch = self_->makeScratch();
   return ws;
 }
 
@@ -52,8 +65,9 @@ void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
   for (std::size_t i = 0; i < stateSize(); ++i) y0[i] = 0.0;
 }
 
-// Stages 4-5: the pressure field of every part on its segment's current motion, then the
-// tactile samples.
+// Stages 4-5: the pressure field of every part on its segment's current motion (wall and
+// fluid, then self-contact between the parts, added to the faces' pressures and the parts'
+// forces), the force totals, then the tactile samples.
 void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   const BodyKinematics& kin = *ctx.kinematics;
   SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
@@ -62,8 +76,18 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   double* part_force = ws.part_force.data();
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
-    const contact::PartMotion m{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
-    field_.calcPart(pi, m, field_params_, p_face, p_wall, part_force + 6 * pi);
+    ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
+    field_.calcPart(pi, ws.motion[pi], field_params_, p_face, p_wall, part_force + 6 * pi);
+  }
+  double wall_force = 0;
+  for (std::size_t f = 0; f < faces_; ++f) wall_force += p_wall[f] * face_area_[f];
+  ws.wall_force = wall_force;
+  if (self_) {
+    const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};
+    const contact::SelfContactTotals tot = self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out);
+    for (std::size_t f = 0; f < faces_; ++f) p_face[f] += ws.p_self[f];
+    ws.self_force = tot.force;
+    ws.self_energy = tot.energy;
   }
   sampling_.sample(p_face, ws.p_point.data());
 }
@@ -96,6 +120,23 @@ void SkinBlock::derivatives(const EvalContext& ctx, const double* y, double* ydo
     dk[0] = contact::merkelDot(p_.merkel, contact::merkelDrive(p_.merkel, p_point[k]), yk[0]);
     neuro::spinalNeuronDot(neuro::clip01(yk[0]), yk + 1, dk + 1);
   }
+}
+
+double SkinBlock::potentialEnergy(const EvalContext& ctx, const double* y) const {
+  sense(ctx, y);
+  const SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
+  // The wall: ½·E·δ²·A per face outside the sphere (δ = r − R at the centroid).
+  const BodyKinematics& kin = *ctx.kinematics;
+  double wall = 0;
+  for (const SkinPart& part : p_.parts) {
+    const auto R = kin.R_WB(part.segment);
+    const auto o = kin.p_WB(part.segment);
+    for (const auto& f : part.mesh.faces) {
+      const double delta = (o + R * f.centroid - p_.wall_centre).norm() - p_.wall.radius;
+      if (delta > 0) wall += 0.5 * p_.wall.stiffness * delta * delta * f.area;
+    }
+  }
+  return wall + (self_ ? ws.self_energy : 0.0);
 }
 
 void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) const {

@@ -8,7 +8,8 @@
 // kinematics onto the field and its 3 states per point onto the Merkel and IN kernels.
 //
 // Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
-// Self-contact (FCL) joins this block for the fetal model.
+// Self-contact (contact::SelfContact, optional) joins the field: each face's pressure is
+// p_fluid + p_wall + p_self, and both segments of a touching pair get their forces.
 
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 
 #include "contact/merkel.h"
 #include "contact/pressure_field.h"
+#include "contact/self_contact.h"
 #include "contact/skin.h"
 #include "contact/tactile_sampling.h"
 #include "dynamics/ode_block.h"
@@ -36,13 +38,30 @@ struct SkinParams {
   Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
   contact::FluidParams fluid;
   contact::MerkelParams merkel;
+  /// Self-contact between the parts' skins (off: none). `self_contact_ignore` lists segment
+  /// pairs that never collide (joined by a joint, or excluded by the model file).
+  bool self_contact = false;
+  contact::SelfContactParams self_contact_params;
+  double self_contact_grid = 0.001;    ///< SDF node spacing, m
+  double self_contact_margin = 0.002;  ///< SDF box beyond each skin, m
+  std::vector<std::pair<int, int>> self_contact_ignore;
 };
 
-/// The skin's per-evaluation data: pressure per face (Pa), wall pressure per face (Pa),
-/// pressure per tactile point (Pa), and per skin part the summed spatial force of its faces
-/// (torque about the segment origin, force; ground; 6 values).
+/// The skin's per-evaluation data: pressure per face (Pa; fluid + wall + self-contact), wall
+/// pressure per face (Pa), pressure per tactile point (Pa), and per skin part the summed
+/// spatial force of its faces (torque about the segment origin, force; ground; 6 values).
+/// Self-contact, per face (zero / −1 without it): its pressure p_self (Pa), the other
+/// segment's index (−1: none) and the other skin's region at the contact point (an index into
+/// that skin's SkinMesh::regions; −1: none). Totals: wall_force = Σ|p_wall·A| and
+/// self_force = Σ|p_self·A| over the faces (N), self_energy the self-contact's elastic
+/// potential (J).
 struct SkinWorkspace : BlockWorkspace {
   std::vector<double> p_face, p_wall, p_point, part_force;
+  std::vector<double> p_self;
+  std::vector<int> self_other, self_other_region;
+  double wall_force = 0, self_force = 0, self_energy = 0;
+  std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
+  contact::SelfContactScratch self_scratch;
 };
 
 class SkinBlock : public OdeBlock {
@@ -65,10 +84,15 @@ class SkinBlock : public OdeBlock {
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
   bool appliesForces() const override { return true; }
   void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
+  /// Elastic contact energy (J): the wall's ½·E_wall·δ²·A and the self-contact's ¼·E_body·δ²·A
+  /// per face and direction (contact/self_contact.h), at the current kinematics.
+  double potentialEnergy(const EvalContext& ctx, const double* y) const override;
 
   std::size_t points() const { return points_; }
   std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
+  /// The self-contact bank (null without self-contact).
+  const contact::SelfContact* selfContact() const { return self_.get(); }
 
  private:
   SkinParams p_;
@@ -76,6 +100,8 @@ class SkinBlock : public OdeBlock {
   contact::PressureField field_;
   contact::TactileSampling sampling_;
   contact::PressureFieldParams field_params_;
+  std::unique_ptr<contact::SelfContact> self_;
+  std::vector<double> face_area_;  // per face, for the force totals
 };
 
 }  // namespace fetalsim::dynamics

@@ -9,6 +9,7 @@
 // -1 for ground), in metres.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -80,6 +81,18 @@ struct UterusDesc {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< ground
 };
 
+/// Self-contact between the skins (MODEL.md §2, item 3; contact/self_contact.h): off unless the
+/// model file has a [self_contact] section. Segments joined by a joint never collide; `exclude`
+/// lists further segment pairs that do not (structural overlaps of the posture).
+struct SelfContactDesc {
+  bool enabled = false;
+  double stiffness = 2e6;  ///< E_body, Pa/m
+  double damping = 0.5;    ///< d_body, s/m
+  double grid = 0.001;     ///< SDF node spacing, m
+  double margin = 0.002;   ///< SDF box beyond each skin, m
+  std::vector<std::pair<int, int>> exclude;  ///< segment index pairs
+};
+
 struct ModelDescription {
   std::string name;
   std::string origin;  ///< the file it was read from
@@ -90,6 +103,7 @@ struct ModelDescription {
   std::vector<MuscleDesc> muscles;
   CircuitDesc circuit;
   UterusDesc uterus;
+  SelfContactDesc self_contact;
 };
 
 }  // namespace fetalsim::scenarios

@@ -813,6 +813,32 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
   e.finish();
 }
 
+// [self_contact]: the penalty of MODEL.md §2 between skins, its SDF grid, and the segment pairs
+// that do not collide besides those joined by a joint.
+void readSelfContact(Entry& e, ModelDescription& md, const Names& names) {
+  SelfContactDesc& c = md.self_contact;
+  c.enabled = e.flag("enabled", true);
+  c.stiffness = e.number("stiffness", c.stiffness, 0, 1e12, false, "Pa/m");
+  c.damping = e.number("damping", c.damping, 0, 1e3, false, "s/m");
+  c.grid = e.number("grid", c.grid, 1e-5, 0.1, false, "m");
+  c.margin = e.number("margin", 2 * c.grid, 0, 0.1, false, "m");
+  if (c.margin < c.grid) e.fail("margin", "must be at least 'grid' (the grid needs a node outside the skin)");
+  if (const toml::node* n = e.node("exclude")) {
+    const std::string form = "must be a list of segment pairs, [[\"a\", \"b\"], ...]";
+    const toml::array* a = n->as_array();
+    if (!a) e.fail("exclude", form);
+    for (const auto& pr : *a) {
+      const toml::array* two = pr.as_array();
+      if (!two || two->size() != 2 || !(*two)[0].as_string() || !(*two)[1].as_string()) e.fail("exclude", form);
+      const int s0 = names.find(e, "exclude", (*two)[0].as_string()->get());
+      const int s1 = names.find(e, "exclude", (*two)[1].as_string()->get());
+      if (s0 < 0 || s1 < 0 || s0 == s1) e.fail("exclude", "pairs two different moving segments (not ground)");
+      c.exclude.emplace_back(s0, s1);
+    }
+  }
+  e.finish();
+}
+
 void readCircuit(Entry& e, CircuitDesc& c) {
   c.ia_to_s0 = e.number("ia_to_s0", c.ia_to_s0, -100, 100);
   c.ia_to_alpha = e.number("ia_to_alpha", c.ia_to_alpha, -100, 100);
@@ -898,6 +924,7 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
     md.uterus.centre = e.vec3("centre");
     e.finish();
   }
+  if (const toml::table* sc = top.table("self_contact")) { Entry e = top.sub(*sc, "[self_contact]"); readSelfContact(e, md, names); }
   if (const toml::table* tt = top.table("tactile")) {
     Entry e = top.sub(*tt, "[tactile]");
     readTactile(e, md, names);

@@ -118,6 +118,21 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
   return os.str();
 }
 
+// Self-contact: the model file's penalty and grid, and the segment pairs that never collide:
+// every segment with its parent (joined by a joint), and the model's exclusions.
+void compileSelfContact(const ModelDescription& md, SkinParams& skp) {
+  const SelfContactDesc& c = md.self_contact;
+  skp.self_contact = c.enabled;
+  if (!c.enabled) return;
+  skp.self_contact_params.stiffness = c.stiffness;
+  skp.self_contact_params.damping = c.damping;
+  skp.self_contact_grid = c.grid;
+  skp.self_contact_margin = c.margin;
+  skp.self_contact_ignore = c.exclude;
+  for (std::size_t s = 0; s < md.body.segments.size(); ++s)
+    if (md.body.segments[s].parent >= 0) skp.self_contact_ignore.emplace_back(static_cast<int>(s), md.body.segments[s].parent);
+}
+
 // A model description compiled into the engine: the Simbody tree and its sites, then (as the
 // description has them) the muscle bank, the spinal circuit and the skin, in that order.
 void buildFromDescription(const ModelDescription& md, const Scenario& sc, CompiledModel& cm, std::ostringstream& desc) {
@@ -213,6 +228,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   skp.fluid.drag = sc.number("fluid.drag");
   skp.merkel.p_half = sc.number("merkel.p_half");
   skp.merkel.cutoff_hz = sc.number("merkel.cutoff");
+  compileSelfContact(md, skp);
 
   // The spinal circuit: one unit per muscle (MODEL.md §5), the wiring from the model file, the
   // experiment's parameters from the scenario.
@@ -260,7 +276,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   }
   // A skin with nothing to feel (no wall, no fluid, no sensors) would cost an RHS stage for zero
   // forces: left out.
-  const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0;
+  const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0 || skp.self_contact;
   if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
   cm.report = describeBuilt(md, mp);
   if (md.uterus.enabled && !md.skins.empty()) cm.report += describeFit(md, cm.engine->multibody());
