@@ -7,6 +7,9 @@
 #include <doctest/doctest.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <new>
 #include <string>
 #include <vector>
@@ -69,4 +72,34 @@ TEST_CASE("the blocks' RHS stages allocate nothing") {
     }
     CHECK(e.numBlocks() == 3);
   }
+}
+
+TEST_CASE("the skin's sense with self-contact allocates nothing (two overlapping balls)") {
+  using namespace fetalsim;
+  std::string model = "[model]\nname = \"balls\"\n[self_contact]\n";
+  for (const char* seg : {"a", "b"})
+    model += std::string("[[segment]]\nname = \"") + seg + "\"\njoint = \"free\"\nsolid = { shape = \"skin\", density = 1000.0 }\n" +
+             "initial = { translation = [" + (seg[0] == 'a' ? "-0.018" : "0.018") + ", 0.0, 0.0], speeds = [0.0, 0.0, 1.0, 0.1, 0.0, 0.0] }\n" +
+             "[[skin]]\nsegment = \"" + seg + "\"\nshape = \"ellipsoid\"\nsemi_axes = [0.02, 0.02, 0.02]\n";
+  const std::string file = (std::filesystem::temp_directory_path() / "fetalsim_no_alloc_balls.toml").string();
+  std::ofstream(file) << model;
+  auto cm = scenarios::compile(scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test"));
+  std::filesystem::remove(file);
+  const dynamics::Engine& e = *cm.engine;
+  dynamics::Workspace ws = e.makeWorkspace();
+  dynamics::DelayBank bank = e.makeDelayBank(0.001);
+  std::mt19937_64 rng(1);
+  std::vector<double> y(e.stateSize()), ydot(y.size());
+  e.initialState(rng, y.data());
+  e.evaluate(0.0, y.data(), bank, nullptr, ws, ydot.data());  // warm
+  REQUIRE(e.numBlocks() == 1);
+  const dynamics::EvalContext ctx = e.context(0, 0.0, nullptr, ws);
+  dynamics::ForceBuffer fb("test", e.uSlice().size, e.multibody().segments());
+  g_allocations = 0;
+  g_counting = true;
+  e.block(0).sense(ctx, y.data() + e.blockSlice(0).offset);
+  e.block(0).forces(ctx, y.data() + e.blockSlice(0).offset, fb);
+  g_counting = false;
+  CHECK(g_allocations == 0);
+  CHECK(fb.body[3] < 0);  // they touch: a is pushed to -x
 }
