@@ -97,6 +97,11 @@ int main(int argc, char** argv) try {
               sws.self_energy);
   if (!self) return 0;
 
+  std::size_t nodes = 0;
+  for (std::size_t pi = 0; pi < self->parts(); ++pi)
+    nodes += static_cast<std::size_t>(self->grid(pi).ni()) * self->grid(pi).nj() * self->grid(pi).nk();
+  std::printf("  SDF grids: %zu nodes in all (%.1f MB: a float and a triangle index each), spacing %g m\n", nodes,
+              8e-6 * static_cast<double>(nodes), self->grid(0).spacing());
   // The self-contact stages alone, on the kinematics of the last evaluation.
   contact::SelfContactScratch s = self->makeScratch();
   std::vector<double> p_self(self->faces()), force(6 * self->parts());

@@ -68,7 +68,7 @@ bool pointInTriangle2d(double x0, double y0, double x1, double y1, double x2, do
 // ---------------------------------------------------------------------------------------------
 // The signed distance grid (Bridson's makelevelset3): (1) exact distances at the nodes within
 // one cell of each triangle's box, (2) ray-crossing counts along +x per (j, k) row, (3) fast
-// sweeping in the 8 diagonal orders, twice, each node trying its neighbours' closest
+// sweeping in the 8 diagonal orders, each node trying its neighbours' closest
 // triangles, (4) the sign from the parity of crossings left of each node.
 SdfGrid::SdfGrid(const SkinMesh& mesh, double h, double margin) {
   if (!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("SDF grid spacing must be > 0");
@@ -164,16 +164,16 @@ SdfGrid::SdfGrid(const SkinMesh& mesh, double h, double margin) {
           check(x, id, index(i - di, j - dj, k - dk));
         }
   };
-  for (int pass = 0; pass < 2; ++pass) {
-    sweep(+1, +1, +1);
-    sweep(-1, -1, -1);
-    sweep(+1, +1, -1);
-    sweep(-1, -1, +1);
-    sweep(+1, -1, +1);
-    sweep(-1, +1, -1);
-    sweep(+1, -1, -1);
-    sweep(-1, +1, +1);
-  }
+  // One pass of the 8 orders (SDFGen makes two): measured on a sphere, a capsule and a
+  // superellipsoid skin at 1 mm, the second pass changed no node and doubled the build time.
+  sweep(+1, +1, +1);
+  sweep(-1, -1, -1);
+  sweep(+1, +1, -1);
+  sweep(-1, -1, +1);
+  sweep(+1, -1, +1);
+  sweep(-1, +1, -1);
+  sweep(+1, -1, -1);
+  sweep(-1, +1, +1);
   // (4) sign: inside where an odd number of crossings lie at or left of the node
   for (int k = 0; k < nk_; ++k)
     for (int j = 0; j < nj_; ++j) {

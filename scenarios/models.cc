@@ -133,6 +133,18 @@ void compileSelfContact(const ModelDescription& md, SkinParams& skp) {
     if (md.body.segments[s].parent >= 0) skp.self_contact_ignore.emplace_back(static_cast<int>(s), md.body.segments[s].parent);
 }
 
+// For `fetalsim info`: the self-contact's penalty, grid and the pairs that may collide.
+std::string describeSelfContact(const ModelDescription& md, const SkinBlock& skin) {
+  const contact::SelfContact* sc = skin.selfContact();
+  if (!sc) return "";
+  std::ostringstream os;
+  os << "self-contact: E_body " << md.self_contact.stiffness << " Pa/m, d_body " << md.self_contact.damping << " s/m, grid "
+     << md.self_contact.grid << " m; " << sc->allowedPairs().size() << " skin pairs may collide (joined segments never do";
+  for (const auto& [a, b] : md.self_contact.exclude) os << "; excluded " << segmentName(md, a) << "-" << segmentName(md, b);
+  os << ")\n";
+  return os.str();
+}
+
 // A model description compiled into the engine: the Simbody tree and its sites, then (as the
 // description has them) the muscle bank, the spinal circuit and the skin, in that order.
 void buildFromDescription(const ModelDescription& md, const Scenario& sc, CompiledModel& cm, std::ostringstream& desc) {
@@ -277,8 +289,14 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   // A skin with nothing to feel (no wall, no fluid, no sensors) would cost an RHS stage for zero
   // forces: left out.
   const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0 || skp.self_contact;
-  if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
+  const SkinBlock* skin = nullptr;
+  if (!md.skins.empty() && skin_acts) {
+    auto block = std::make_unique<SkinBlock>(skp);
+    skin = block.get();
+    cm.engine->addBlock(std::move(block));
+  }
   cm.report = describeBuilt(md, mp);
+  if (skin) cm.report += describeSelfContact(md, *skin);
   if (md.uterus.enabled && !md.skins.empty()) cm.report += describeFit(md, cm.engine->multibody());
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
