@@ -836,6 +836,14 @@ void readSelfContact(Entry& e, ModelDescription& md, const Names& names) {
       c.exclude.emplace_back(s0, s1);
     }
   }
+  // The depth inside a skin is its signed distance: every skin must be closed.
+  if (c.enabled)
+    for (const SkinDesc& sk : md.skins) {
+      const std::string problem = contact::closedMeshProblem(sk.mesh);
+      if (!problem.empty())
+        e.fail("", "needs closed skins, and segment '" + md.body.segments[static_cast<std::size_t>(sk.segment)].name +
+                       "''s is not: " + problem);
+    }
   e.finish();
 }
 

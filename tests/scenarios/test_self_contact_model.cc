@@ -114,6 +114,12 @@ TEST_CASE("[self_contact] keys: defaults, ranges, exclusions by segment name, un
   CHECK(contains(errorOf(twoBalls(0.03, "[self_contact]\nexclude = [\"a\", \"b\"]\n")), "must be a list of segment pairs"));
   CHECK(contains(errorOf(twoBalls(0.03, "[self_contact]\nexclude = [[\"a\", \"a\"]]\n")), "two different moving segments"));
   CHECK(contains(errorOf(twoBalls(0.03, "[self_contact]\nstifness = 1e6\n")), "key 'stifness' is unknown"));
+  // An open skin (the one-joint model's cylinder) has no inside.
+  const std::string open_skin = "[[segment]]\nname = \"a\"\njoint = \"ball\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+                                "[[skin]]\nsegment = \"a\"\nshape = \"cylinder\"\nradius = 0.01\nlength = 0.1\n";
+  CHECK(readModelText(open_skin, "m.toml", ".").skins.size() == 1);
+  CHECK(contains(errorOf(open_skin + "[self_contact]\n"), "needs closed skins, and segment 'a''s is not"));
+  CHECK(errorOf(open_skin + "[self_contact]\nenabled = false\n").empty());
 }
 
 TEST_CASE("self-contact in the model: overlapping balls feel it, joined or excluded ones do not") {
