@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include "scenarios/models.h"
+#include "scenarios/posture_check.h"
 #include "scenarios/revision.h"
 #include "scenarios/run_folder.h"
 #include "scenarios/scenario.h"
@@ -99,6 +100,8 @@ void printInfo(const Scenario& sc) {
   std::printf("scenario: %s\nmodel: %s\n", sc.origin().c_str(), cm.description.c_str());
   if (e.hasMultibody()) std::printf("bodies: %s\n", e.multibody().summary().c_str());
   std::printf("%s", cm.report.c_str());
+  if (sc.text("model.kind") != "delay_equation" && !sc.text("model.file").empty())
+    std::printf("%s", scenarios::selfPenetrationReport(sc.text("model.file")).c_str());
   std::printf("state: %zu values\n", e.stateSize());
   if (e.hasMultibody())
     std::printf("  %-24s offset %6zu  size %6zu\n  %-24s offset %6zu  size %6zu\n", "multibody q",
@@ -209,6 +212,11 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "describe the model a scenario builds");
   info->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   info->add_option("--set", sets, "override a key (repeatable)")->allow_extra_args(false);
+  std::string skin_obj, points_csv;
+  info->add_option("--skin-obj", skin_obj, "write the skins in the initial posture (ground frame) as OBJ");
+  info->add_option("--points", points_csv, "write the tactile points (segment, region, face, positions) as CSV");
+  bool straight = false;
+  info->add_flag("--straight", straight, "--skin-obj and --points in the straight posture (every joint at zero)");
 
   CLI::App* validate = app.add_subcommand("validate", "run the validation cases");
   validate->add_option("cases", case_names, "case names (default: all)");
@@ -263,7 +271,9 @@ int main(int argc, char** argv) {
     }
     if (*recover) return scenarios::recoverIn(recover_dir);
     if (*info) {
-      printInfo(loadScenario(scenario_file, sets, std::nullopt, std::nullopt));
+      const Scenario sc = loadScenario(scenario_file, sets, std::nullopt, std::nullopt);
+      printInfo(sc);
+      if (!skin_obj.empty() || !points_csv.empty()) scenarios::writeInitialDump(sc.text("model.file"), skin_obj, points_csv, straight);
       return 0;
     }
     if (*validate) {

@@ -222,4 +222,38 @@ std::vector<PlacedPoint> placeByDensity(const SkinMesh& m,
   return placeByCount(m, counts, seed);
 }
 
+std::vector<PlacedPoint> placeOverMesh(const SkinMesh& m, int count, std::uint64_t seed, const std::string& stream) {
+  checkMesh(m);
+  SkinMesh one = m;  // every face in one region named `stream`
+  one.regions = {stream};
+  one.face_region.assign(m.triangles.size(), 0);
+  std::vector<PlacedPoint> out = placeByCount(one, {{stream, count}}, seed);
+  for (auto& p : out) p.region = faceRegion(m, static_cast<std::size_t>(p.face));
+  return out;
+}
+
+std::vector<int> apportion(const std::vector<double>& weights, int total) {
+  if (total < 0) throw std::invalid_argument("apportion: total must be >= 0, got " + std::to_string(total));
+  double sum = 0;
+  for (double w : weights) {
+    if (!(w >= 0) || !std::isfinite(w))
+      throw std::invalid_argument("apportion: weights must be >= 0 and finite, got " + std::to_string(w));
+    sum += w;
+  }
+  std::vector<int> share(weights.size(), 0);
+  if (total == 0) return share;
+  if (!(sum > 0)) throw std::invalid_argument("apportion: " + std::to_string(total) + " points over zero weight");
+  std::vector<std::pair<double, std::size_t>> rest;  // (−fraction, index): sorted, largest fraction first
+  int given = 0;
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    const double quota = total * (weights[i] / sum);
+    share[i] = static_cast<int>(std::floor(quota));
+    given += share[i];
+    rest.emplace_back(-(quota - std::floor(quota)), i);
+  }
+  std::sort(rest.begin(), rest.end());
+  for (std::size_t k = 0; given < total; ++k, ++given) ++share[rest[k % rest.size()].second];
+  return share;
+}
+
 }  // namespace fetalsim::contact

@@ -52,6 +52,20 @@ std::vector<PlacedPoint> placeByDensity(const SkinMesh& m,
                                         const std::vector<std::pair<std::string, double>>& per_m2,
                                         std::uint64_t seed);
 
+/// `count` points spread as blue noise over the whole mesh, whatever its regions (as
+/// placeByCount() on one region of all faces, the random stream named `stream` instead of a
+/// region name); each point's region is the label of the face it lies on.
+/// @throws std::invalid_argument as placeByCount().
+std::vector<PlacedPoint> placeOverMesh(const SkinMesh& m, int count, std::uint64_t seed, const std::string& stream);
+
+/// Split `total` into whole shares proportional to `weights` (≥ 0, finite, not all 0 unless
+/// total is 0) by the largest-remainder (Hamilton) method: each share is the floor of its quota
+/// total·w/Σw, and the points left go one each to the largest fractional parts (ties: the
+/// lower index). The shares sum to `total` exactly.
+/// @throws std::invalid_argument for a negative or non-finite weight, total < 0, or total > 0
+///   with all weights 0.
+std::vector<int> apportion(const std::vector<double>& weights, int total);
+
 /// The area of each region (m²), in the order of m.regions.
 /// @throws std::invalid_argument for inconsistent faces or labels, as placeByCount().
 std::vector<double> regionAreas(const SkinMesh& m);

@@ -2,6 +2,8 @@
 
 #include "scenarios/input_files.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cfloat>
 #include <cmath>
 #include <filesystem>
@@ -340,12 +342,18 @@ struct FromSkin {
   std::string place;
 };
 
-void readSolid(Entry& e, dynamics::Segment& s, std::size_t index, std::vector<FromSkin>& from_skin) {
+// uniform_density > 0 ([model] uniform_density, a preset such as gw20): the solid's mass from
+// its volume at that density, whatever its own mass or density says.
+void readSolid(Entry& e, dynamics::Segment& s, std::size_t index, std::vector<FromSkin>& from_skin, double uniform_density) {
   const std::string shape = e.requiredText("shape", {"cylinder", "box", "sphere", "ellipsoid", "skin"});
   if (shape == "skin") {
     if (e.has("density") == e.has("mass")) e.fail("", "needs exactly one of density and mass");
-    from_skin.push_back({index, e.number("density", 0, 0, 1e6, true, "kg/m^3"), e.number("mass", 0, 0, 1e6, true, "kg"),
-                         e.here()});
+    FromSkin f{index, e.number("density", 0, 0, 1e6, true, "kg/m^3"), e.number("mass", 0, 0, 1e6, true, "kg"), e.here()};
+    if (uniform_density > 0) {
+      f.density = uniform_density;
+      f.mass = 0;
+    }
+    from_skin.push_back(f);
     e.finish();
     return;
   }
@@ -374,10 +382,11 @@ void readSolid(Entry& e, dynamics::Segment& s, std::size_t index, std::vector<Fr
   }
   if (!(volume > 0)) e.fail("", "has zero volume");
   if (e.has("density") == e.has("mass")) e.fail("", "needs exactly one of density and mass");
-  if (e.has("mass")) {
-    s.mass = e.number("mass", 0, 0, 1e6, true, "kg");
+  const double own_mass = e.number("mass", 0, 0, 1e6, true, "kg"), own_density = e.number("density", 0, 0, 1e6, true, "kg/m^3");
+  if (own_mass > 0 && !(uniform_density > 0)) {
+    s.mass = own_mass;
   } else {
-    const double rho = e.number("density", 0, 0, 1e6, true, "kg/m^3");
+    const double rho = uniform_density > 0 ? uniform_density : own_density;
     // A cylinder's mass is ρ·π·r²·l in that order, as the one-joint model has always computed it.
     s.mass = shape == "cylinder" ? rho * M_PI * r * r * l : rho * volume;
   }
@@ -483,7 +492,7 @@ std::size_t speedsOf(dynamics::JointType j) {
   return 0;
 }
 
-void readSegment(Entry& e, ModelDescription& md, Names& names, std::vector<FromSkin>& from_skin) {
+void readSegment(Entry& e, ModelDescription& md, Names& names, std::vector<FromSkin>& from_skin, double uniform_density) {
   using dynamics::JointType;
   dynamics::Segment s;
   s.name = e.requiredText("name");
@@ -513,7 +522,7 @@ void readSegment(Entry& e, ModelDescription& md, Names& names, std::vector<FromS
   if (const toml::table* t = e.table("solid")) {
     if (e.has("mass") || e.has("inertia") || e.has("com")) e.fail("solid", "cannot be combined with mass, com or inertia");
     Entry so = e.sub(*t, e.where() + ".solid");
-    readSolid(so, s, md.body.segments.size(), from_skin);
+    readSolid(so, s, md.body.segments.size(), from_skin, uniform_density);
   } else {
     s.mass = e.required("mass", 0, 1e6, true, "kg");
     s.com = e.vec3("com");
@@ -643,6 +652,86 @@ void checkMeshFile(Entry& e, const std::string& path) {
     e.fail("file", "'" + excerpt(path) + "' is larger than the limit of " + std::to_string(kMaxModelBytes) + " bytes");
 }
 
+// regions = [{ name, x_above, x_below, y_above, ..., nz_below }, ...]: region labels by rules on
+// each face's centroid (x, y, z) and outward unit normal (nx, ny, nz) in the skin's own frame
+// (the generated shape's, centred; a mesh file's after `scale`), before `position` and the
+// rotation place the skin. A rule matches a face when every test it gives holds (`_above`:
+// the coordinate is > the value, `_below`: <); the first matching rule names the face; faces
+// no rule matches keep the skin's `region` (or, for a mesh file, its OBJ group). Several rules
+// may give one name (a union of boxes). A rule that matches no face is refused, and regions
+// left without faces are dropped.
+void applyRegionRules(Entry& e, contact::SkinMesh& m, double scale) {
+  const toml::node* n = e.node("regions");
+  if (!n) return;
+  const toml::array* a = n->as_array();
+  if (!a || a->empty()) e.fail("regions", "must be a non-empty list of { name = \"...\", x_above = ..., ... } tables");
+  static const char* axes[] = {"x", "y", "z", "nx", "ny", "nz"};
+  struct Test {
+    int component;  // 0-2 centroid, 3-5 normal
+    bool above;
+    double value;
+  };
+  struct Rule {
+    int region;
+    std::vector<Test> tests;
+    std::string place;
+    std::size_t faces = 0;
+  };
+  std::vector<Rule> rules;
+  for (const auto& rn : *a) {
+    if (!rn.as_table()) e.fail("regions", "must be a list of { name = \"...\", x_above = ..., ... } tables");
+    Entry r = e.sub(*rn.as_table(), e.where() + ".regions");
+    const std::string name = r.requiredText("name");
+    bool ident = !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_');
+    for (char c : name) ident = ident && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+    if (!ident || name.size() > 64)
+      r.fail("name", "= \"" + excerpt(name) + "\" must be an identifier (letters, digits and _, not starting with a digit; at most 64)");
+    Rule rule;
+    auto it = std::find(m.regions.begin(), m.regions.end(), name);
+    rule.region = static_cast<int>(it - m.regions.begin());
+    if (it == m.regions.end()) m.regions.push_back(name);
+    for (int c = 0; c < 6; ++c)
+      for (int above = 0; above < 2; ++above) {
+        const std::string key = std::string(axes[c]) + (above ? "_above" : "_below");
+        if (!r.has(key)) continue;
+        const double lim = c < 3 ? 1e3 : 1.0;
+        rule.tests.push_back({c, above == 1, r.number(key, 0, -lim, lim, false, c < 3 ? "m" : "(a unit normal's component)")});
+      }
+    if (rule.tests.empty())
+      r.fail("", "needs at least one test: x_above, x_below, y_above, y_below, z_above, z_below (centroid, m) or nx_above ... nz_below (normal)");
+    rule.place = r.here();
+    r.finish();
+    rules.push_back(std::move(rule));
+  }
+  if (m.face_region.empty()) m.face_region.assign(m.triangles.size(), 0);
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    const contact::SkinFace& face = m.faces[f];
+    const double v[6] = {scale * face.centroid.x(), scale * face.centroid.y(), scale * face.centroid.z(),
+                         face.normal.x(), face.normal.y(), face.normal.z()};
+    for (Rule& rule : rules) {
+      bool match = true;
+      for (const Test& t : rule.tests) match = match && (t.above ? v[t.component] > t.value : v[t.component] < t.value);
+      if (!match) continue;
+      m.face_region[f] = rule.region;
+      ++rule.faces;
+      break;
+    }
+  }
+  for (const Rule& rule : rules)
+    if (rule.faces == 0) throw InputError(rule.place + ": matches no face of the skin (first match wins: an earlier rule may take them all)");
+  // Drop the regions left without faces, keeping the order of the rest.
+  std::vector<int> count(m.regions.size(), 0), renumber(m.regions.size(), -1);
+  for (int r : m.face_region) ++count[static_cast<std::size_t>(r)];
+  std::vector<std::string> kept;
+  for (std::size_t r = 0; r < m.regions.size(); ++r)
+    if (count[r] > 0) {
+      renumber[r] = static_cast<int>(kept.size());
+      kept.push_back(m.regions[r]);
+    }
+  for (int& r : m.face_region) r = renumber[static_cast<std::size_t>(r)];
+  m.regions = kept;
+}
+
 // [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
 // position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
 // region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
@@ -714,6 +803,8 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
       }
     }
     const double scale = shape == "mesh" ? e.number("scale", 1.0, 0, 1e6, true) : 1.0;
+    if (sk.mesh.regions.empty()) sk.mesh.regions = {region};
+    applyRegionRules(e, sk.mesh, scale);
     const Eigen::Matrix3d R = rotationOf(e).toRotationMatrix();
     const Eigen::Vector3d p = e.vec3("position");
     if (scale != 1.0 || p.squaredNorm() > 0 || !R.isIdentity(0)) contact::transformMesh(sk.mesh, R, p, scale);
@@ -759,18 +850,55 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
       pointBudget(e, "points", static_cast<double>(md.tactile.size()));
     }
   }
-  // Placement rules: per segment, counts or densities per region of its skin, blue noise,
-  // deterministic for the rule's seed (so that runs of any seed share one body).
+  // Placement rules, blue noise, deterministic for the rule's seed (so that runs of any seed
+  // share one body): per segment, counts or densities per region of its skin, or a total split
+  // over the regions by area/TPD²; or, without a segment, a total at uniform density over every
+  // skin.
   if (const toml::array* rules = e.tables("rule")) {
     for (const auto& n : *rules) {
       Entry r = e.sub(*n.as_table(), e.where() + ".rule");
+      const std::uint64_t seed = static_cast<std::uint64_t>(r.integer("seed", 1, 0, 1L << 62));
+      auto store = [&](int seg, const contact::SkinMesh& mesh, const std::vector<contact::PlacedPoint>& placed) {
+        for (const auto& pp : placed) {
+          TactileDesc t;
+          t.segment = seg;
+          t.position = pp.position;
+          t.region = mesh.regions[static_cast<std::size_t>(pp.region)];
+          md.tactile.push_back(t);
+        }
+      };
+      if (!r.has("segment")) {
+        // { total = n, seed }: n points over all skins, shared by the skins by area (largest
+        // remainder), each skin's share as blue noise over its whole surface.
+        if (r.has("counts") || r.has("per_cm2") || r.has("tpd_mm"))
+          r.fail("", "without a segment takes only total and seed (uniform density over every skin)");
+        if (!r.has("total")) r.fail("", "needs a segment (with counts, per_cm2 or total and tpd_mm) or a total (over every skin)");
+        const long total = r.integer("total", 0, 0, static_cast<long>(kMaxTactilePoints));
+        pointBudget(r, "total", static_cast<double>(md.tactile.size()) + static_cast<double>(total));
+        if (md.skins.empty()) r.fail("total", "needs at least one [[skin]]");
+        std::vector<double> areas;
+        for (const auto& sk : md.skins) areas.push_back(sk.mesh.area());
+        try {
+          const std::vector<int> share = contact::apportion(areas, static_cast<int>(total));
+          for (std::size_t k = 0; k < md.skins.size(); ++k) {
+            const SkinDesc& sk = md.skins[k];
+            const std::string& seg = md.body.segments[static_cast<std::size_t>(sk.segment)].name;
+            store(sk.segment, sk.mesh, contact::placeOverMesh(sk.mesh, share[k], seed, seg));
+          }
+        } catch (const std::invalid_argument& err) {
+          r.fail("", std::string("cannot place the points: ") + err.what());
+        }
+        r.finish();
+        continue;
+      }
       const int seg = names.find(r, "segment", r.requiredText("segment"));
       const SkinDesc* sk = nullptr;
       for (const auto& s : md.skins)
         if (s.segment == seg) sk = &s;
       if (!sk) r.fail("segment", "has no [[skin]] to place points on");
-      const std::uint64_t seed = static_cast<std::uint64_t>(r.integer("seed", 1, 0, 1L << 62));
-      if (r.has("counts") == r.has("per_cm2")) r.fail("", "needs exactly one of counts = { region = n, ... } and per_cm2 = { region = density, ... }");
+      const int ways = (r.has("counts") ? 1 : 0) + (r.has("per_cm2") ? 1 : 0) + (r.has("total") || r.has("tpd_mm") ? 1 : 0);
+      if (ways != 1)
+        r.fail("", "needs exactly one of counts = { region = n, ... }, per_cm2 = { region = density, ... } and total = n with tpd_mm = { region = TPD, ... }");
       std::vector<contact::PlacedPoint> placed;
       try {
         if (r.has("counts")) {
@@ -784,7 +912,7 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
             counts.emplace_back(std::string(k.str()), static_cast<int>(i->get()));
           }
           placed = contact::placeByCount(sk->mesh, counts, seed);
-        } else {
+        } else if (r.has("per_cm2")) {
           std::vector<std::pair<std::string, double>> dens;
           const std::vector<double> areas = contact::regionAreas(sk->mesh);
           double total = static_cast<double>(md.tactile.size());
@@ -796,18 +924,41 @@ void readTactile(Entry& e, ModelDescription& md, const Names& names) {
             pointBudget(r, "per_cm2", total);
           }
           placed = contact::placeByDensity(sk->mesh, dens, seed);
+        } else {
+          // total = n, tpd_mm = { region = TPD (mm), ... } over every region of the skin: region
+          // i gets its share of n by weight area_i / TPD_i² (M10 Fig. 6: density ∝ 1/TPD²),
+          // largest remainder, so the shares sum to n exactly.
+          if (!r.has("total")) r.fail("total", "is required with tpd_mm (the segment's number of points)");
+          if (!r.has("tpd_mm")) r.fail("tpd_mm", "is required with total: { region = two-point threshold in mm, ... } for every region of the skin");
+          const long total = r.integer("total", 0, 0, static_cast<long>(kMaxTactilePoints));
+          pointBudget(r, "total", static_cast<double>(md.tactile.size()) + static_cast<double>(total));
+          const std::vector<double> areas = contact::regionAreas(sk->mesh);
+          std::vector<double> tpd(sk->mesh.regions.size(), 0.0);
+          for (const auto& [k, v] : *r.table("tpd_mm")) {
+            const std::string region(k.str());
+            const auto it = std::find(sk->mesh.regions.begin(), sk->mesh.regions.end(), region);
+            if (it == sk->mesh.regions.end()) {
+              std::string known;
+              for (const auto& x : sk->mesh.regions) known += (known.empty() ? "" : ", ") + x;
+              r.fail("tpd_mm", "names region '" + excerpt(region) + "', which the skin of this segment does not have (it has: " + known + ")");
+            }
+            tpd[static_cast<std::size_t>(it - sk->mesh.regions.begin())] = r.numberOf(v, "tpd_mm", 0, 1e4, true, "mm");
+          }
+          std::vector<double> weight(tpd.size(), 0.0);
+          for (std::size_t i = 0; i < tpd.size(); ++i) {
+            if (!(tpd[i] > 0)) r.fail("tpd_mm", "has no value for region '" + sk->mesh.regions[i] + "' (every region of the skin needs one)");
+            weight[i] = areas[i] / (tpd[i] * tpd[i]);
+          }
+          const std::vector<int> share = contact::apportion(weight, static_cast<int>(total));
+          std::vector<std::pair<std::string, int>> counts;
+          for (std::size_t i = 0; i < share.size(); ++i) counts.emplace_back(sk->mesh.regions[i], share[i]);
+          placed = contact::placeByCount(sk->mesh, counts, seed);
         }
       } catch (const std::invalid_argument& err) {
         r.fail("", std::string("cannot place the points: ") + err.what());
       }
       r.finish();
-      for (const auto& pp : placed) {
-        TactileDesc t;
-        t.segment = seg;
-        t.position = pp.position;
-        t.region = sk->mesh.regions[static_cast<std::size_t>(pp.region)];
-        md.tactile.push_back(t);
-      }
+      store(seg, sk->mesh, placed);
     }
   }
   e.finish();
@@ -835,10 +986,14 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
   Names names;
   names.segment["ground"] = -1;
   std::vector<FromSkin> from_skin;
+  double uniform_density = 0;
   if (const toml::table* m = top.table("model")) {
     Entry me = top.sub(*m, "[model]");
     md.name = me.text("name", fs::path(origin).stem().string());
     md.body.gravity = me.vec3("gravity");
+    // A preset's uniform density (gw20): every solid's mass from its volume at this density,
+    // replacing the masses and densities the segments give (explicit mass/com/inertia stay).
+    uniform_density = me.number("uniform_density", 0, 0, 1e6, true, "kg/m^3");
     me.finish();
   } else {
     md.name = fs::path(origin).stem().string();
@@ -847,7 +1002,7 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
     for (const auto& n : *a) {
       const auto nm = n.as_table()->get_as<std::string>("name");
       Entry e = top.sub(*n.as_table(), "[[segment]] '" + (nm ? nm->get() : std::string("?")) + "'");
-      readSegment(e, md, names, from_skin);
+      readSegment(e, md, names, from_skin, uniform_density);
     }
   }
   if (md.body.segments.empty()) top.fail("segment", "is required: a model needs at least one [[segment]]");

@@ -17,6 +17,7 @@
 #include "dynamics/skin_block.h"
 #include "dynamics/spinal_circuit_block.h"
 #include "scenarios/model_file.h"
+#include "scenarios/posture_check.h"
 
 namespace fetalsim::scenarios {
 
@@ -38,40 +39,6 @@ std::string segmentName(const ModelDescription& md, int s) {
 
 // What a model description built, for `fetalsim info`: its segments, sites, skins, tactile
 // points and muscles (with the natural lengths taken from the initial posture).
-// How the initial posture fits the uterus: per skin, the farthest skin vertex's distance from
-// the uterus centre and how far it lies outside the wall.
-std::string describeFit(const ModelDescription& md, const dynamics::Multibody& mb) {
-  auto scratch = mb.makeScratch();
-  std::vector<double> q(mb.nq()), u(mb.nu());
-  mb.initialState(q.data(), u.data());
-  dynamics::BodyKinematics kin;
-  kin.resize(mb.segments());
-  mb.setPositions(*scratch, 0.0, q.data(), kin);
-  std::ostringstream os;
-  char line[256];
-  std::snprintf(line, sizeof line, "fit in the uterus (radius %.4g m) in the initial posture: farthest skin point per segment\n",
-                md.uterus.radius);
-  os << line;
-  double worst = 0;
-  for (const SkinDesc& sk : md.skins) {
-    const double* R = &kin.R[9 * static_cast<std::size_t>(sk.segment)];
-    const double* p = &kin.p[3 * static_cast<std::size_t>(sk.segment)];
-    double far = 0;
-    for (const Eigen::Vector3d& v : sk.mesh.vertices) {
-      Eigen::Vector3d g(p[0], p[1], p[2]);
-      for (int r = 0; r < 3; ++r) g[r] += R[3 * r] * v[0] + R[3 * r + 1] * v[1] + R[3 * r + 2] * v[2];
-      far = std::max(far, (g - md.uterus.centre).norm());
-    }
-    worst = std::max(worst, far - md.uterus.radius);
-    std::snprintf(line, sizeof line, "  %-16s %.4f m%s\n", md.body.segments[static_cast<std::size_t>(sk.segment)].name.c_str(),
-                  far, far > md.uterus.radius ? ("  outside the wall by " + std::to_string(1e3 * (far - md.uterus.radius)) + " mm").c_str() : "");
-    os << line;
-  }
-  std::snprintf(line, sizeof line, "  deepest: %.2f mm outside the wall\n", 1e3 * std::max(0.0, worst));
-  os << line;
-  return os.str();
-}
-
 std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp) {
   static const char* joints[] = {"weld", "pin", "universal", "ball", "free"};
   std::ostringstream os;
@@ -263,7 +230,10 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0;
   if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
   cm.report = describeBuilt(md, mp);
-  if (md.uterus.enabled && !md.skins.empty()) cm.report += describeFit(md, cm.engine->multibody());
+  // How the initial posture fits the uterus (the self-penetration check is `fetalsim info`'s:
+  // it costs seconds on the fetus, too much for every run).
+  if (md.uterus.enabled && !md.skins.empty())
+    cm.report += describePostureCheck(md, checkInitialPosture(md, cm.engine->multibody(), false));
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)

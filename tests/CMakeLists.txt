@@ -35,6 +35,7 @@ add_executable(fetalsim_contact_tests
   main.cc
   contact/test_mass_properties.cc
   contact/test_mesh_io.cc
+  contact/test_mesh_query.cc
   contact/test_pressure_field.cc
   contact/test_shapes.cc
   contact/test_tactile_placement.cc

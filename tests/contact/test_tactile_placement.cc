@@ -180,3 +180,32 @@ TEST_CASE("tactile placement: an unlabelled mesh (empty face_region) is all in r
   CHECK(pts.size() == 12);
   CHECK(countIn(pts, 0) == 12);
 }
+
+TEST_CASE("apportion: largest remainder, exact totals, ties to the lower index") {
+  using fetalsim::contact::apportion;
+  CHECK(apportion({1, 1, 1}, 10) == std::vector<int>{4, 3, 3});
+  CHECK(apportion({0.5, 0.25, 0.25}, 7) == std::vector<int>{3, 2, 2});
+  CHECK(apportion({3, 0, 1}, 0) == std::vector<int>{0, 0, 0});
+  CHECK(apportion({2.0 / 3, 1.0 / 3}, 730) == std::vector<int>{487, 243});
+  int sum = 0;
+  for (int n : apportion({0.013, 0.2, 1e-9, 7.5, 0.33}, 1542)) sum += n;
+  CHECK(sum == 1542);
+  CHECK_THROWS_AS(apportion({0, 0}, 3), std::invalid_argument);
+  CHECK_THROWS_AS(apportion({-1, 2}, 3), std::invalid_argument);
+}
+
+TEST_CASE("placeOverMesh: the count over the whole mesh, each point labelled by its face's region") {
+  auto m = fetalsim::contact::ellipsoidSkin(0.02, 0.03, 0.025, 64, 32, "back");
+  m.regions.push_back("front");
+  for (std::size_t f = 0; f < m.faces.size(); ++f) m.face_region[f] = m.faces[f].centroid.y() > 0 ? 1 : 0;
+  const auto a = fetalsim::contact::placeOverMesh(m, 60, 5, "s"), b = fetalsim::contact::placeOverMesh(m, 60, 5, "s");
+  REQUIRE(a.size() == 60);
+  int front = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    CHECK(a[k].position == b[k].position);
+    CHECK(a[k].region == m.face_region[static_cast<std::size_t>(a[k].face)]);
+    front += a[k].region == 1;
+  }
+  CHECK(front > 20);
+  CHECK(front < 40);
+}

@@ -366,3 +366,96 @@ TEST_CASE("skins from shapes and mesh files, mass from the skin, tactile points 
                                                   "[[skin]]\nsegment = \"a\"\nshape = \"cylinder\"\nradius = 0.01\nlength = 0.1\n");
   CHECK_THROWS_WITH_AS(readModelFile(open), doctest::Contains("needs a closed skin"), InputError);
 }
+
+TEST_CASE("skins loaded from STL and OBJ files (tests/data/meshes) into segments, regions by rules and groups") {
+  // A cube from ASCII STL (one region, split by rules on the face centroids and normals) and
+  // an octahedron from OBJ (one `o` name: its label, then rules over it).
+  const std::string text =
+      "[[segment]]\nname = \"box\"\njoint = \"ball\"\nsolid = { shape = \"skin\", density = 1000.0 }\n"
+      "[[segment]]\nname = \"oct\"\nparent = \"box\"\njoint = \"pin\"\nsolid = { shape = \"skin\", mass = 0.01 }\n"
+      "[[skin]]\nsegment = \"box\"\nshape = \"mesh\"\nfile = \"meshes/cube.stl\"\nregion = \"side\"\n"
+      "position = [0.0, 0.0, 0.5]\nregions = [{ name = \"top\", nz_above = 0.5 }, { name = \"front\", y_above = 0.009 }]\n"
+      "[[skin]]\nsegment = \"oct\"\nshape = \"mesh\"\nfile = \"../data/mjcf/meshes/octahedron.obj\"\nscale = 2.0\n"
+      "regions = [{ name = \"upper\", z_above = 0.08 }]\n";
+  const auto md = readModelText(text, "meshes.toml", FETALSIM_TEST_DATA);
+  REQUIRE(md.skins.size() == 2);
+  const auto& cube = md.skins[0].mesh;
+  CHECK(cube.triangles.size() == 12);
+  CHECK(cube.regions == std::vector<std::string>{"side", "top", "front"});
+  std::vector<int> n(3, 0);
+  for (int r : cube.face_region) ++n[static_cast<std::size_t>(r)];
+  CHECK(n == std::vector<int>{8, 2, 2});
+  // The rules saw the mesh's own frame (before `position`): the top faces lie at z = 0.51 now.
+  for (std::size_t f = 0; f < cube.faces.size(); ++f)
+    if (cube.face_region[f] == 1) CHECK(cube.faces[f].centroid.z() == doctest::Approx(0.51));
+  CHECK(md.body.segments[0].mass == doctest::Approx(1000 * 8e-6).epsilon(1e-12));
+  CHECK(md.body.segments[0].com.z() == doctest::Approx(0.5).epsilon(1e-12));
+  // The OBJ's `o` name labels its faces; the rule tests the scaled coordinates (the top
+  // vertex at z = 0.2, the others at z = 0.04 and -0.06: only the four upper faces match).
+  const auto& oct = md.skins[1].mesh;
+  CHECK(oct.regions == std::vector<std::string>{"octahedron", "upper"});
+  int upper = 0;
+  for (int r : oct.face_region) upper += r == 1;
+  CHECK(upper == 4);
+  CHECK(md.body.segments[1].mass == doctest::Approx(0.01));
+}
+
+TEST_CASE("region rules: first match wins, the default keeps the rest, bad rules are refused") {
+  const std::string seg = "[[segment]]\nname = \"a\"\njoint = \"ball\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+                          "[[skin]]\nsegment = \"a\"\nshape = \"ellipsoid\"\nsemi_axes = [0.02, 0.03, 0.025]\naround = 32\nalong = 16\n"
+                          "region = \"scalp\"\n";
+  {
+    const auto md = readModelText(seg + "regions = [{ name = \"face\", y_above = 0.0099, z_below = 0.00957 },"
+                                        " { name = \"front\", y_above = 0.0 }]\n",
+                                  "ok.toml", ".");
+    const auto& m = md.skins[0].mesh;
+    CHECK(m.regions == std::vector<std::string>{"scalp", "face", "front"});
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      const auto& c = m.faces[f].centroid;
+      const int want = (c.y() > 0.0099 && c.z() < 0.00957) ? 1 : c.y() > 0 ? 2 : 0;
+      CHECK(m.face_region[f] == want);
+    }
+  }
+  {  // every face taken by rules: the skin's own region, left without faces, is dropped
+    const auto md = readModelText(seg + "regions = [{ name = \"front\", y_above = 0.0 }, { name = \"back\", y_below = 0.0 }]\n", "ok.toml", ".");
+    CHECK(md.skins[0].mesh.regions == std::vector<std::string>{"front", "back"});
+  }
+  CHECK(contains(errorOfText(seg + "regions = [{ name = \"face\", y_above = 0.1 }]\n"), "matches no face"));
+  CHECK(contains(errorOfText(seg + "regions = [{ name = \"face\" }]\n"), "needs at least one test"));
+  CHECK(contains(errorOfText(seg + "regions = [{ name = \"back of hand\", y_above = 0.0 }]\n"), "must be an identifier"));
+  CHECK(contains(errorOfText(seg + "regions = [{ name = \"face\", y_above = 0.0, w_above = 0.0 }]\n"), "key 'w_above' is unknown"));
+  CHECK(contains(errorOfText(seg + "regions = [{ name = \"face\", ny_above = 2.0 }]\n"), "key 'ny_above'"));
+  CHECK(contains(errorOfText(seg + "regions = []\n"), "must be a non-empty list"));
+}
+
+TEST_CASE("tactile rules: a segment total by area/TPD^2 and a body-wide uniform total, exact counts") {
+  const std::string body =
+      "[[segment]]\nname = \"a\"\njoint = \"ball\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+      "[[segment]]\nname = \"b\"\nparent = \"a\"\njoint = \"ball\"\nmass = 1.0\ninertia = [0.1, 0.1, 0.1]\n"
+      "[[skin]]\nsegment = \"a\"\nshape = \"ellipsoid\"\nsemi_axes = [0.02, 0.03, 0.025]\naround = 96\nalong = 48\n"
+      "region = \"back\"\nregions = [{ name = \"front\", y_above = 0.0 }]\n"
+      "[[skin]]\nsegment = \"b\"\nshape = \"capsule\"\nradius = 0.01\nlength = 0.03\naround = 48\nalong = 12\ncap_rings = 12\nregion = \"arm\"\n";
+  {
+    const auto md = readModelText(body + "[tactile]\nrule = [{ segment = \"a\", total = 101, tpd_mm = { front = 10.0, back = 20.0 } }]\n", "t.toml", ".");
+    int front = 0, back = 0;
+    for (const auto& t : md.tactile) (t.region == "front" ? front : back)++;
+    // The halves have equal areas: weights 1/100 and 1/400, quotas 80.8 and 20.2.
+    CHECK(front == 81);
+    CHECK(back == 20);
+  }
+  {
+    const auto md = readModelText(body + "[tactile]\nrule = [{ total = 57, seed = 3 }]\n", "u.toml", ".");
+    CHECK(md.tactile.size() == 57);
+    const double area_a = md.skins[0].mesh.area(), area_b = md.skins[1].mesh.area();
+    int on_a = 0;
+    for (const auto& t : md.tactile) on_a += t.segment == 0;
+    CHECK(std::abs(on_a - 57 * area_a / (area_a + area_b)) <= 1.0);
+  }
+  CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ segment = \"a\", total = 10, tpd_mm = { front = 10.0 } }]\n"),
+                 "has no value for region 'back'"));
+  CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ segment = \"a\", total = 10, tpd_mm = { front = 1.0, back = 1.0, side = 2.0 } }]\n"),
+                 "names region 'side'"));
+  CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ segment = \"a\", total = 10, counts = { front = 1 } }]\n"), "needs exactly one of"));
+  CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ total = 10, tpd_mm = { front = 1.0 } }]\n"), "without a segment takes only total"));
+  CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ segment = \"a\", tpd_mm = { front = 1.0, back = 1.0 } }]\n"), "'total' is required"));
+}
