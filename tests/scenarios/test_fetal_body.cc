@@ -8,14 +8,29 @@
 #include <cmath>
 #include <string>
 
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "contact/mass_properties.h"
+#include "dynamics/multibody.h"
 #include "scenarios/model_file.h"
 #include "scenarios/models.h"
+#include "scenarios/posture_check.h"
 #include "scenarios/scenario.h"
 
 using namespace fetalsim::scenarios;
 
 namespace {
-const std::string kBody = std::string(FETALSIM_MODEL_DIR) + "/fetus/body.toml";
+// gw20's total mass: the skins' volumes at 1050 kg/m³ (measured; the test also recomputes it).
+constexpr double kGw20Mass = 0.337299;
+// The head ellipsoid's centre in the head frame (body.toml's head [[skin]] position).
+const Eigen::Vector3d kHeadCentre(0.0, 0.018, 0.022);
+// Pairs that overlap by construction in the initial posture (docs/fetal_body.md).
+const std::set<std::pair<std::string, std::string>> kStructuralPairs = {{"chest", "head"}, {"neck", "shoulder_left"}, {"neck", "shoulder_right"}};
+const std::string kDir = std::string(FETALSIM_MODEL_DIR) + "/fetus/";
+const std::string kBody = kDir + "body.toml";
 
 const fetalsim::dynamics::Segment& segment(const ModelDescription& md, const std::string& name) {
   for (const auto& s : md.body.segments)
@@ -43,7 +58,7 @@ TEST_CASE("fetal body: 19 segments, M10 Table I's 1143 g, 44 DOF in the tree plu
   const CompiledModel cm = compile(sc);
   CHECK(cm.engine->multibody().nu() == 47);
   // The compiler reports how the initial posture fits the uterus, segment by segment.
-  CHECK(cm.report.find("fit in the uterus (radius 0.075 m)") != std::string::npos);
+  CHECK(cm.report.find("fit in the uterus (radius 0.085 m)") != std::string::npos);
   CHECK(cm.report.find("  head ") != std::string::npos);
 }
 
@@ -69,4 +84,140 @@ TEST_CASE("fetal body: inertia from the skin meshes within 1 % of the closed-for
     CHECK(std::abs(got[1] / transverse - 1) < 0.01);
     CHECK(std::abs(got[2] / transverse - 1) < 0.01);
   }
+}
+
+TEST_CASE("fetal body: gw20 is the same geometry at 1050 kg/m^3") {
+  const ModelDescription base = readModelFile(kBody), gw20 = readModelFile(kDir + "gw20.toml");
+  REQUIRE(gw20.body.segments.size() == 19);
+  double total = 0, expected = 0;
+  for (const auto& s : gw20.body.segments) total += s.mass;
+  for (const auto& sk : base.skins) expected += fetalsim::contact::meshMassProperties(sk.mesh, 1050.0).mass;
+  CHECK(total == doctest::Approx(expected).epsilon(1e-12));
+  // What the meshes give at 1050 kg/m³ (MODEL.md: "about 0.35 kg").
+  MESSAGE("gw20 total mass " << total << " kg");
+  CHECK(total == doctest::Approx(kGw20Mass).epsilon(1e-5));
+  // The head: volume · 1050, the same centre of mass as mori2010's.
+  const auto& h20 = segment(gw20, "head");
+  const auto& h = segment(base, "head");
+  CHECK((h20.com - h.com).norm() < 1e-12);
+  CHECK(h20.inertia(0, 0) / h20.mass == doctest::Approx(h.inertia(0, 0) / h.mass).epsilon(1e-12));
+}
+
+TEST_CASE("fetal body: the skins' regions (MODEL.md §1.3's face, the issue's 16 regions)") {
+  const ModelDescription md = readModelFile(kBody);
+  std::set<std::string> all;
+  std::map<std::string, std::vector<std::string>> by_segment;
+  for (const auto& sk : md.skins) {
+    by_segment[md.body.segments[static_cast<std::size_t>(sk.segment)].name] = sk.mesh.regions;
+    all.insert(sk.mesh.regions.begin(), sk.mesh.regions.end());
+  }
+  CHECK(all == std::set<std::string>{"face", "scalp", "neck", "chest", "belly", "back", "buttock", "shoulder", "upper_arm",
+                                     "forearm", "palm", "back_of_hand", "thigh", "shank", "sole", "top_of_foot"});
+  CHECK(by_segment["head"] == std::vector<std::string>{"scalp", "face"});
+  CHECK(by_segment["hand_right"] == std::vector<std::string>{"back_of_hand", "palm"});
+  CHECK(by_segment["foot_left"] == std::vector<std::string>{"top_of_foot", "sole"});
+  // The face: forward > 0.3 b and up < 0.33 c in the head ellipsoid's frame (its centre at
+  // kHeadCentre in the head frame).
+  for (const auto& sk : md.skins) {
+    if (md.body.segments[static_cast<std::size_t>(sk.segment)].name != "head") continue;
+    const Eigen::Vector3d centre = kHeadCentre;
+    for (std::size_t f = 0; f < sk.mesh.faces.size(); ++f) {
+      const Eigen::Vector3d c = sk.mesh.faces[f].centroid - centre;
+      CHECK((sk.mesh.face_region[f] == 1) == (c.y() > 0.3 * 0.033 && c.z() < 0.33 * 0.029));
+    }
+  }
+}
+
+TEST_CASE("fetal body: the initial posture fits the uterus (no skin vertex more than 1 mm outside)") {
+  const ModelDescription md = readModelFile(kBody);
+  const fetalsim::dynamics::Multibody mb(md.body);
+  const PostureCheck pc = checkInitialPosture(md, mb, false);
+  REQUIRE(pc.wall.size() == 19);
+  for (const auto& f : pc.wall) {
+    INFO(md.body.segments[static_cast<std::size_t>(f.segment)].name << " " << 1e3 * f.excess << " mm outside");
+    CHECK(f.excess <= 1e-3);
+  }
+}
+
+TEST_CASE("fetal body: no self-penetration beyond 1 mm in the initial posture, but the structural pairs") {
+  const ModelDescription md = readModelFile(kBody);
+  const fetalsim::dynamics::Multibody mb(md.body);
+  const PostureCheck pc = checkInitialPosture(md, mb, true);
+  // Neighbours of neighbours that overlap by construction (docs/fetal_body.md): self-contact
+  // leaves them out.
+  const std::set<std::pair<std::string, std::string>> structural = kStructuralPairs;
+  for (const auto& p : pc.pairs) {
+    const std::string a = md.body.segments[static_cast<std::size_t>(p.a)].name, b = md.body.segments[static_cast<std::size_t>(p.b)].name;
+    if (structural.count({a, b}) || structural.count({b, a})) continue;
+    INFO(a << " - " << b << ": " << 1e3 * p.depth << " mm, " << p.vertices << " vertices");
+    CHECK(p.depth <= 1e-3);
+  }
+}
+
+TEST_CASE("fetal TPD layout: 1542 points, M10 Fig. 6's per-segment totals exactly, one face each") {
+  const ModelDescription md = readModelFile(kDir + "tpd.toml");
+  std::map<std::string, int> n;
+  for (const auto& t : md.tactile) ++n[md.body.segments[static_cast<std::size_t>(t.segment)].name];
+  CHECK(md.tactile.size() == 1542);
+  const std::map<std::string, int> want = {
+      {"head", 730}, {"neck", 12}, {"chest", 64}, {"stomach", 90}, {"hip", 44},
+      {"shoulder_left", 15}, {"shoulder_right", 15}, {"upper_arm_left", 17}, {"upper_arm_right", 17},
+      {"forearm_left", 14}, {"forearm_right", 14}, {"hand_left", 173}, {"hand_right", 173},
+      {"thigh_left", 22}, {"thigh_right", 22}, {"shank_left", 17}, {"shank_right", 17},
+      {"foot_left", 43}, {"foot_right", 43}};
+  CHECK(n == want);
+  // Denser where the TPD is smaller: the face against the scalp, the palm against the back of the hand.
+  std::map<std::string, int> region;
+  for (const auto& t : md.tactile)
+    if (md.body.segments[static_cast<std::size_t>(t.segment)].name == "head" || md.body.segments[static_cast<std::size_t>(t.segment)].name == "hand_left")
+      ++region[t.region];
+  CHECK(region["face"] > region["scalp"]);
+  CHECK(region["palm"] > region["back_of_hand"]);
+  // The compiler attaches every point to a face of its own (it refuses two on one face).
+  Scenario sc = Scenario::fromString("[model]\nfile = \"" + kDir + "tpd.toml\"\n", "test");
+  CHECK_NOTHROW(compile(sc));
+}
+
+TEST_CASE("fetal uniform layout: 448 points over the whole skin, one face each") {
+  const ModelDescription md = readModelFile(kDir + "uniform.toml");
+  CHECK(md.tactile.size() == 448);
+  double area = 0;
+  for (const auto& sk : md.skins) area += sk.mesh.area();
+  // Per segment, the count follows the area (largest remainder: within one point).
+  for (const auto& sk : md.skins) {
+    int n = 0;
+    for (const auto& t : md.tactile) n += t.segment == sk.segment;
+    CHECK(std::abs(n - 448 * sk.mesh.area() / area) < 1.0);
+  }
+  Scenario sc = Scenario::fromString("[model]\nfile = \"" + kDir + "uniform.toml\"\n", "test");
+  CHECK_NOTHROW(compile(sc));
+}
+
+TEST_CASE("fetal layouts are deterministic for a seed: the same bit for bit, another seed differs") {
+  for (const std::string layout : {"tpd.toml", "uniform.toml"}) {
+    const ModelDescription a = readModelFile(kDir + layout), b = readModelFile(kDir + layout);
+    REQUIRE(a.tactile.size() == b.tactile.size());
+    bool same = true;
+    for (std::size_t k = 0; k < a.tactile.size(); ++k)
+      same = same && a.tactile[k].position == b.tactile[k].position && a.tactile[k].segment == b.tactile[k].segment &&
+             a.tactile[k].region == b.tactile[k].region;
+    CHECK(same);
+  }
+  // The same layouts at seed 2, as files extending the model's.
+  const auto dir = std::filesystem::temp_directory_path() / "fetalsim_fetal_layout_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "uniform2.toml") << "extends = \"" << kDir << "body.toml\"\n[tactile]\nrule = [{ total = 448, seed = 2 }]\n";
+  std::ofstream(dir / "head2.toml") << "extends = \"" << kDir << "body.toml\"\n[tactile]\n"
+                                    << "rule = [{ segment = \"head\", total = 730, tpd_mm = { face = 6.0, scalp = 15.0 }, seed = 2 }]\n";
+  const ModelDescription u1 = readModelFile(kDir + "uniform.toml"), u2 = readModelFile((dir / "uniform2.toml").string());
+  const ModelDescription t1 = readModelFile(kDir + "tpd.toml"), h2 = readModelFile((dir / "head2.toml").string());
+  std::filesystem::remove_all(dir);
+  REQUIRE(u2.tactile.size() == 448);
+  int moved = 0;
+  for (std::size_t k = 0; k < 448; ++k) moved += u1.tactile[k].position != u2.tactile[k].position;
+  CHECK(moved > 440);
+  REQUIRE(h2.tactile.size() == 730);
+  moved = 0;
+  for (std::size_t k = 0; k < 730; ++k) moved += t1.tactile[k].position != h2.tactile[k].position;
+  CHECK(moved > 720);
 }
