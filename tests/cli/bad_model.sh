@@ -65,6 +65,14 @@ mkdir -p "$tmp/xmldir.xml"
 expect mjcf_deep       "deep.xml:1: malformed XML: XML_ELEMENT_DEPTH_EXCEEDED" "$tmp/deep.xml"
 expect mjcf_long       "long.xml:1: <joint>: attribute 'type': 's*… (100000 bytes in all)' joints are not supported" "$tmp/long.xml"
 expect mjcf_directory  "xmldir.xml: is a directory, not a model file" "$tmp/xmldir.xml"
+# Region rules and the tactile rules by total (README "Model files").
+skin='[[skin]]\nsegment = "arm"\nshape = "ellipsoid"\nsemi_axes = [0.02, 0.03, 0.025]\nregion = "back"\n'
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n'"$skin"'regions = [{ name = "front", y_above = 0.5 }]\n' > "$tmp/rule_no_face.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n'"$skin"'regions = [{ name = "front", y_above = 0.0 }]\n[tactile]\nrule = [{ segment = "arm", total = 20, tpd_mm = { front = 5.0 } }]\n' > "$tmp/tpd_missing.toml"
+printf "$seg"'mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n'"$skin"'[tactile]\nrule = [{ total = 30000 }]\n' > "$tmp/uniform_budget.toml"
+expect region_no_face  "rule_no_face.toml:[0-9]*: \[\[skin\]\].regions: matches no face" "$tmp/rule_no_face.toml"
+expect tpd_missing     "tpd_missing.toml:[0-9]*: \[tactile\].rule: key 'tpd_mm' has no value for region 'back'" "$tmp/tpd_missing.toml"
+expect uniform_budget  "uniform_budget.toml:[0-9]*: \[tactile\].rule: key 'total' = 30000 is out of range" "$tmp/uniform_budget.toml"
 out=$("$FETALSIM" run "$tmp/long_key.scenario.toml" --out "$tmp/run_again" 2>&1 >/dev/null)
 if [ "${#out}" -gt 500 ]; then echo "FAIL long_key: message of ${#out} characters"; fail=1; fi
 out=$("$FETALSIM" run "$tmp/mjcf_long.scenario.toml" --out "$tmp/run_again" 2>&1 >/dev/null)
