@@ -44,17 +44,20 @@ Box boxOf(const contact::SkinMesh& m) {
   return b;
 }
 
-// The vertices of skin `from` (pose X_from) inside skin `into` (pose X_into): the deepest
-// one's distance to `into`'s surface, and how many.
+// The vertices and face centroids (where the pressure field samples the skin) of skin `from`
+// (pose X_from) inside skin `into` (pose X_into): the deepest one's distance to `into`'s
+// surface, and how many.
 void penetrate(const contact::SkinMesh& from, const Eigen::Isometry3d& X_from, const contact::SkinMesh& into,
                const Eigen::Isometry3d& X_into, const Box& box_into, PairPenetration& out) {
   const Eigen::Isometry3d X = X_into.inverse() * X_from;  // from's frame to into's
-  for (const auto& v : from.vertices) {
+  auto test = [&](const Eigen::Vector3d& v) {
     const Eigen::Vector3d p = X * v;
-    if (!box_into.contains(p) || !contact::insideClosedMesh(into, p)) continue;
+    if (!box_into.contains(p) || !contact::insideClosedMesh(into, p)) return;
     out.depth = std::max(out.depth, contact::distanceToMesh(into, p));
-    ++out.vertices;
-  }
+    ++out.points;
+  };
+  for (const auto& v : from.vertices) test(v);
+  for (const auto& f : from.faces) test(f.centroid);
 }
 
 const std::string& segName(const ModelDescription& md, int s) {
@@ -133,12 +136,12 @@ std::string describePostureCheck(const ModelDescription& md, const PostureCheck&
     os << line;
   }
   if (pc.pairs.empty()) return os.str();
-  os << "self-penetration in the initial posture (skin vertices inside another segment's skin; pairs not joined by a joint):\n";
+  os << "self-penetration in the initial posture (skin vertices and face centroids inside another segment's skin; pairs not joined by a joint):\n";
   int shown = 0;
   for (const PairPenetration& p : pc.pairs) {
-    if (p.vertices == 0) continue;
-    std::snprintf(line, sizeof line, "  %-16s %-16s %d joints apart  %.2f mm deep (%d vertices)\n",
-                  segName(md, p.a).c_str(), segName(md, p.b).c_str(), p.joints, 1e3 * p.depth, p.vertices);
+    if (p.points == 0) continue;
+    std::snprintf(line, sizeof line, "  %-16s %-16s %d joints apart  %.2f mm deep (%d vertices and face centroids)\n",
+                  segName(md, p.a).c_str(), segName(md, p.b).c_str(), p.joints, 1e3 * p.depth, p.points);
     os << line;
     ++shown;
   }

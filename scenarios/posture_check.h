@@ -24,8 +24,8 @@ struct SkinWallFit {
 struct PairPenetration {
   int a = 0, b = 0;     ///< segment indices, a < b
   int joints = 0;       ///< joints on the tree path between them (1: joined, 2: neighbours of neighbours, ...)
-  double depth = 0;     ///< m, the deepest skin vertex of either segment inside the other's closed skin
-  int vertices = 0;     ///< skin vertices of either inside the other
+  double depth = 0;     ///< m, the deepest skin vertex or face centroid of either segment inside the other's closed skin
+  int points = 0;       ///< skin vertices and face centroids of either inside the other
 };
 
 struct PostureCheck {
@@ -36,9 +36,9 @@ struct PostureCheck {
 /// The segments' poses in ground in the initial posture (X_WB per segment).
 std::vector<Eigen::Isometry3d> initialPoses(const dynamics::Multibody& mb);
 
-/// Wall fit and (if `self`) self-penetration in the initial posture. Penetration: a vertex of
-/// one skin inside the other's closed skin (ray parity) is `depth` = its distance to that
-/// skin; the pair's depth is the largest over both skins' vertices. The self-penetration part
+/// Wall fit and (if `self`) self-penetration in the initial posture. Penetration: a vertex or
+/// face centroid of one skin inside the other's closed skin (ray parity) is `depth` = its
+/// distance to that skin; the pair's depth is the largest over both skins' vertices. The self-penetration part
 /// is linear in vertices × triangles of overlapping boxes (about a second on the fetus).
 PostureCheck checkInitialPosture(const ModelDescription& md, const dynamics::Multibody& mb, bool self = true);
 

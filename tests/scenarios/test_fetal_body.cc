@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "contact/mass_properties.h"
 #include "dynamics/multibody.h"
@@ -149,7 +150,7 @@ TEST_CASE("fetal body: no self-penetration beyond 1 mm in the initial posture, b
   for (const auto& p : pc.pairs) {
     const std::string a = md.body.segments[static_cast<std::size_t>(p.a)].name, b = md.body.segments[static_cast<std::size_t>(p.b)].name;
     if (structural.count({a, b}) || structural.count({b, a})) continue;
-    INFO(a << " - " << b << ": " << 1e3 * p.depth << " mm, " << p.vertices << " vertices");
+    INFO(a << " - " << b << ": " << 1e3 * p.depth << " mm, " << p.points << " points");
     CHECK(p.depth <= 1e-3);
   }
 }
@@ -220,4 +221,41 @@ TEST_CASE("fetal layouts are deterministic for a seed: the same bit for bit, ano
   moved = 0;
   for (std::size_t k = 0; k < 730; ++k) moved += t1.tactile[k].position != h2.tactile[k].position;
   CHECK(moved > 720);
+}
+
+TEST_CASE("fetal layouts dumped for the figures: every skin and point in ground, the straight posture aligned") {
+  const auto dir = std::filesystem::temp_directory_path() / "fetalsim_fetal_dump_test";
+  std::filesystem::create_directories(dir);
+  const std::string obj = (dir / "skin.obj").string(), csv = (dir / "points.csv").string();
+  writeInitialDump(kDir + "uniform.toml", obj, csv, true);
+  const ModelDescription md = readModelFile(kDir + "uniform.toml");
+  std::size_t v = 0, f = 0, g = 0, rows = 0;
+  std::string line;
+  for (std::ifstream in(obj); std::getline(in, line);) {
+    v += line.rfind("v ", 0) == 0;
+    f += line.rfind("f ", 0) == 0;
+    g += line.rfind("g ", 0) == 0;
+  }
+  std::size_t want_v = 0, want_f = 0;
+  for (const auto& sk : md.skins) {
+    want_v += sk.mesh.vertices.size();
+    want_f += sk.mesh.triangles.size();
+  }
+  CHECK(v == want_v);
+  CHECK(f == want_f);
+  CHECK(g >= md.skins.size());
+  std::ifstream in(csv);
+  std::getline(in, line);
+  CHECK(line == "index,segment,region,face,x,y,z,X,Y,Z");
+  bool aligned = true;  // straight posture, the stomach unrotated: ground = segment frame + origin
+  while (std::getline(in, line)) {
+    ++rows;
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    for (std::string cell; std::getline(ss, cell, ',');) c.push_back(cell);
+    if (c[1] == "stomach") aligned = aligned && std::abs(std::stod(c[4]) - std::stod(c[7])) < 1e-8;
+  }
+  CHECK(rows == 448);
+  CHECK(aligned);
+  std::filesystem::remove_all(dir);
 }
