@@ -12,6 +12,7 @@ add_library(fetalsim_dynamics STATIC
   linear_delay_block.cc
   muscle_bank_block.cc
   skin_block.cc
+  first_order_hold.cc
   spinal_circuit_block.cc
 )
 target_include_directories(fetalsim_dynamics PUBLIC ${CMAKE_SOURCE_DIR})

@@ -108,6 +108,25 @@ void Engine::finalize() {
     if (iv < 0) throw std::invalid_argument("block '" + b->name() + "': negative update interval");
     update_intervals_.push_back(iv);
   }
+  // Between-step states last, so that the parameters and update states keep their places.
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    block_step_state_.push_back({discrete_size_, blocks_[i]->stepStateSize()});
+    discrete_size_ += blocks_[i]->stepStateSize();
+    if (blocks_[i]->stepStateSize() > 0) step_blocks_.push_back(i);
+  }
+  // A between-step state's signal holds its value from the start of the step being taken: it
+  // may be read only through a delay (longer than any step: Simulation keeps the steps below
+  // the smallest delay).
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (blocks_[i]->stepStateSize() == 0) continue;
+    const std::size_t first = block_signal_offset_[i], last = first + blocks_[i]->signalNames().size();
+    for (std::size_t b = 0; b < blocks_.size(); ++b)
+      for (std::size_t r = block_read_offset_[b]; r < block_read_offset_[b + 1]; ++r)
+        if (reads_[r].immediate && reads_[r].signal >= first && reads_[r].signal < last)
+          throw std::invalid_argument("block '" + blocks_[b]->name() + "' reads '" + signal_names_[reads_[r].signal] +
+                                      "' without a delay, but block '" + blocks_[i]->name() +
+                                      "' advances it between steps: it can be read only through a delay");
+  }
 
   // Output groups: q, u and energy of the multibody, then each block's states.
   if (body_) {
@@ -129,7 +148,9 @@ void Engine::finalize() {
   }
   first_block_group_ = groups_.size();
   for (const auto& b : blocks_) {
-    groups_.push_back({b->name(), b->stateNames()});
+    std::vector<std::string> cols = b->stateNames();
+    for (auto& c : b->stepOutputNames()) cols.push_back(std::move(c));
+    groups_.push_back({b->name(), cols});
     groups_.back().default_rate = b->stateOutputRate();
   }
   // Discrete parameters (learned weights) of the blocks that have them: "<block>_params", a
@@ -172,6 +193,7 @@ Workspace Engine::makeWorkspace() const {
   for (const auto& b : blocks_) ws.blocks.push_back(b->makeWorkspace());
   ws.sample_ydot.assign(n_, 0.0);
   ws.accelerations.assign(6 * nb, 0.0);
+  ws.y_step.assign(n_, 0.0);
   return ws;
 }
 
@@ -193,6 +215,7 @@ void Engine::initialState(std::mt19937_64& rng, double* y0) const {
 void Engine::initialDiscrete(std::mt19937_64& rng, double* d) const {
   for (std::size_t i = 0; i < blocks_.size(); ++i)
     blocks_[i]->initialParams(rng, d + block_params_[i].offset, d + block_update_state_[i].offset);
+  for (std::size_t i : step_blocks_) blocks_[i]->initialStepState(d + block_step_state_[i].offset);
 }
 
 EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace& ws) const {
@@ -204,11 +227,17 @@ EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace&
   ctx.scratch = ws.scratch.data() + block_scratch_[i].offset;
   ctx.workspace = ws.blocks[i].get();
   ctx.params = d ? d + block_params_[i].offset : nullptr;
+  ctx.step_state = d && block_step_state_[i].size > 0 ? d + block_step_state_[i].offset : nullptr;
   return ctx;
 }
 
 void Engine::prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
                      Workspace& ws, bool with_slopes, bool signals_only) const {
+  prepareSense(t, y, d, ws, signals_only);
+  prepareSignals(t, y, ydot, history, d, ws, with_slopes);
+}
+
+void Engine::prepareSense(double t, const double* y, const double* d, Workspace& ws, bool signals_only) const {
   const double* q = y;
   const double* u = y + nq_;
   // 1. Mechanics, positions: unpack q, realize Position, segment poses.
@@ -223,6 +252,10 @@ void Engine::prepare(double t, const double* y, const double* ydot, const DelayB
   for (std::size_t i = 0; i < blocks_.size(); ++i)
     if (block_senses_[i] && (!signals_only || blocks_[i]->signalsNeedSense()))
       blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
+}
+
+void Engine::prepareSignals(double t, const double* y, const double* ydot, const DelayBank& history,
+                            const double* d, Workspace& ws, bool with_slopes) const {
   // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
   for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
   for (std::size_t r = 0; r < reads_.size(); ++r) {
@@ -290,6 +323,61 @@ void Engine::delayedSignals(double t, const double* y, const double* ydot, const
   }
 }
 
+void Engine::senseBlock(std::size_t i, double t, const double* y, const double* d, Workspace& ws) const {
+  if (body_) {
+    body_->setPositions(*ws.mb, t, y, ws.kinematics);
+    body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
+  }
+  if (block_senses_[i]) blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
+}
+
+// A block's sensing inside the last step: at its end the state given, elsewhere the
+// interpolant's; the sense at the last time asked for is kept.
+class Engine::BlockStepSense final : public StepSense {
+ public:
+  BlockStepSense(const Engine& e, std::size_t block, double t_end, const double* y_end, const double* d,
+                 Workspace& ws, const Interpolant* interp)
+      : e_(e), block_(block), t_end_(t_end), y_end_(y_end), d_(d), ws_(ws), interp_(interp) {}
+  const EvalContext& at(double t) override {
+    if (!(sensed_ && t == t_sensed_)) {
+      const double* y = y_end_;
+      if (t != t_end_) {
+        if (!interp_) throw std::logic_error("a between-step state asked for a state inside a step, without an interpolant");
+        (*interp_)(t, ws_.y_step.data());
+        y = ws_.y_step.data();
+      }
+      e_.senseBlock(block_, t, y, d_, ws_);
+      sensed_ = true;
+      t_sensed_ = t;
+    }
+    ctx_ = e_.context(block_, t, d_, ws_);
+    return ctx_;
+  }
+
+ private:
+  const Engine& e_;
+  std::size_t block_;
+  double t_end_;
+  const double* y_end_;
+  const double* d_;
+  Workspace& ws_;
+  const Interpolant* interp_;
+  bool sensed_ = false;
+  double t_sensed_ = 0;
+  EvalContext ctx_;
+};
+
+void Engine::acceptStep(double t, const double* y, const double* ydot, const DelayBank& history, double* d,
+                        Workspace& ws, double* values, double* slopes, const Interpolant* interp) const {
+  // The between-step states advanced over the step (each block senses where it needs to),
+  // then the delayed signals at the accepted state, from the advanced states.
+  for (std::size_t i : step_blocks_) {
+    BlockStepSense sense(*this, i, t, y, d, ws, interp);
+    blocks_[i]->advanceStepState(sense, t, d + block_step_state_[i].offset);
+  }
+  delayedSignals(t, y, ydot, history, d, ws, values, slopes);
+}
+
 void Engine::update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
                     const std::vector<bool>& which) const {
   prepare(t, y, nullptr, history, d, ws, false);
@@ -309,7 +397,7 @@ std::size_t Engine::findGroup(const std::string& name) const {
 }
 
 void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d,
-                    Workspace& ws, double* row) const {
+                    Workspace& ws, double* row, const Interpolant* interp) const {
   if (body_ && g < first_block_group_) {
     if (g == 0) {
       std::copy(y, y + nq_, row);
@@ -355,6 +443,11 @@ void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& h
   if (b < blocks_.size()) {
     const Slice sl = block_slices_[b];
     std::copy(y + sl.offset, y + sl.offset + sl.size, row);
+    if (block_step_state_[b].size > 0) {
+      // Between-step states at t inside the last step, from what the block senses there.
+      BlockStepSense sense(*this, b, t, y, d, ws, interp);
+      blocks_[b]->sampleStepState(sense, t, d + block_step_state_[b].offset, row + sl.size);
+    }
     return;
   }
   const Slice sl = block_params_[param_group_block_[b - blocks_.size()]];

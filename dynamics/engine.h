@@ -5,6 +5,7 @@
 // Workspace (scratch) and in the simulation's state (t, y, delay lines).
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -65,6 +66,9 @@ struct Site {
 };
 
 /// Scratch buffers of one RHS evaluation, sized at build time; nothing in the RHS allocates.
+/// The integrator's interpolant within its last step: the state at t into y.
+using Interpolant = std::function<void(double t, double* y)>;
+
 struct Workspace {
   std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> mb{nullptr, nullptr};
   BodyKinematics kinematics;
@@ -79,6 +83,7 @@ struct Workspace {
   std::vector<std::unique_ptr<BlockWorkspace>> blocks;  // each block's typed workspace (or null)
   std::vector<double> sample_ydot;  // sampling the sites: a full evaluation's ẏ
   std::vector<double> accelerations;  // 6 per segment
+  std::vector<double> y_step;  // a state inside the last step (between-step states' sensing)
 };
 
 class Engine {
@@ -119,8 +124,8 @@ class Engine {
   DelayBank makeDelayBank(double expected_step) const;
   void initialState(std::mt19937_64& rng, double* y0) const;
 
-  /// Discrete data (between-step parameters such as learned weights, and the updates' own
-  /// state): size and initial values.
+  /// Discrete data (between-step parameters such as learned weights, the updates' own state,
+  /// and the blocks' between-step states): size and initial values.
   std::size_t discreteSize() const { return discrete_size_; }
   void initialDiscrete(std::mt19937_64& rng, double* d) const;
   /// Smallest non-zero update interval of the blocks (0: no updates), and each block's.
@@ -136,6 +141,18 @@ class Engine {
   /// the delay lines record after an accepted step (NaN slope: estimate from history).
   void delayedSignals(double t, const double* y, const double* ydot, const DelayBank& history,
                       const double* d, Workspace& ws, double* values, double* slopes) const;
+
+  /// After an accepted step ending at (t, y, ydot): advance the blocks' between-step states
+  /// (OdeBlock::stepStateSize) in d to t, sensing inside the step at states from `interp`
+  /// (null: only at t itself, as at the start), then give the delayed signals' values and
+  /// slopes as delayedSignals() does (from the advanced states). Without such states it is
+  /// delayedSignals(). Called again at the same t it changes nothing.
+  void acceptStep(double t, const double* y, const double* ydot, const DelayBank& history, double* d,
+                  Workspace& ws, double* values, double* slopes, const Interpolant* interp) const;
+  /// Whether some block has between-step states.
+  bool hasStepStates() const { return !step_blocks_.empty(); }
+  /// Block i's between-step states in d.
+  Slice stepStateSlice(std::size_t i) const { return block_step_state_[i]; }
 
   /// Run the discrete updates due at time t (interval divides t): an RHS evaluation at (t, y)
   /// gives their context. `which[i]` says whether block i's update is due.
@@ -154,9 +171,10 @@ class Engine {
   /// there are. A lookup by name, for setting up (not for the hot path).
   std::size_t findGroup(const std::string& name) const;
   /// One row of output group g at (t, y) with discrete data d (the sites group evaluates the
-  /// right-hand side, reading delayed signals from `history`).
+  /// right-hand side, reading delayed signals from `history`; a block's between-step states
+  /// may sense inside the last step, at states from `interp`).
   void sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d, Workspace& ws,
-              double* row) const;
+              double* row, const Interpolant* interp = nullptr) const;
 
   /// Renormalise quaternions in y (at checkpoints and restarts).
   void normalize(double* y) const;
@@ -171,6 +189,14 @@ class Engine {
   // Stages 1-6b: kinematics, sense, delayed reads, current signals (with slopes if ydot).
   void prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
                Workspace& ws, bool with_slopes, bool signals_only = false) const;
+  // Stages 1-5 (kinematics, sense; for the signals alone only the blocks whose signals read
+  // their sense) and 6a-6c (delayed reads, signals).
+  void prepareSense(double t, const double* y, const double* d, Workspace& ws, bool signals_only) const;
+  void prepareSignals(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
+                      Workspace& ws, bool with_slopes) const;
+  // Stages 1-5 for block i alone at (t, y) (kinematics, its sense): for its between-step states.
+  void senseBlock(std::size_t i, double t, const double* y, const double* d, Workspace& ws) const;
+  class BlockStepSense;
 
   std::unique_ptr<Multibody> body_;
   std::vector<std::unique_ptr<OdeBlock>> blocks_;
@@ -195,7 +221,8 @@ class Engine {
   std::vector<Slice> block_scratch_;
   std::vector<bool> block_senses_;  // has scratch or a typed workspace: its sense() runs
   std::size_t scratch_size_ = 0;
-  std::vector<Slice> block_params_, block_update_state_;
+  std::vector<Slice> block_params_, block_update_state_, block_step_state_;
+  std::vector<std::size_t> step_blocks_;  // blocks with between-step states
   std::size_t discrete_size_ = 0;
   std::vector<double> update_intervals_;  // per block
 };

@@ -51,6 +51,7 @@ struct EvalContext {
   double* scratch = nullptr;            ///< this block's scratch: written by sense(), read after
   BlockWorkspace* workspace = nullptr;  ///< this block's typed workspace (null if it has none)
   const double* params = nullptr;       ///< this block's discrete parameters (e.g. learned weights)
+  const double* step_state = nullptr;   ///< this block's between-step states (null if it has none)
 };
 
 /// ctx.workspace as the block's own type W (the one its makeWorkspace() returned).
@@ -58,6 +59,16 @@ template <class W>
 W& workspaceOf(const EvalContext& ctx) {
   return static_cast<W&>(*ctx.workspace);
 }
+
+/// What a block that advances between-step states may ask for (OdeBlock::advanceStepState):
+/// the context of an evaluation at a time t within the last accepted step, up to the block's
+/// sense(), with the state from the integrator's interpolant (exactly the accepted state at
+/// the step's end). Each call overwrites the workspace the previous one returned.
+class StepSense {
+ public:
+  virtual ~StepSense() = default;
+  virtual const EvalContext& at(double t) = 0;
+};
 
 class OdeBlock {
  public:
@@ -118,6 +129,26 @@ class OdeBlock {
   /// an RHS evaluation at (t, y) and may change the parameters and its own state.
   virtual double updateInterval() const { return 0.0; }
   virtual void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const {}
+
+  // --- states integrated by the block itself, between accepted steps ------------------------
+  // Continuous states kept out of CVODE's vector (so out of its error test, norms and linear
+  // algebra): the block advances them after every accepted step, from the step's start to its
+  // end, by a rule of its own (the skin's Merkel cells and tactile interneurons: the exact
+  // solution of their linear filters for a drive linear over the step). Only states whose
+  // signals reach the rest of the model through delays longer than the largest step may live
+  // here: during a step their signals hold the values of its start, and the engine refuses a
+  // zero-delay read of them. They are part of the run's discrete data (checkpoints save them).
+  /// Doubles of between-step data (0: none).
+  virtual std::size_t stepStateSize() const { return 0; }
+  virtual void initialStepState(double* z) const {}
+  /// Columns the block's output group has after its CVODE states (from sampleStepState()).
+  virtual std::vector<std::string> stepOutputNames() const { return {}; }
+  /// After an accepted step ending at t: advance z to t, sensing where it needs to within the
+  /// step (`sense`). Called again at the same t it changes nothing.
+  virtual void advanceStepState(StepSense& sense, double t, double* z) const {}
+  /// The sampled values (stepOutputNames()) at t within the last accepted step, from z (as
+  /// advanced to the step's end) and `sense`; at the step's end they equal the advanced states.
+  virtual void sampleStepState(StepSense& sense, double t, const double* z, double* row) const {}
 };
 
 }  // namespace fetalsim::dynamics

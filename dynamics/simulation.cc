@@ -61,6 +61,7 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
   hist_values_.assign(engine.numDelayedSignals(), 0.0);
   hist_slopes_.assign(engine.numDelayedSignals(), 0.0);
   breakpoints_ = breakpoints();
+  interp_ = [this](double t, double* y) { driver_.interpolate(t, 0, y); };
 }
 
 std::vector<double> Simulation::breakpoints() const {
@@ -77,28 +78,32 @@ int Simulation::rhs(double t, const double* y, double* ydot) {
   return 0;
 }
 
-// Record the delayed signals at the current (t_, y_). Slopes come from CVODE's interpolant
-// (k = 1) after a step, and from one RHS evaluation at the start, where the right-sided
-// derivative is wanted.
+// Record the delayed signals at the current (t_, y_), after advancing the blocks' between-step
+// states to t_ (Engine::acceptStep). Slopes come from CVODE's interpolant (k = 1) after a step,
+// and from one RHS evaluation at the start, where the right-sided derivative is wanted.
 void Simulation::recordHistory(bool first) {
-  if (engine_.numDelayedSignals() == 0) return;
+  if (engine_.numDelayedSignals() == 0) {
+    if (engine_.hasStepStates())
+      engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, nullptr, nullptr, first ? nullptr : &interp_);
+    return;
+  }
   if (first) {
     // A history to read during the first evaluations: the initial values, held (the reads at
     // t0 - D <= t0 see only this), then the same with the right-sided slopes at t0.
     std::fill(hist_values_.begin(), hist_values_.end(), 0.0);
     std::fill(hist_slopes_.begin(), hist_slopes_.end(), 0.0);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
-    engine_.delayedSignals(t_, y_.data(), nullptr, bank_, d_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+    engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, hist_values_.data(), hist_slopes_.data(), nullptr);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     engine_.evaluate(t_, y_.data(), bank_, d_.data(), ws_, ydot_.data());
-    engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
-                           hist_slopes_.data());
+    engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                       hist_slopes_.data(), nullptr);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     return;
   }
   driver_.interpolate(t_, 1, ydot_.data());
-  engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
-                         hist_slopes_.data());
+  engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                     hist_slopes_.data(), &interp_);
   bank_.push(t_, hist_values_.data(), hist_slopes_.data());
 }
 
@@ -126,7 +131,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
         std::copy(y_.begin(), y_.end(), yi_.begin());
       else
         driver_.interpolate(ts, 0, yi_.data());
-      engine_.sample(g, ts, yi_.data(), bank_, d_.data(), sample_ws_, row_.data());
+      engine_.sample(g, ts, yi_.data(), bank_, d_.data(), sample_ws_, row_.data(), &interp_);
       ++s.next;
       if (gs.window <= 0) {
         sink.append(g, ts, row_.data());

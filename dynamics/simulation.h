@@ -139,6 +139,7 @@ class Simulation {
   std::uint64_t checkpoints_written_ = 0;  // periodic checkpoints passed
   std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
   std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
+  Interpolant interp_;  // CVODE's, within the last step
 };
 
 }  // namespace fetalsim::dynamics

@@ -1,7 +1,11 @@
 #include "dynamics/skin_block.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <stdexcept>
 
+#include "dynamics/first_order_hold.h"
 #include "neuro/spinal_neuron.h"
 
 namespace fetalsim::dynamics {
@@ -29,6 +33,14 @@ SkinBlock::SkinBlock(SkinParams p)
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
+  return betweenSteps() ? std::vector<std::string>{} : sensorStateNames();
+}
+
+std::vector<std::string> SkinBlock::stepOutputNames() const {
+  return betweenSteps() ? sensorStateNames() : std::vector<std::string>{};
+}
+
+std::vector<std::string> SkinBlock::sensorStateNames() const {
   std::vector<std::string> n;
   for (std::size_t k = 0; k < points_; ++k) {
     const std::string i = std::to_string(k);
@@ -45,6 +57,10 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->p_wall.assign(faces_, 0.0);
   ws->p_point.assign(points_, 0.0);
   ws->part_force.assign(6 * p_.parts.size(), 0.0);
+  if (betweenSteps()) {
+    ws->held_states.assign(kStates * points_, 0.0);
+    ws->held_drives.assign((2 + static_cast<std::size_t>(p_.sensor_refine)) * points_, 0.0);
+  }
   return ws;
 }
 
@@ -77,6 +93,29 @@ std::vector<std::string> SkinBlock::signalNames() const {
 
 void SkinBlock::signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                         double* slopes) const {
+  if (betweenSteps()) {
+    // The states of the last accepted step; their slopes from the filters' equations (exact:
+    // the drive is that step's).
+    const double* cur = ctx.step_state + 2 + kHeld * points_;
+    const double tau = p_.merkel.tau(), w = neuro::SpinalFilter::w;
+    for (std::size_t k = 0; k < points_; ++k) {
+      const double* zk = cur + kHeld * k;
+      const double x = zk[0], u = neuro::clip01(x);
+      const double raw = neuro::spinalNeuronRaw(u, zk + 1);
+      values[k] = x;
+      values[points_ + k] = neuro::clip01(raw);
+      if (slopes) {
+        const double x_dot = (zk[3] - x) / tau;
+        const double u_dot = (x > 0 && x < 1) ? x_dot : 0.0;
+        const double raw_dot = neuro::SpinalFilter::c1 * w * zk[2] +
+                               neuro::SpinalFilter::c2 * (w * (u - zk[1]) - 2.0 * w * zk[2]) +
+                               neuro::SpinalFilter::d * u_dot;
+        slopes[k] = x_dot;
+        slopes[points_ + k] = (raw > 0 && raw < 1) ? raw_dot : 0.0;
+      }
+    }
+    return;
+  }
   for (std::size_t k = 0; k < points_; ++k) {
     const double* yk = y + kStates * k;
     values[k] = yk[0];
@@ -89,6 +128,7 @@ void SkinBlock::signals(const EvalContext& ctx, const double* y, const double* y
 }
 
 void SkinBlock::derivatives(const EvalContext& ctx, const double* y, double* ydot) const {
+  if (betweenSteps()) return;  // no states in y
   const double* p_point = workspaceOf<SkinWorkspace>(ctx).p_point.data();
   for (std::size_t k = 0; k < points_; ++k) {
     const double* yk = y + kStates * k;
@@ -104,6 +144,122 @@ void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) 
     double* b = &out.body[6 * p_.parts[pi].segment];
     for (int i = 0; i < 6; ++i) b[i] += part_force[6 * pi + i];
   }
+}
+
+// --- between steps: the Merkel → IN cascade advanced exactly ---------------------------------
+// Per point z = (x, w1, w2): τ·ẋ = s − x (MODEL.md §3.2) and the spinal-neuron filter driven by
+// x (§3.3, §5.1; its input clip is inactive: x stays in [0, 1] since s does), so ż = A·z + B·s.
+// With s linear over a piece of length h the solution is z(h) = Φ·z(0) + Γ0·s(0) + Γ1·(s(h) −
+// s(0)), the same Φ, Γ for every point (dynamics/first_order_hold.h).
+//
+// The drive is linear only approximately: it bends at contact onsets (s' jumps where the
+// pressure starts) and saturates. So each step [t0, t1] is cut into pieces by halving: the drive
+// is sensed at a piece's midpoint, and if some point's drive there is farther than sensor_tol
+// from the mean of its ends, both halves are halved again, down to pieces of h/2^sensor_refine;
+// otherwise the two halves are held linear. (sensor_refine = 0: one piece per step, no
+// midpoint.) The pieces depend on the drives only, never on the solver's steps inside the
+// physics, so the physics stays independent of the sensors.
+namespace {
+void cascade(const contact::MerkelParams& m, Eigen::Matrix3d& A, Eigen::Vector3d& B) {
+  const double a = 1.0 / m.tau(), w = neuro::SpinalFilter::w;
+  A << -a, 0, 0,
+       0, 0, w,
+       w, -w, -2.0 * w;
+  B << a, 0, 0;
+}
+
+// The hold over pieces of length h, recomputed only when h changes.
+struct HoldCache {
+  Eigen::Matrix3d A;
+  Eigen::Vector3d B;
+  double h = -1;
+  FirstOrderHold<3> f;
+  const FirstOrderHold<3>& at(double h_new) {
+    if (h_new != h) {
+      f = firstOrderHold<3>(A, B, h_new);
+      h = h_new;
+    }
+    return f;
+  }
+};
+
+// One piece for every point: z (3 per point) from drives s0 to s1.
+void holdPiece(const FirstOrderHold<3>& f, std::size_t n, const double* s0, const double* s1, double* z) {
+  for (std::size_t k = 0; k < n; ++k) {
+    double* zk = z + 3 * k;
+    const double a = zk[0], b = zk[1], c = zk[2], ds = s1[k] - s0[k];
+    for (int i = 0; i < 3; ++i) zk[i] = f.Phi(i, 0) * a + f.Phi(i, 1) * b + f.Phi(i, 2) * c + f.G0[i] * s0[k] + f.G1[i] * ds;
+  }
+}
+}  // namespace
+
+void SkinBlock::initialStepState(double* z) const { std::fill(z, z + stepStateSize(), 0.0); }
+
+void SkinBlock::drives(const EvalContext& ctx, double* s) const {
+  const double* p_point = workspaceOf<SkinWorkspace>(ctx).p_point.data();
+  for (std::size_t k = 0; k < points_; ++k) s[k] = contact::merkelDrive(p_.merkel, p_point[k]);
+}
+
+void SkinBlock::holdStep(StepSense& sense, const double* from, double t0, double t1, double* to,
+                         std::size_t stride) const {
+  const std::size_t n = points_;
+  SkinWorkspace& ws = workspaceOf<SkinWorkspace>(sense.at(t1));
+  // Level buffers: the drives at t0, at t1, then one midpoint per halving level.
+  double* s0 = ws.held_drives.data();
+  double* s1 = s0 + n;
+  double* z = ws.held_states.data();
+  drives(sense.at(t1), s1);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t i = 0; i < kStates; ++i) z[kStates * k + i] = from[kHeld * k + i];
+    s0[k] = from[kHeld * k + 3];
+  }
+  if (t1 > t0) {
+    HoldCache hold;
+    cascade(p_.merkel, hold.A, hold.B);
+    if (p_.sensor_refine == 0) {
+      holdPiece(hold.at(t1 - t0), n, s0, s1, z);
+    } else {
+      // Depth-first over the pieces, left to right: [a, b] with drives sa, sb at level L.
+      const auto piece = [&](const auto& self, double a, double b, const double* sa, const double* sb, int level) -> void {
+        const double m = 0.5 * (a + b);
+        double* sm = s1 + n * static_cast<std::size_t>(level + 1);
+        drives(sense.at(m), sm);
+        double dev = 0;
+        for (std::size_t k = 0; k < n; ++k) dev = std::max(dev, std::abs(sm[k] - 0.5 * (sa[k] + sb[k])));
+        if (dev <= p_.sensor_tol || level + 1 >= p_.sensor_refine) {
+          holdPiece(hold.at(m - a), n, sa, sm, z);
+          holdPiece(hold.at(b - m), n, sm, sb, z);
+        } else {
+          self(self, a, m, sa, sm, level + 1);
+          self(self, m, b, sm, sb, level + 1);
+        }
+      };
+      piece(piece, t0, t1, s0, s1, 0);
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t i = 0; i < kStates; ++i) to[stride * k + i] = z[kStates * k + i];
+    if (stride == kHeld) to[stride * k + 3] = s1[k];
+  }
+}
+
+// After an accepted step to t: the last step's end becomes the start, and the states at t
+// follow from the drives sensed over the step.
+void SkinBlock::advanceStepState(StepSense& sense, double t, double* z) const {
+  if (t < z[1]) throw std::logic_error("skin: between-step states advanced backwards in time");
+  const std::size_t n = kHeld * points_;
+  double* prev = z + 2;
+  double* cur = prev + n;
+  std::copy(cur, cur + n, prev);
+  z[0] = z[1];
+  holdStep(sense, prev, z[0], t, cur, kHeld);
+  z[1] = t;
+}
+
+// A sample at t in [t_prev, t_cur]: the same construction from t_prev to t; at t = t_cur it is
+// the state advanced to, bit for bit.
+void SkinBlock::sampleStepState(StepSense& sense, double t, const double* z, double* row) const {
+  holdStep(sense, z + 2, z[0], std::max(t, z[0]), row, kStates);
 }
 
 }  // namespace fetalsim::dynamics

@@ -9,6 +9,20 @@
 //
 // Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
 // Self-contact (FCL) joins this block for the fetal model.
+//
+// Where the sensor states live (SkinParams::sensors, scenario key skin.sensors):
+// - Solver: in CVODE's vector, under its error control like every other state. The sensor
+//   layout then steers the step size, so two layouts give (slightly) different physics.
+// - BetweenSteps: outside CVODE. After every accepted step the block advances them itself,
+//   exactly for a drive linear over the step (first-order hold through the Merkel drive at the
+//   step's two ends, sensed at the accepted states; dynamics/first_order_hold.h): the Merkel
+//   cell and the IN filter are linear, so the cascade (3 states per point) is one LTI system.
+//   The states are the block's between-step data (saved by checkpoints); output samples
+//   inside a step come from the same exact solution from the step's start, with the drive at
+//   the interpolated state. The physics is then bit for bit independent of where the sensors
+//   are (docs/choices.md, "Sensors outside the solver"). The signals hold their values of the
+//   step's start during a step, which is exact for every reader: all read them through D_α or
+//   D_NO, longer than any step. Both signals then have exact slopes.
 
 #include <string>
 #include <vector>
@@ -29,8 +43,17 @@ struct SkinPart {
   std::vector<contact::TactilePoint> points;
 };
 
+/// Where the Merkel and IN states are integrated (see the header comment).
+enum class SensorIntegration { Solver, BetweenSteps };
+
 struct SkinParams {
   std::string name = "skin";
+  SensorIntegration sensors = SensorIntegration::Solver;
+  /// BetweenSteps: a step's drive is held linear over pieces found by halving the step while
+  /// some point's drive at a piece's midpoint is farther than sensor_tol from the mean of its
+  /// ends, at most sensor_refine times (0: the whole step one piece, no midpoint sensed).
+  double sensor_tol = 1e-3;
+  int sensor_refine = 10;
   std::vector<SkinPart> parts;
   contact::WallParams wall;
   Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
@@ -43,6 +66,7 @@ struct SkinParams {
 /// (torque about the segment origin, force; ground; 6 values).
 struct SkinWorkspace : BlockWorkspace {
   std::vector<double> p_face, p_wall, p_point, part_force;
+  std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
 };
 
 class SkinBlock : public OdeBlock {
@@ -53,8 +77,15 @@ class SkinBlock : public OdeBlock {
   std::string name() const override { return p_.name; }
   /// 3 states per tactile point: not stored unless asked for (output.skin.rate).
   double stateOutputRate() const override { return 0.0; }
-  std::size_t stateSize() const override { return kStates * points_; }
+  std::size_t stateSize() const override { return betweenSteps() ? 0 : kStates * points_; }
   std::vector<std::string> stateNames() const override;
+  /// BetweenSteps: t_prev, t_cur, then per point (x, w1, w2, drive) at t_prev, then the same at
+  /// t_cur (the last accepted step).
+  std::size_t stepStateSize() const override { return betweenSteps() ? 2 + 2 * kHeld * points_ : 0; }
+  void initialStepState(double* z) const override;
+  std::vector<std::string> stepOutputNames() const override;
+  void advanceStepState(StepSense& sense, double t, double* z) const override;
+  void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
   void initialState(std::mt19937_64&, double* y0) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void sense(const EvalContext& ctx, const double* y) const override;
@@ -67,6 +98,7 @@ class SkinBlock : public OdeBlock {
   void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
 
   std::size_t points() const { return points_; }
+  bool betweenSteps() const { return p_.sensors == SensorIntegration::BetweenSteps && points_ > 0; }
   std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
 
@@ -76,6 +108,15 @@ class SkinBlock : public OdeBlock {
   contact::PressureField field_;
   contact::TactileSampling sampling_;
   contact::PressureFieldParams field_params_;
+
+  static constexpr std::size_t kHeld = kStates + 1;  // per point between steps: x, w1, w2, drive
+  std::vector<std::string> sensorStateNames() const;
+  // BetweenSteps: the cascade's states at t1 from `from` (x, w1, w2, drive at t0) for the
+  // drives sensed over [t0, t1], into `to`: `stride` values per point, (x, w1, w2) and, if
+  // stride is kHeld, the drive at t1.
+  void holdStep(StepSense& sense, const double* from, double t0, double t1, double* to, std::size_t stride) const;
+  // The Merkel drives of the points from ctx's sensed pressures.
+  void drives(const EvalContext& ctx, double* s) const;
 };
 
 }  // namespace fetalsim::dynamics

@@ -213,6 +213,9 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   skp.fluid.drag = sc.number("fluid.drag");
   skp.merkel.p_half = sc.number("merkel.p_half");
   skp.merkel.cutoff_hz = sc.number("merkel.cutoff");
+  skp.sensors = sc.text("skin.sensors") == "between_steps" ? SensorIntegration::BetweenSteps : SensorIntegration::Solver;
+  skp.sensor_tol = sc.number("skin.sensor_tol");
+  skp.sensor_refine = static_cast<int>(sc.integer("skin.sensor_refine"));
 
   // The spinal circuit: one unit per muscle (MODEL.md §5), the wiring from the model file, the
   // experiment's parameters from the scenario.

@@ -114,6 +114,19 @@ std::vector<KeySpec> buildSchema() {
   // --- touch (MODEL.md §3.2)
   s.push_back(num("merkel.p_half", 20.0, 0, 1e9, "Pa", "pressure of half-maximal Merkel drive", true));
   s.push_back(num("merkel.cutoff", 50.0, 0, 1e6, "Hz", "Merkel low-pass cut-off", true));
+  s.push_back(choice("skin.sensors", "solver", {"solver", "between_steps"},
+                     "where the Merkel cells and tactile interneurons are integrated: solver = in CVODE's "
+                     "vector, under its error control (their layout then steers the step size); "
+                     "between_steps = outside CVODE, advanced exactly after each accepted step for a drive "
+                     "linear over the step, so the physics does not depend on the sensor layout, bit for "
+                     "bit (docs/choices.md)"));
+  s.push_back(num("skin.sensor_tol", 1e-3, 0, 1, "",
+                  "between_steps: a step's Merkel drive is held linear over pieces, halved while some "
+                  "point's drive at a piece's midpoint is farther than this from the mean of its ends",
+                  true));
+  s.push_back(integer("skin.sensor_refine", 10, 0, 30,
+                      "between_steps: most halvings of a step for skin.sensor_tol (0: the whole step one "
+                      "piece, no drive sensed inside it)"));
   // --- spinal circuit (MODEL.md §4.4, §5)
   s.push_back(num("neuro.i_tonic", 0.6, -10, 10, "",
                   "tonic input of the oscillators [M10 Table II: 0.6; the simple_*.toml scenarios use 1.0, see docs/results/regime_map.md]"));

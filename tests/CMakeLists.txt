@@ -10,6 +10,7 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  dynamics/test_sensors_between_steps.cc
   scenarios/test_hdf5_sink.cc
   scenarios/test_results_journal.cc
   scenarios/test_fetal_body.cc
@@ -82,6 +83,8 @@ add_test(NAME cli.kill_resume_newton COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cl
 add_test(NAME cli.kill_resume_fixed_point COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 12 24 5 --set output.checkpoint_interval=0.25
          --set output.q.rate=1000 --set output.u.rate=1000)
+add_test(NAME cli.resume_sensors_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sensors.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
 add_test(NAME cli.disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_full.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume_checks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_checks.sh ${FETALSIM_BIN}

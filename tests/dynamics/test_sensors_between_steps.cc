@@ -1,0 +1,315 @@
+// The skin's sensors integrated between steps (skin.sensors = between_steps; dynamics/skin_block.h):
+// (a) the physics does not depend on the sensor layout, bit for bit, and does with the sensors
+//     in the solver (so the test can fail);
+// (b) the block's exact first-order-hold filters against a fine-step reference of the Merkel
+//     and IN equations the solver integrates, for a ramp and a sine drive;
+// (c) a run resumed from a checkpoint continues bit for bit.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <vector>
+
+#include "contact/merkel.h"
+#include "contact/skin.h"
+#include "dynamics/memory_sink.h"
+#include "dynamics/simulation.h"
+#include "dynamics/skin_block.h"
+#include "neuro/spinal_neuron.h"
+#include "scenarios/models.h"
+
+using namespace fetalsim;
+using namespace fetalsim::dynamics;
+
+namespace {
+// The one-joint model with `layout`, the settings of scenarios/simple_uneven.toml and `sets`.
+scenarios::CompiledModel simple(const std::string& layout, const std::vector<std::string>& sets) {
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/" + layout + ".toml\"\n"
+      "[neuro]\ni_tonic = 1.0\ntendon_organ_units = \"nA\"\n"
+      "[solver]\nmethod = \"adams\"\niteration = \"newton\"\nlinear_solver = \"spgmr\"\nrtol = 1e-6\natol = 1e-8\n",
+      "test");
+  for (const auto& s : sets) sc.set(s);
+  return scenarios::compile(sc);
+}
+
+struct Run {
+  scenarios::CompiledModel cm;
+  std::vector<double> y, d;
+  std::vector<double> q, u, skin;  // sampled rows, concatenated
+  long steps = 0;
+};
+
+std::vector<double> rows(const MemorySink& sink, const Engine& e, const std::string& group) {
+  const std::size_t g = e.findGroup(group), w = e.outputGroups()[g].width();
+  std::vector<double> out;
+  for (std::size_t r = 0; r < sink.times(g).size(); ++r)
+    for (std::size_t c = 0; c < w; ++c) out.push_back(sink.at(g, r, c));
+  return out;
+}
+
+Run run(const std::string& layout, const std::vector<std::string>& sets) {
+  Run r{simple(layout, sets), {}, {}, {}, {}, {}, 0};
+  Simulation sim(*r.cm.engine, r.cm.settings, 1);
+  MemorySink sink(r.cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  r.y = sim.y();
+  r.d = sim.discrete();
+  r.steps = sim.stats().steps;
+  r.q = rows(sink, *r.cm.engine, "q");
+  r.u = rows(sink, *r.cm.engine, "u");
+  r.skin = rows(sink, *r.cm.engine, "skin");
+  return r;
+}
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// Sensing that feeds nothing: no tactile gains, frozen weights; samples of q, u at 1 kHz.
+const std::vector<std::string> kDeaf = {"run.duration=1.5", "neuro.g_alpha=0", "neuro.g_no=0", "learning.enabled=false",
+                                        "output.q.rate=1000", "output.u.rate=1000", "output.skin.rate=100"};
+std::vector<std::string> with(std::vector<std::string> v, const std::string& s) {
+  v.push_back(s);
+  return v;
+}
+}  // namespace
+
+TEST_CASE("sensors between steps: the one-joint model moves the same with either layout, bit for bit") {
+  const Run uni = run("uniform", with(kDeaf, "skin.sensors=between_steps"));
+  const Run une = run("uneven", with(kDeaf, "skin.sensors=between_steps"));
+  REQUIRE(uni.y.size() == une.y.size());
+  CHECK(uni.q.size() > 1000);
+  CHECK(sameBits(uni.q, une.q));
+  CHECK(sameBits(uni.u, une.u));
+  CHECK(sameBits(uni.y, une.y));  // every state CVODE integrates: mechanics, muscles, circuit
+  CHECK(uni.steps == une.steps);
+  // Not vacuous: the two layouts feel different things, and the link moves.
+  CHECK_FALSE(sameBits(uni.skin, une.skin));
+  double moved = 0;
+  for (double v : uni.u) moved = std::max(moved, std::abs(v));
+  CHECK(moved > 0.1);
+
+  // With the sensors under the solver's error control, the layouts steer the step size.
+  const Run uni_s = run("uniform", with(kDeaf, "skin.sensors=solver"));
+  const Run une_s = run("uneven", with(kDeaf, "skin.sensors=solver"));
+  CHECK_FALSE(sameBits(uni_s.q, une_s.q));
+  CHECK(uni_s.steps != une_s.steps);
+}
+
+TEST_CASE("sensors between steps: the Merkel and IN outputs follow the solver's to its tolerance") {
+  // The same model with the tactile pathways live (default gains, learning on): over 1 s the
+  // sampled sensor states of the two modes agree to 6e-3 (measured), about the solver mode's
+  // own error against a tight reference (4e-3 in x, 1.3e-2 in the IN outputs; docs/choices.md).
+  const Run a = run("uneven", {"run.duration=1.0", "output.skin.rate=1000"});
+  const Run b = run("uneven", {"run.duration=1.0", "output.skin.rate=1000", "skin.sensors=between_steps"});
+  REQUIRE(a.skin.size() == b.skin.size());
+  double err = 0, peak = 0;
+  for (std::size_t i = 0; i < a.skin.size(); ++i) {
+    err = std::max(err, std::abs(a.skin[i] - b.skin[i]));
+    peak = std::max(peak, std::abs(a.skin[i]));
+  }
+  CHECK(peak > 0.1);  // they feel something
+  MESSAGE("max abs difference of the sensor states between the modes over 1 s: " << err);
+  CHECK(err < 0.02);
+}
+
+namespace {
+// A skin with one tactile point whose drive the test prescribes: its sense sets the block's
+// workspace by hand, as sense() would, to the pressure whose Merkel drive is s(t).
+struct OnePoint : StepSense {
+  SkinBlock block;
+  std::unique_ptr<BlockWorkspace> ws;
+  std::vector<double> z;
+  std::function<double(double)> s;
+  EvalContext c;
+  long senses = 0;
+  double last = -1;
+  OnePoint(SkinParams p, std::function<double(double)> drive)
+      : block(std::move(p)), ws(block.makeWorkspace()), z(block.stepStateSize()), s(std::move(drive)) {
+    block.initialStepState(z.data());
+  }
+  const EvalContext& at(double t) override {
+    const double ph = block.params().merkel.p_half, st = s(t);
+    static_cast<SkinWorkspace&>(*ws).p_point[0] = ph * st / (1.0 - st);
+    c.workspace = ws.get();
+    c.step_state = z.data();
+    if (t != last) ++senses;  // a sense asked for again at the same time is the engine's cached one
+    last = t;
+    return c;
+  }
+};
+
+SkinParams onePointSkin(int refine) {
+  SkinParams p;
+  p.sensors = SensorIntegration::BetweenSteps;
+  p.sensor_refine = refine;
+  SkinPart part;
+  part.segment = 0;
+  part.mesh = contact::cylinderSkin(0.025, 0.1, 12, 5, 3);
+  part.points.push_back({Eigen::Vector3d(0.025, 0.0, 0.05), -1});
+  contact::attachToFaces(part.mesh, part.points);
+  p.parts.push_back(part);
+  return p;
+}
+
+// The Merkel and IN equations as the solver integrates them (contact/merkel.h,
+// neuro/spinal_neuron.h), by classical RK4 with step about dt; z = (x, w1, w2).
+void rk4(const contact::MerkelParams& m, const std::function<double(double)>& s, double t0, double t1, double dt,
+         double* z) {
+  auto f = [&](double t, const double* a, double* d) {
+    d[0] = contact::merkelDot(m, s(t), a[0]);
+    neuro::spinalNeuronDot(neuro::clip01(a[0]), a + 1, d + 1);
+  };
+  const int n = std::max(1, static_cast<int>(std::ceil((t1 - t0) / dt - 1e-9)));
+  const double h = (t1 - t0) / n;
+  for (int i = 0; i < n; ++i) {
+    const double t = t0 + i * h;
+    double k1[3], k2[3], k3[3], k4[3], a[3];
+    f(t, z, k1);
+    for (int j = 0; j < 3; ++j) a[j] = z[j] + 0.5 * h * k1[j];
+    f(t + 0.5 * h, a, k2);
+    for (int j = 0; j < 3; ++j) a[j] = z[j] + 0.5 * h * k2[j];
+    f(t + 0.5 * h, a, k3);
+    for (int j = 0; j < 3; ++j) a[j] = z[j] + h * k3[j];
+    f(t + h, a, k4);
+    for (int j = 0; j < 3; ++j) z[j] += h / 6.0 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
+  }
+}
+
+struct HoldResult {
+  double err = 0;     // max abs error of x, w1, w2 at the steps' ends and mid-step samples
+  double in_err = 0;  // of the IN output at the steps' ends
+  long senses = 0;    // by the steps' advances
+};
+
+// The between-step states advanced with steps h over [0, T] (and sampled mid-step, after each
+// step as the simulation does) against the reference, for drive s(t).
+HoldResult holdError(const std::function<double(double)>& s, double h, double T, int refine) {
+  OnePoint sk(onePointSkin(refine), s);
+  const contact::MerkelParams& m = sk.block.params().merkel;
+  sk.block.advanceStepState(sk, 0.0, sk.z.data());
+  double ref[3] = {0, 0, 0};
+  HoldResult r;
+  double t = 0;
+  const int n = static_cast<int>(std::lround(T / h));
+  for (int i = 1; i <= n; ++i) {
+    const double t1 = i * h;
+    double mid[3] = {ref[0], ref[1], ref[2]};
+    const double tm = t + 0.37 * h;
+    rk4(m, s, t, tm, 1e-6, mid);
+    rk4(m, s, t, t1, 1e-6, ref);
+    const long before = sk.senses;
+    sk.block.advanceStepState(sk, t1, sk.z.data());
+    r.senses += sk.senses - before;
+    double row[3];
+    sk.block.sampleStepState(sk, tm, sk.z.data(), row);
+    for (int j = 0; j < 3; ++j) r.err = std::max(r.err, std::abs(row[j] - mid[j]));
+    // The state at the step's end, also as a sample (equal bit for bit) and as signals.
+    const double* cur = sk.z.data() + 2 + 4;
+    sk.block.sampleStepState(sk, t1, sk.z.data(), row);
+    CHECK(std::memcmp(row, cur, sizeof row) == 0);
+    double values[2], slopes[2];
+    sk.block.signals(sk.at(t1), nullptr, nullptr, values, slopes);
+    CHECK(values[0] == cur[0]);
+    CHECK(slopes[0] == doctest::Approx(contact::merkelDot(m, s(t1), cur[0])).epsilon(1e-12));
+    for (int j = 0; j < 3; ++j) r.err = std::max(r.err, std::abs(cur[j] - ref[j]));
+    r.in_err = std::max(r.in_err, std::abs(values[1] - neuro::spinalNeuronOutput(neuro::clip01(ref[0]), ref + 1)));
+    t = t1;
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("sensors between steps: exact for a ramp drive, second order for a sine") {
+  // A ramp is linear over every step: the hold is exact, up to rounding (and the reference's
+  // RK4 error, below 1e-12 at dt = 1 µs). One piece per step (sensor_refine = 0).
+  auto ramp = [](double t) { return 0.9 * t / 0.3; };
+  const HoldResult r = holdError(ramp, 1e-3, 0.3, 0);
+  CHECK(r.err < 1e-11);
+  CHECK(r.in_err < 1e-11);
+  CHECK(holdError(ramp, 4.7e-3, 0.3, 0).err < 1e-11);  // T not a multiple of h
+  // A 5 Hz sine: the hold's error is at most (h²/8)·max|s''| (the filters' impulse responses
+  // from s to x and w1 are positive with gain 1), here 4.9e-5 at h = 1 ms, and a quarter of it
+  // at half the step; the IN output adds its direct term (≤ 1.8 times, measured 1.0).
+  const double w = 2 * M_PI * 5.0;
+  auto sine = [w](double t) { return 0.5 + 0.4 * std::sin(w * t); };
+  const double bound = 1e-6 / 8 * 0.4 * w * w;
+  const HoldResult e1 = holdError(sine, 1e-3, 0.6, 0), e2 = holdError(sine, 0.5e-3, 0.6, 0);
+  MESSAGE("sine, one piece per step: error " << e1.err << " at h = 1 ms, " << e2.err << " at 0.5 ms, IN "
+                                             << e1.in_err << ", bound " << bound);
+  CHECK(e1.err < bound);
+  CHECK(e1.in_err < 1.8 * bound);
+  CHECK(e1.err > 1e-3 * bound);  // the reference can tell
+  CHECK(e2.err / e1.err == doctest::Approx(0.25).epsilon(0.1));
+  // With the midpoint sensed (the default), every step is two pieces: a quarter again.
+  const HoldResult e3 = holdError(sine, 1e-3, 0.6, 10);
+  CHECK(e3.err / e1.err == doctest::Approx(0.25).epsilon(0.1));
+  CHECK(e3.senses == 2 * 600);  // per step: the end, the midpoint
+}
+
+TEST_CASE("sensors between steps: halving finds a contact onset inside a step") {
+  // A drive with a kink, as at a wall-contact onset (the pressure starts from zero with a
+  // finite slope, MODEL.md §2): 0 until 2.3 ms into a 1 ms step grid, then saturating fast.
+  auto onset = [](double t) {
+    const double p = std::max(0.0, t - 0.0123) * 7e5 * 0.1;  // E·δ̇·t, Pa
+    return p / (p + 20.0);
+  };
+  const HoldResult plain = holdError(onset, 1e-3, 0.03, 0);
+  const HoldResult fine = holdError(onset, 1e-3, 0.03, 10);
+  MESSAGE("contact onset: error " << plain.err << " in one piece per step, " << fine.err << " halved (IN "
+                                  << plain.in_err << ", " << fine.in_err << "), " << fine.senses << " senses");
+  CHECK(plain.err > 5e-3);   // a step across the onset misses it
+  CHECK(fine.err < 1e-3);    // halving: within sensor_tol
+  CHECK(fine.in_err < 1e-3);
+  CHECK(fine.err < plain.err / 50);
+  CHECK(fine.senses < 2 * 30 + 120);  // only the steps near the onset are cut finer
+}
+
+TEST_CASE("sensors between steps: a run resumed from a checkpoint continues bit for bit") {
+  const std::vector<std::string> sets = {"skin.sensors=between_steps", "output.checkpoint_interval=0.2",
+                                         "output.skin.rate=1000"};
+  auto full_cm = simple("uneven", with(sets, "run.duration=0.4"));
+  Simulation full(*full_cm.engine, full_cm.settings, 3);
+  MemorySink s_full(full_cm.engine->outputGroups());
+  full.start();
+  full.run(s_full, "");
+  auto half_cm = simple("uneven", with(sets, "run.duration=0.2"));
+  Simulation half(*half_cm.engine, half_cm.settings, 3);
+  MemorySink s_part(half_cm.engine->outputGroups());
+  half.start();
+  half.run(s_part, "");
+  Simulation rest(*full_cm.engine, full_cm.settings, 3);
+  rest.restore(half.checkpoint(s_part), s_part);
+  rest.run(s_part, "");
+  CHECK(sameBits(full.y(), rest.y()));
+  CHECK(sameBits(full.discrete(), rest.discrete()));  // weights and the sensors' states
+  CHECK(full.stats().steps == rest.stats().steps);
+  const Engine& e = *full_cm.engine;
+  CHECK(sameBits(rows(s_full, e, "skin"), rows(s_part, e, "skin")));
+  CHECK(sameBits(rows(s_full, e, "q"), rows(s_part, e, "q")));
+}
+
+TEST_CASE("sensors between steps: read only through a delay") {
+  // The engine refuses a zero-delay read of a signal advanced between steps.
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n", "test");
+  sc.set("skin.sensors=between_steps");
+  sc.set("neuro.d_alpha=0.01");
+  CHECK_NOTHROW(scenarios::compile(sc));
+  Engine e(nullptr);
+  SkinParams p = onePointSkin(10);
+  e.addBlock(std::make_unique<SkinBlock>(p));
+  struct Reader : OdeBlock {
+    std::string name() const override { return "reader"; }
+    std::size_t stateSize() const override { return 1; }
+    std::vector<std::string> stateNames() const override { return {"z"}; }
+    void initialState(std::mt19937_64&, double* y0) const override { y0[0] = 0; }
+    std::vector<DelayedRead> delayedReads() const override { return {{"skin.merkel0", 0.0}}; }
+    void derivatives(const EvalContext&, const double*, double* yd) const override { yd[0] = 0; }
+  };
+  e.addBlock(std::make_unique<Reader>());
+  CHECK_THROWS_WITH_AS(e.finalize(), doctest::Contains("only through a delay"), std::invalid_argument);
+}
