@@ -6,7 +6,7 @@ usage: bench/sensor_accuracy.py FETALSIM SCENARIO [--duration 5] [--out DIR] [--
 
 Runs the scenario with each configuration below, the sensors' output group sampled at 1 kHz,
 and prints one markdown table: per configuration the steps and RHS evaluations per simulated
-second, the wall time, and the max abs error against the reference (solver mode at rtol 1e-10,
+second, the CPU and wall time of the run (startup included), and the max abs error against the reference (solver mode at rtol 1e-10,
 atol 1e-12) of the Merkel outputs x, of the IN outputs (computed from the sampled filter states
 as the skin's signals are) and of the joint angles q, over the first second and over the whole
 run. `--set` keys go to every run (e.g. the sensors-feed-nothing variant: neuro.g_alpha=0
@@ -15,6 +15,7 @@ to its own tolerance and the sensor errors are the filters' own)."""
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -32,6 +33,7 @@ CONFIGS = [
     ("reference: solver, rtol 1e-10, atol 1e-12", ["skin.sensors=solver", "solver.rtol=1e-10", "solver.atol=1e-12"]),
     ("solver, rtol 1e-6 (the scenario's)", ["skin.sensors=solver"]),
     ("between_steps, rtol 1e-6", ["skin.sensors=between_steps"]),
+    ("between_steps, rtol 1e-6, one piece per step (sensor_refine 0)", ["skin.sensors=between_steps", "skin.sensor_refine=0"]),
     ("between_steps, rtol 1e-10, atol 1e-12", ["skin.sensors=between_steps", "solver.rtol=1e-10", "solver.atol=1e-12"]),
 ]
 
@@ -67,15 +69,18 @@ def main():
         for s in sets + a.set:
             cmd += ["--set", s]
         t0 = time.perf_counter()
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         wall = time.perf_counter() - t0
+        cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
         r = load(os.path.join(d, "results.h5"))
-        r["label"], r["wall"] = label, wall
+        r["label"], r["wall"], r["cpu"] = label, wall, cpu
         runs.append(r)
         print("ran: %s (%.1f s wall)" % (label, wall), file=sys.stderr)
     ref = runs[0]
     one = ref["t"] <= 1.0 + 1e-9
-    print("| configuration | steps / s | RHS / s | wall s | max abs error x (1 s / %g s) | IN (1 s / %g s) | q rad (1 s / %g s) |"
+    print("| configuration | steps / s | RHS / s | CPU s (wall s) | max abs error x (1 s / %g s) | IN (1 s / %g s) | q rad (1 s / %g s) |"
           % (a.duration, a.duration, a.duration))
     print("|---|---|---|---|---|---|---|")
     for r in runs:
@@ -83,7 +88,7 @@ def main():
         for key in ("x", "in", "q"):
             e = np.abs(r[key] - ref[key])
             errs.append("%.2g / %.2g" % (e[one].max(), e.max()))
-        print("| %s | %.0f | %.0f | %.1f | %s |" % (r["label"], r["steps"] / a.duration, r["rhs"] / a.duration, r["wall"],
+        print("| %s | %.0f | %.0f | %.1f (%.1f) | %s |" % (r["label"], r["steps"] / a.duration, r["rhs"] / a.duration, r["cpu"], r["wall"],
                                                    " | ".join(errs)))
     print("(scenario %s, %g s, extra keys: %s; outputs in %s)" % (a.scenario, a.duration, " ".join(a.set) or "none", out))
 

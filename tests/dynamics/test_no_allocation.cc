@@ -6,6 +6,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
+#include "dynamics/skin_block.h"
 #include "scenarios/models.h"
 
 namespace {
@@ -69,4 +71,44 @@ TEST_CASE("the blocks' RHS stages allocate nothing") {
     }
     CHECK(e.numBlocks() == 3);
   }
+}
+
+TEST_CASE("the skin's sensors advanced between steps allocate nothing") {
+  // The block's own work between steps: the halving, the holds (fixed-size Eigen) and the
+  // sampling; its senses here return one evaluation's context (Simbody's realize, which the
+  // engine's sensing calls, allocates its own temporaries, as in the delay recording).
+  using namespace fetalsim;
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n", "test");
+  sc.set("run.duration=0.2");
+  sc.set("skin.sensors=between_steps");
+  sc.set("skin.sensor_tol=1e-9");  // every step halved to the end
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, 1);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const dynamics::Engine& e = *cm.engine;
+  REQUIRE(e.hasStepStates());
+  const std::size_t b = e.numBlocks() - 1;
+  REQUIRE(e.block(b).name() == "skin");
+  dynamics::Workspace ws = e.makeWorkspace();
+  std::vector<double> y = sim.y(), d = sim.discrete(), ydot(y.size(), 0.0);
+  e.evaluate(sim.t(), y.data(), sim.history(), d.data(), ws, ydot.data());
+  struct Sensed : dynamics::StepSense {
+    dynamics::EvalContext ctx;
+    const dynamics::EvalContext& at(double) override { return ctx; }
+  } sense;
+  sense.ctx = e.context(b, sim.t(), d.data(), ws);
+  double* z = d.data() + e.stepStateSlice(b).offset;
+  std::vector<double> row(e.outputGroups()[e.findGroup("skin")].width());
+  // Drives that differ from the last step's, so that the halving runs.
+  auto& sk = dynamic_cast<dynamics::SkinWorkspace&>(*sense.ctx.workspace);
+  for (double& p : sk.p_point) p += 50.0;
+  g_allocations = 0;
+  g_counting = true;
+  e.block(b).advanceStepState(sense, sim.t() + 1e-3, z);
+  e.block(b).sampleStepState(sense, sim.t() + 0.5e-3, z, row.data());
+  g_counting = false;
+  CHECK(g_allocations == 0);
 }
