@@ -96,6 +96,7 @@ void SkinBlock::signals(const EvalContext& ctx, const double* y, const double* y
   if (betweenSteps()) {
     // The states of the last accepted step; their slopes from the filters' equations (exact:
     // the drive is that step's).
+    if (!ctx.step_state) throw std::logic_error("skin: sensors between steps need the run's discrete data");
     const double* cur = ctx.step_state + 2 + kHeld * points_;
     const double tau = p_.merkel.tau(), w = neuro::SpinalFilter::w;
     for (std::size_t k = 0; k < points_; ++k) {
