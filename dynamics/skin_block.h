@@ -14,15 +14,17 @@
 // - Solver: in CVODE's vector, under its error control like every other state. The sensor
 //   layout then steers the step size, so two layouts give (slightly) different physics.
 // - BetweenSteps: outside CVODE. After every accepted step the block advances them itself,
-//   exactly for a drive linear over the step (first-order hold through the Merkel drive at the
-//   step's two ends, sensed at the accepted states; dynamics/first_order_hold.h): the Merkel
-//   cell and the IN filter are linear, so the cascade (3 states per point) is one LTI system.
-//   The states are the block's between-step data (saved by checkpoints); output samples
-//   inside a step come from the same exact solution from the step's start, with the drive at
-//   the interpolated state. The physics is then bit for bit independent of where the sensors
-//   are (docs/choices.md, "Sensors outside the solver"). The signals hold their values of the
-//   step's start during a step, which is exact for every reader: all read them through D_α or
-//   D_NO, longer than any step. Both signals then have exact slopes.
+//   exactly for a drive held linear over pieces of the step (first-order hold,
+//   dynamics/first_order_hold.h): the Merkel cell and the IN filter are linear, so the cascade
+//   (3 states per point) is one LTI system. The pieces come from halving the step where the
+//   drive bends (sensor_tol, sensor_refine), the drive sensed at the state from CVODE's
+//   interpolant (at the step's end, the accepted state). The states are the block's
+//   between-step data (saved by checkpoints); output samples inside a step are the same
+//   construction from the step's start to the sample time. The physics is then bit for bit
+//   independent of where the sensors are (docs/choices.md, "Sensors outside the solver"). The
+//   signals hold their values of the step's start during a step, which is exact for every
+//   reader: all read them through D_α or D_NO, longer than any step. Both signals then have
+//   exact slopes.
 
 #include <string>
 #include <vector>
