@@ -98,3 +98,6 @@ add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/so
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.analyze_injection COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_injection.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/provenance.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+# ctest splits a discovered test name at ';' into names that run nothing and pass: refuse them.
+add_test(NAME meta.test_names_without_semicolons
+  COMMAND bash -c "! grep -rn 'TEST_CASE(\"[^\"]*;' '${CMAKE_CURRENT_SOURCE_DIR}'")

@@ -34,7 +34,7 @@ bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
 }
 }  // namespace
 
-TEST_CASE("same scenario and seed: identical samples, bit for bit; another seed differs") {
+TEST_CASE("same scenario and seed: identical samples, bit for bit, another seed differs") {
   // The one-joint model draws its oscillators' initial states and its weights from the seed.
   auto run = [](int seed) {
     auto cm = model("simple", {"run.duration=0.2", "output.checkpoint_interval=0.05", "run.seed=" + std::to_string(seed)});
@@ -83,7 +83,7 @@ TEST_CASE("restoring a checkpoint continues exactly as the uninterrupted run") {
   }
 }
 
-TEST_CASE("a step limit at or above the smallest delay is refused; the default is half of it") {
+TEST_CASE("a step limit at or above the smallest delay is refused, the default is half of it") {
   CHECK_THROWS(model("delayed_feedback", {"solver.max_step=0.05"}));
   auto cm = model("delayed_feedback", {});
   CHECK(cm.engine->minDelay() == 0.05);
@@ -141,7 +141,7 @@ TEST_CASE("Adams, BDF dense, BDF SPGMR and Adams-Newton agree on the chain withi
   }
 }
 
-TEST_CASE("output groups are found by name; a missing name is an error that names it") {
+TEST_CASE("output groups are found by name, a missing name is an error that names it") {
   auto cm = model("delay_equation", {"run.duration=0.1"});
   const dynamics::Engine& e = *cm.engine;
   const std::size_t g = e.findGroup("dde");

@@ -74,7 +74,7 @@ double steadyIa(double l, double fusimotor) {
 }
 }  // namespace
 
-TEST_CASE("resting spindle: z = 0.015/(b + 1), Ia ≈ 48 pulses/s; with i = 150: Ia ≈ 560") {
+TEST_CASE("resting spindle: z = 0.015/(b + 1), Ia ≈ 48 pulses/s, with i = 150: Ia ≈ 560") {
   CHECK(spindleRestingZ(0.05, 0.0) == doctest::Approx(0.015 / 100.0).epsilon(1e-9));
   const double b150 = spindleB(150);
   CHECK(spindleRestingZ(0.05, 150.0) == doctest::Approx(0.015 / (b150 + 1.0)).epsilon(1e-9));

@@ -432,7 +432,7 @@ TEST_CASE("MJCF: a mesh geom's mass properties are the closed mesh's, exactly (a
   }
 }
 
-TEST_CASE("MJCF: geoms become each segment's skin, one region per geom; ground sites stay put; fluid brakes") {
+TEST_CASE("MJCF: geoms become each segment's skin, one region per geom, ground sites stay put, fluid brakes") {
   const std::string file = std::string(FETALSIM_TEST_DATA) + "/mjcf/chain_ball.xml";
   const auto md = scenarios::readMjcf(file);
   REQUIRE(md.skins.size() == 5);

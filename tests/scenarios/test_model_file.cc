@@ -287,7 +287,7 @@ TEST_CASE("the one-joint model from its files: 12 muscles, 109 points, the skin 
   for (std::size_t j = 0; j < het.muscles.size(); ++j) CHECK(het.muscles[j].l0 == (j % 4 == 0 ? 0.07 : 0.0));
 }
 
-TEST_CASE("two tactile points on one skin face are refused; the one-joint skins give each its own") {
+TEST_CASE("two tactile points on one skin face are refused, the one-joint skins give each its own") {
   TempDir dir;
   // The one-joint model's former skin (24 x 6 x 4 facets) put the uneven layout's 109 points on 81 faces.
   const std::string coarse = dir.write("coarse.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n"

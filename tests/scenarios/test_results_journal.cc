@@ -136,7 +136,7 @@ TEST_CASE("results journal: an uncommitted modification is rolled back byte for 
   CHECK(readValues(file).size() == 610);
 }
 
-TEST_CASE("results journal: a torn journal header means nothing was written; rollback of a created file") {
+TEST_CASE("results journal: a torn journal header means nothing was written, rollback of a created file") {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   TempDir tmp;
   const fs::path file = tmp.dir / "results.h5";

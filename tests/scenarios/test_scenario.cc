@@ -99,7 +99,7 @@ TEST_CASE("a model that cannot be built is an InputError naming the key") {
   }
 }
 
-TEST_CASE("output groups: rates their owners declare unless set; a key naming no group of the model is refused") {
+TEST_CASE("output groups: rates their owners declare unless set, a key naming no group of the model is refused") {
   const std::string chain = "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uniform.toml\"\n";
   Scenario sc = Scenario::fromString(chain + "[output.circuit]\nrate = 3.0\n", "g.toml");
   auto cm = compile(sc);
