@@ -12,6 +12,7 @@ add_library(fetalsim_dynamics STATIC
   linear_delay_block.cc
   muscle_bank_block.cc
   skin_block.cc
+  first_order_hold.cc
   spinal_circuit_block.cc
   torque_actuator_block.cc
   skin_measures.cc

@@ -67,6 +67,7 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
   hist_values_.assign(engine.numDelayedSignals(), 0.0);
   hist_slopes_.assign(engine.numDelayedSignals(), 0.0);
   breakpoints_ = breakpoints();
+  interp_ = [this](double t, double* y) { driver_.interpolate(t, 0, y); };
 }
 
 std::vector<double> Simulation::breakpoints() const {
@@ -83,28 +84,32 @@ int Simulation::rhs(double t, const double* y, double* ydot) {
   return 0;
 }
 
-// Record the delayed signals at the current (t_, y_). Slopes come from CVODE's interpolant
-// (k = 1) after a step, and from one RHS evaluation at the start, where the right-sided
-// derivative is wanted.
+// Record the delayed signals at the current (t_, y_), after advancing the blocks' between-step
+// states to t_ (Engine::acceptStep). Slopes come from CVODE's interpolant (k = 1) after a step,
+// and from one RHS evaluation at the start, where the right-sided derivative is wanted.
 void Simulation::recordHistory(bool first) {
-  if (engine_.numDelayedSignals() == 0) return;
+  if (engine_.numDelayedSignals() == 0) {
+    if (engine_.hasStepStates())
+      engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, nullptr, nullptr, first ? nullptr : &interp_);
+    return;
+  }
   if (first) {
     // A history to read during the first evaluations: the initial values, held (the reads at
     // t0 - D <= t0 see only this), then the same with the right-sided slopes at t0.
     std::fill(hist_values_.begin(), hist_values_.end(), 0.0);
     std::fill(hist_slopes_.begin(), hist_slopes_.end(), 0.0);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
-    engine_.delayedSignals(t_, y_.data(), nullptr, bank_, d_.data(), ws_, hist_values_.data(), hist_slopes_.data());
+    engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, hist_values_.data(), hist_slopes_.data(), nullptr);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     engine_.evaluate(t_, y_.data(), bank_, d_.data(), ws_, ydot_.data());
-    engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
-                           hist_slopes_.data());
+    engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                       hist_slopes_.data(), nullptr);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     return;
   }
   driver_.interpolate(t_, 1, ydot_.data());
-  engine_.delayedSignals(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
-                         hist_slopes_.data());
+  engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                     hist_slopes_.data(), &interp_);
   bank_.push(t_, hist_values_.data(), hist_slopes_.data());
 }
 
@@ -133,7 +138,14 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
       due_samples_.emplace_back(ts, g);
     }
   }
-  std::sort(due_samples_.begin(), due_samples_.end());
+  // By time; at one time the groups that sense elsewhere (between-step states) last, since
+  // they overwrite the workspace the others read.
+  std::sort(due_samples_.begin(), due_samples_.end(), [&](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    const bool ea = engine_.sampleSensesElsewhere(a.second), eb = engine_.sampleSensesElsewhere(b.second);
+    if (ea != eb) return eb;
+    return a.second < b.second;
+  });
   for (std::size_t i = 0; i < due_samples_.size();) {
     const double ts = due_samples_[i].first;
     std::size_t j = i;
@@ -147,7 +159,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
     engine_.prepareSample(level, ts, yi_.data(), bank_, d_.data(), sample_ws_);
     for (; i < j; ++i) {
       const std::size_t g = due_samples_[i].second;
-      engine_.sampleFrom(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data());
+      engine_.sampleFrom(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data(), &interp_);
       ++samplers_[g].next;
       reduce(g, ts, row_.data(), sink);
     }

@@ -147,6 +147,7 @@ class Simulation {
   std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
   std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
   std::vector<std::pair<double, std::size_t>> due_samples_;  // (time, group) due in a step
+  Interpolant interp_;  // CVODE's, within the last step
 };
 
 }  // namespace fetalsim::dynamics

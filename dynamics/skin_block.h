@@ -8,7 +8,24 @@
 // kinematics onto the field and its 3 states per point onto the Merkel and IN kernels.
 //
 // Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
-// Self-contact (FCL) joins this block for the fetal model.
+// Self-contact (contact::SelfContact, optional) joins the field: each face's pressure is
+// p_fluid + p_wall + p_self, and both segments of a touching pair get their forces.
+//
+// Where the sensor states live (SkinParams::sensors, scenario key skin.sensors):
+// - Solver: in CVODE's vector, under its error control like every other state. The sensor
+//   layout then steers the step size, so two layouts give (slightly) different physics.
+// - BetweenSteps: outside CVODE. After every accepted step the block advances them itself,
+//   exactly for a drive held linear over pieces of the step (first-order hold,
+//   dynamics/first_order_hold.h): the Merkel cell and the IN filter are linear, so the cascade
+//   (3 states per point) is one LTI system. The pieces come from halving the step where the
+//   drive bends (sensor_tol, sensor_refine), the drive sensed at the state from CVODE's
+//   interpolant (at the step's end, the accepted state). The states are the block's
+//   between-step data (saved by checkpoints); output samples inside a step are the same
+//   construction from the step's start to the sample time. The physics is then bit for bit
+//   independent of where the sensors are (docs/choices.md, "Sensors outside the solver"). The
+//   signals hold their values of the step's start during a step, which is exact for every
+//   reader: all read them through D_α or D_NO, longer than any step. Both signals then have
+//   exact slopes.
 
 #include <string>
 #include <vector>
@@ -17,6 +34,7 @@
 
 #include "contact/merkel.h"
 #include "contact/pressure_field.h"
+#include "contact/self_contact.h"
 #include "contact/skin.h"
 #include "contact/tactile_sampling.h"
 #include "dynamics/ode_block.h"
@@ -43,28 +61,48 @@ struct SkinMeasureParams {
   double window = 10.0;           ///< s, default of the reducers' windows
   std::vector<std::string> segment_names;  ///< for the per-region columns
 };
+/// Where the Merkel and IN states are integrated (see the header comment).
+enum class SensorIntegration { Solver, BetweenSteps };
 
 struct SkinParams {
   std::string name = "skin";
+  SensorIntegration sensors = SensorIntegration::Solver;
+  /// BetweenSteps: a step's drive is held linear over pieces found by halving the step while
+  /// some point's drive at a piece's midpoint is farther than sensor_tol from the mean of its
+  /// ends, at most sensor_refine times (0: the whole step one piece, no midpoint sensed).
+  double sensor_tol = 1e-3;
+  int sensor_refine = 10;
   std::vector<SkinPart> parts;
   contact::WallParams wall;
   Eigen::Vector3d wall_centre = Eigen::Vector3d::Zero();  ///< ground frame
   contact::FluidParams fluid;
   contact::MerkelParams merkel;
   SkinMeasureParams measures;
+  /// Self-contact between the parts' skins (off: none). `self_contact_ignore` lists segment
+  /// pairs that never collide (joined by a joint, or excluded by the model file).
+  bool self_contact = false;
+  contact::SelfContactParams self_contact_params;
+  double self_contact_grid = 0.001;    ///< SDF node spacing, m
+  double self_contact_margin = 0.002;  ///< SDF box beyond each skin, m
+  std::vector<std::pair<int, int>> self_contact_ignore;
 };
 
-/// The skin's per-evaluation data: pressure per face (Pa), wall pressure per face (Pa),
-/// pressure per tactile point (Pa), and per skin part the summed spatial force of its faces
-/// (torque about the segment origin, force; ground; 6 values).
+/// The skin's per-evaluation data: pressure per face (Pa; fluid + wall + self-contact), wall
+/// pressure per face (Pa), pressure per tactile point (Pa), and per skin part the summed
+/// spatial force of its faces (torque about the segment origin, force; ground; 6 values).
+/// Self-contact, per face (zero / −1 without it): its pressure p_self (Pa), the other
+/// segment's index (−1: none) and the other skin's region at the contact point (an index into
+/// that skin's SkinMesh::regions; −1: none). Totals: wall_force = Σ|p_wall·A| and
+/// self_force = Σ|p_self·A| over the faces (N), self_energy the self-contact's elastic
+/// potential (J).
 struct SkinWorkspace : BlockWorkspace {
   std::vector<double> p_face, p_wall, p_point, part_force;
-  // Self-contact (filled by the self-contact stage): per face its pressure (Pa), the other
-  // segment's index (-1: none) and the other skin's region index at the contact point; and
-  // the evaluation's totals (N).
   std::vector<double> p_self;
   std::vector<int> self_other, self_other_region;
-  double wall_force = 0, self_force = 0;
+  double wall_force = 0, self_force = 0, self_energy = 0;
+  std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
+  contact::SelfContactScratch self_scratch;
+  std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
 };
 
 class SkinBlock : public OdeBlock {
@@ -75,8 +113,15 @@ class SkinBlock : public OdeBlock {
   std::string name() const override { return p_.name; }
   /// 3 states per tactile point: not stored unless asked for (output.skin.rate).
   double stateOutputRate() const override { return 0.0; }
-  std::size_t stateSize() const override { return kStates * points_; }
+  std::size_t stateSize() const override { return betweenSteps() ? 0 : kStates * points_; }
   std::vector<std::string> stateNames() const override;
+  /// BetweenSteps: t_prev, t_cur, then per point (x, w1, w2, drive) at t_prev, then the same at
+  /// t_cur (the last accepted step).
+  std::size_t stepStateSize() const override { return betweenSteps() ? 2 + 2 * kHeld * points_ : 0; }
+  void initialStepState(double* z) const override;
+  std::vector<std::string> stepOutputNames() const override;
+  void advanceStepState(StepSense& sense, double t, double* z) const override;
+  void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
   void initialState(std::mt19937_64&, double* y0) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void sense(const EvalContext& ctx, const double* y) const override;
@@ -87,6 +132,9 @@ class SkinBlock : public OdeBlock {
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
   bool appliesForces() const override { return true; }
   void forces(const EvalContext& ctx, const double* y, ForceBuffer& out) const override;
+  /// Elastic contact energy (J): the wall's ½·E_wall·δ²·A and the self-contact's ¼·E_body·δ²·A
+  /// per face and direction (contact/self_contact.h), at the current kinematics.
+  double potentialEnergy(const EvalContext& ctx, const double* y) const override;
 
   /// Measures (skin_measures.cc): "contact" (wall and self-contact force, wall contact and
   /// hand-face contact per sample), "contact_windows" (its per-window means, maxima, fractions
@@ -97,8 +145,11 @@ class SkinBlock : public OdeBlock {
   void measure(std::size_t m, const EvalContext& ctx, const double* y, double* row) const override;
 
   std::size_t points() const { return points_; }
+  bool betweenSteps() const { return p_.sensors == SensorIntegration::BetweenSteps && points_ > 0; }
   std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
+  /// The self-contact bank (null without self-contact).
+  const contact::SelfContact* selfContact() const { return self_.get(); }
 
  private:
   SkinParams p_;
@@ -108,12 +159,22 @@ class SkinBlock : public OdeBlock {
   contact::PressureFieldParams field_params_;
   // Measures: each face's part, area and region; each point's (segment, region) group.
   std::vector<std::size_t> face_part_;
-  std::vector<double> face_area_;
+  std::vector<double> face_area_;  // per face (also for the force totals)
   std::vector<int> face_region_;
   std::vector<std::size_t> part_face0_;
   std::vector<std::size_t> point_group_;
   std::vector<std::string> point_group_names_;
   void setUpMeasures();
+  std::unique_ptr<contact::SelfContact> self_;
+
+  static constexpr std::size_t kHeld = kStates + 1;  // per point between steps: x, w1, w2, drive
+  std::vector<std::string> sensorStateNames() const;
+  // BetweenSteps: the cascade's states at t1 from `from` (x, w1, w2, drive at t0) for the
+  // drives sensed over [t0, t1], into `to`: `stride` values per point, (x, w1, w2) and, if
+  // stride is kHeld, the drive at t1.
+  void holdStep(StepSense& sense, const double* from, double t0, double t1, double* to, std::size_t stride) const;
+  // The Merkel drives of the points from ctx's sensed pressures.
+  void drives(const EvalContext& ctx, double* s) const;
 };
 
 }  // namespace fetalsim::dynamics

@@ -19,6 +19,7 @@
 #include "dynamics/spinal_circuit_block.h"
 #include "dynamics/torque_actuator_block.h"
 #include "scenarios/model_file.h"
+#include "scenarios/posture_check.h"
 
 namespace fetalsim::scenarios {
 
@@ -40,40 +41,6 @@ std::string segmentName(const ModelDescription& md, int s) {
 
 // What a model description built, for `fetalsim info`: its segments, sites, skins, tactile
 // points and muscles (with the natural lengths taken from the initial posture).
-// How the initial posture fits the uterus: per skin, the farthest skin vertex's distance from
-// the uterus centre and how far it lies outside the wall.
-std::string describeFit(const ModelDescription& md, const dynamics::Multibody& mb) {
-  auto scratch = mb.makeScratch();
-  std::vector<double> q(mb.nq()), u(mb.nu());
-  mb.initialState(q.data(), u.data());
-  dynamics::BodyKinematics kin;
-  kin.resize(mb.segments());
-  mb.setPositions(*scratch, 0.0, q.data(), kin);
-  std::ostringstream os;
-  char line[256];
-  std::snprintf(line, sizeof line, "fit in the uterus (radius %.4g m) in the initial posture: farthest skin point per segment\n",
-                md.uterus.radius);
-  os << line;
-  double worst = 0;
-  for (const SkinDesc& sk : md.skins) {
-    const double* R = &kin.R[9 * static_cast<std::size_t>(sk.segment)];
-    const double* p = &kin.p[3 * static_cast<std::size_t>(sk.segment)];
-    double far = 0;
-    for (const Eigen::Vector3d& v : sk.mesh.vertices) {
-      Eigen::Vector3d g(p[0], p[1], p[2]);
-      for (int r = 0; r < 3; ++r) g[r] += R[3 * r] * v[0] + R[3 * r + 1] * v[1] + R[3 * r + 2] * v[2];
-      far = std::max(far, (g - md.uterus.centre).norm());
-    }
-    worst = std::max(worst, far - md.uterus.radius);
-    std::snprintf(line, sizeof line, "  %-16s %.4f m%s\n", md.body.segments[static_cast<std::size_t>(sk.segment)].name.c_str(),
-                  far, far > md.uterus.radius ? ("  outside the wall by " + std::to_string(1e3 * (far - md.uterus.radius)) + " mm").c_str() : "");
-    os << line;
-  }
-  std::snprintf(line, sizeof line, "  deepest: %.2f mm outside the wall\n", 1e3 * std::max(0.0, worst));
-  os << line;
-  return os.str();
-}
-
 std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp) {
   static const char* joints[] = {"weld", "pin", "universal", "ball", "free"};
   std::ostringstream os;
@@ -244,6 +211,33 @@ std::vector<ScriptedTorque> scriptedTorques(const Scenario& sc, const Multibody&
   return out;
 }
 
+// Self-contact: the model file's penalty and grid, and the segment pairs that never collide:
+// every segment with its parent (joined by a joint), and the model's exclusions.
+void compileSelfContact(const ModelDescription& md, SkinParams& skp) {
+  const SelfContactDesc& c = md.self_contact;
+  skp.self_contact = c.enabled;
+  if (!c.enabled) return;
+  skp.self_contact_params.stiffness = c.stiffness;
+  skp.self_contact_params.damping = c.damping;
+  skp.self_contact_grid = c.grid;
+  skp.self_contact_margin = c.margin;
+  skp.self_contact_ignore = c.exclude;
+  for (std::size_t s = 0; s < md.body.segments.size(); ++s)
+    if (md.body.segments[s].parent >= 0) skp.self_contact_ignore.emplace_back(static_cast<int>(s), md.body.segments[s].parent);
+}
+
+// For `fetalsim info`: the self-contact's penalty, grid and the pairs that may collide.
+std::string describeSelfContact(const ModelDescription& md, const SkinBlock& skin) {
+  const contact::SelfContact* sc = skin.selfContact();
+  if (!sc) return "";
+  std::ostringstream os;
+  os << "self-contact: E_body " << md.self_contact.stiffness << " Pa/m, d_body " << md.self_contact.damping << " s/m, grid "
+     << md.self_contact.grid << " m; " << sc->allowedPairs().size() << " skin pairs may collide (joined segments never do";
+  for (const auto& [a, b] : md.self_contact.exclude) os << "; excluded " << segmentName(md, a) << "-" << segmentName(md, b);
+  os << ")\n";
+  return os.str();
+}
+
 // A model description compiled into the engine: the Simbody tree and its sites, then (as the
 // description has them) the muscle bank, the spinal circuit and the skin, in that order.
 void buildFromDescription(const ModelDescription& md, const Scenario& sc, CompiledModel& cm, std::ostringstream& desc) {
@@ -367,6 +361,10 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   skp.merkel.p_half = sc.number("merkel.p_half");
   skp.merkel.cutoff_hz = sc.number("merkel.cutoff");
   measureParams(md, sc, skp.measures, cm.report);
+  compileSelfContact(md, skp);
+  skp.sensors = sc.text("skin.sensors") == "between_steps" ? SensorIntegration::BetweenSteps : SensorIntegration::Solver;
+  skp.sensor_tol = sc.number("skin.sensor_tol");
+  skp.sensor_refine = static_cast<int>(sc.integer("skin.sensor_refine"));
 
   // The spinal circuit: one unit per muscle (MODEL.md §5), the wiring from the model file, the
   // experiment's parameters from the scenario.
@@ -414,8 +412,13 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   }
   // A skin with nothing to feel (no wall, no fluid, no sensors) would cost an RHS stage for zero
   // forces: left out.
-  const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0;
-  if (!md.skins.empty() && skin_acts) cm.engine->addBlock(std::make_unique<SkinBlock>(skp));
+  const bool skin_acts = md.uterus.enabled || skp.fluid.density * skp.fluid.drag > 0 || n_tactile > 0 || skp.self_contact;
+  const SkinBlock* skin = nullptr;
+  if (!md.skins.empty() && skin_acts) {
+    auto block = std::make_unique<SkinBlock>(skp);
+    skin = block.get();
+    cm.engine->addBlock(std::move(block));
+  }
   std::vector<ScriptedTorque> torques = scriptedTorques(sc, cm.engine->multibody());
   if (!torques.empty()) {
     std::ostringstream tr;
@@ -427,7 +430,11 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cm.report += tr.str();
   }
   cm.report = describeBuilt(md, mp) + cm.report;
-  if (md.uterus.enabled && !md.skins.empty()) cm.report += describeFit(md, cm.engine->multibody());
+  if (skin) cm.report += describeSelfContact(md, *skin);
+  // How the initial posture fits the uterus (the self-penetration check is `fetalsim info`'s:
+  // it costs seconds on the fetus, too much for every run).
+  if (md.uterus.enabled && !md.skins.empty())
+    cm.report += describePostureCheck(md, checkInitialPosture(md, cm.engine->multibody(), false));
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
        << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)

@@ -11,12 +11,14 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  dynamics/test_sensors_between_steps.cc
   scenarios/test_hdf5_sink.cc
   scenarios/test_results_journal.cc
   scenarios/test_fetal_body.cc
   scenarios/test_mjcf_reader.cc
   scenarios/test_model_equivalence.cc
   scenarios/test_model_file.cc
+  scenarios/test_self_contact_model.cc
   scenarios/test_scenario.cc
   muscles/test_muscles.cc
   neuro/test_circuit_learning.cc
@@ -36,9 +38,11 @@ add_executable(fetalsim_contact_tests
   main.cc
   contact/test_mass_properties.cc
   contact/test_mesh_io.cc
+  contact/test_mesh_query.cc
   contact/test_pressure_field.cc
   contact/test_shapes.cc
   contact/test_tactile_placement.cc
+  contact/test_self_contact.cc
 )
 target_link_libraries(fetalsim_contact_tests PRIVATE fetalsim_contact doctest::doctest)
 doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
@@ -84,6 +88,8 @@ add_test(NAME cli.kill_resume_newton COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cl
 add_test(NAME cli.kill_resume_fixed_point COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 12 24 5 --set output.checkpoint_interval=0.25
          --set output.q.rate=1000 --set output.u.rate=1000)
+add_test(NAME cli.resume_sensors_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sensors.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
 add_test(NAME cli.disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_full.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume_checks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_checks.sh ${FETALSIM_BIN}
@@ -94,3 +100,6 @@ add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/so
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.analyze_injection COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_injection.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/provenance.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+# ctest splits a discovered test name at ';' into names that run nothing and pass: refuse them.
+add_test(NAME meta.test_names_without_semicolons
+  COMMAND bash -c "! grep -rn 'TEST_CASE(\"[^\"]*;' '${CMAKE_CURRENT_SOURCE_DIR}'")

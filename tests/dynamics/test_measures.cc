@@ -60,7 +60,7 @@ TEST_CASE("scripted torques: zero outside [start, stop], the shape inside, C1 at
   CHECK(scriptedTorque(s, 1e6) == 2.0);
 }
 
-TEST_CASE("the actuator adds its torques to the mobility forces; inconsistent times are refused") {
+TEST_CASE("the actuator adds its torques to the mobility forces, inconsistent times are refused") {
   ScriptedTorque a = torque(TorqueShape::Step), b = torque(TorqueShape::Step);
   a.mobility = 1;
   b.mobility = 1;

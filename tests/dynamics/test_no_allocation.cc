@@ -6,13 +6,18 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <new>
 #include <string>
 #include <vector>
 
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
+#include "dynamics/skin_block.h"
 #include "scenarios/models.h"
 
 namespace {
@@ -69,4 +74,74 @@ TEST_CASE("the blocks' RHS stages allocate nothing") {
     }
     CHECK(e.numBlocks() == 3);
   }
+}
+
+TEST_CASE("the skin's sense with self-contact allocates nothing (two overlapping balls)") {
+  using namespace fetalsim;
+  std::string model = "[model]\nname = \"balls\"\n[self_contact]\n";
+  for (const char* seg : {"a", "b"})
+    model += std::string("[[segment]]\nname = \"") + seg + "\"\njoint = \"free\"\nsolid = { shape = \"skin\", density = 1000.0 }\n" +
+             "initial = { translation = [" + (seg[0] == 'a' ? "-0.018" : "0.018") + ", 0.0, 0.0], speeds = [0.0, 0.0, 1.0, 0.1, 0.0, 0.0] }\n" +
+             "[[skin]]\nsegment = \"" + seg + "\"\nshape = \"ellipsoid\"\nsemi_axes = [0.02, 0.02, 0.02]\n";
+  const std::string file = (std::filesystem::temp_directory_path() / "fetalsim_no_alloc_balls.toml").string();
+  std::ofstream(file) << model;
+  auto cm = scenarios::compile(scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test"));
+  std::filesystem::remove(file);
+  const dynamics::Engine& e = *cm.engine;
+  dynamics::Workspace ws = e.makeWorkspace();
+  dynamics::DelayBank bank = e.makeDelayBank(0.001);
+  std::mt19937_64 rng(1);
+  std::vector<double> y(e.stateSize()), ydot(y.size());
+  e.initialState(rng, y.data());
+  e.evaluate(0.0, y.data(), bank, nullptr, ws, ydot.data());  // warm
+  REQUIRE(e.numBlocks() == 1);
+  const dynamics::EvalContext ctx = e.context(0, 0.0, nullptr, ws);
+  dynamics::ForceBuffer fb("test", e.uSlice().size, e.multibody().segments());
+  g_allocations = 0;
+  g_counting = true;
+  e.block(0).sense(ctx, y.data() + e.blockSlice(0).offset);
+  e.block(0).forces(ctx, y.data() + e.blockSlice(0).offset, fb);
+  g_counting = false;
+  CHECK(g_allocations == 0);
+  CHECK(fb.body[3] < 0);  // they touch: a is pushed to -x
+}
+
+TEST_CASE("the skin's sensors advanced between steps allocate nothing") {
+  // The block's own work between steps: the halving, the holds (fixed-size Eigen) and the
+  // sampling; its senses here return one evaluation's context (Simbody's realize, which the
+  // engine's sensing calls, allocates its own temporaries, as in the delay recording).
+  using namespace fetalsim;
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n", "test");
+  sc.set("run.duration=0.2");
+  sc.set("skin.sensors=between_steps");
+  sc.set("skin.sensor_tol=1e-9");  // every step halved to the end
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, 1);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const dynamics::Engine& e = *cm.engine;
+  REQUIRE(e.hasStepStates());
+  const std::size_t b = e.numBlocks() - 1;
+  REQUIRE(e.block(b).name() == "skin");
+  dynamics::Workspace ws = e.makeWorkspace();
+  std::vector<double> y = sim.y(), d = sim.discrete(), ydot(y.size(), 0.0);
+  e.evaluate(sim.t(), y.data(), sim.history(), d.data(), ws, ydot.data());
+  struct Sensed : dynamics::StepSense {
+    dynamics::EvalContext ctx;
+    const dynamics::EvalContext& at(double) override { return ctx; }
+  } sense;
+  sense.ctx = e.context(b, sim.t(), d.data(), ws);
+  double* z = d.data() + e.stepStateSlice(b).offset;
+  std::vector<double> row(e.outputGroups()[e.findGroup("skin")].width());
+  // Drives that differ from the last step's, so that the halving runs.
+  auto& sk = dynamic_cast<dynamics::SkinWorkspace&>(*sense.ctx.workspace);
+  for (double& p : sk.p_point) p += 50.0;
+  g_allocations = 0;
+  g_counting = true;
+  e.block(b).advanceStepState(sense, sim.t() + 1e-3, z);
+  e.block(b).sampleStepState(sense, sim.t() + 0.5e-3, z, row.data());
+  g_counting = false;
+  CHECK(g_allocations == 0);
 }

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include "scenarios/input_limits.h"
@@ -99,15 +100,20 @@ TEST_CASE("a model that cannot be built is an InputError naming the key") {
   }
 }
 
-TEST_CASE("output groups: rates their owners declare unless set; a key naming no group of the model is refused") {
+TEST_CASE("output groups: rates their owners declare unless set, a key naming no group of the model is refused") {
   const std::string chain = "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uniform.toml\"\n";
   Scenario sc = Scenario::fromString(chain + "[output.circuit]\nrate = 3.0\n", "g.toml");
   auto cm = compile(sc);
   const auto& groups = cm.engine->outputGroups();
   for (std::size_t g = 0; g < groups.size(); ++g) {
     CAPTURE(groups[g].name);
-    const double want = groups[g].name == "circuit" ? 3.0 : groups[g].name == "muscles" ? 10.0 : groups[g].name == "skin" ? 0.0
-                      : groups[g].name == "circuit_params" ? 0.01 : 100.0;
+    // The owners' declared defaults (README "Output groups"): the measures' grids and the
+    // low-rate groups, and 100 Hz for the rest.
+    const std::map<std::string, double> declared = {
+        {"circuit", 3.0},        {"muscles", 10.0},      {"skin", 0.0},           {"circuit_params", 0.01},
+        {"jerk_windows", 0.0},   {"contact_windows", 1000.0}, {"segment_forces", 10.0}, {"touch", 0.0},
+        {"touch_regions", 10.0}, {"poses", 10.0}};
+    const double want = declared.count(groups[g].name) ? declared.at(groups[g].name) : 100.0;
     CHECK(cm.settings.sampling[g].rate == want);
   }
   // The resolved scenario lists every group's rate, and reads back to the same sampling.
@@ -118,15 +124,15 @@ TEST_CASE("output groups: rates their owners declare unless set; a key naming no
   CHECK(back.number("output.circuit_params.rate") == 0.01);
   const std::string e = [&] {
     try {
-      compile(Scenario::fromString(chain + "[output.contact]\nrate = 1.0\n", "g.toml"));
+      compile(Scenario::fromString(chain + "[output.contacts]\nrate = 1.0\n", "g.toml"));
     } catch (const InputError& err) {
       return std::string(err.what());
     }
     return std::string();
   }();
-  CHECK(contains(e, "'output.contact.rate'"));
-  CHECK(contains(e, "no output group 'contact'"));
-  CHECK(contains(e, "q, u, energy, sites, muscles, circuit, skin, circuit_params"));
+  CHECK(contains(e, "'output.contacts.rate'"));
+  CHECK(contains(e, "no output group 'contacts'"));
+  CHECK(contains(e, "q, u, energy, sites, jerk_windows, muscles, circuit, skin, circuit_params, contact"));
   CHECK(contains(errorOf("[output.q]\nrate = -1.0\n"), "'output.q.rate' = -1.0 is out of range"));
 }
 
