@@ -1,5 +1,7 @@
 #include "contact/mesh_query.h"
 
+#include "contact/triangle_distance.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -8,30 +10,6 @@
 
 namespace fetalsim::contact {
 namespace {
-
-// Squared distance from p to the triangle (a, b, c): the closest point by the Voronoi regions
-// of its vertices, edges and face (Ericson, Real-Time Collision Detection, 2005, §5.1.5).
-double squaredDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                       const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return ap.squaredNorm();
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return bp.squaredNorm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).squaredNorm();
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return cp.squaredNorm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).squaredNorm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).squaredNorm();
-  const double denom = 1 / (va + vb + vc);
-  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).squaredNorm();
-}
 
 // Does the ray p + t·d (t > 0) cross the triangle (a, b, c)? Möller & Trumbore 1997.
 bool rayHits(const Eigen::Vector3d& p, const Eigen::Vector3d& d, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
@@ -68,7 +46,7 @@ bool insideClosedMesh(const SkinMesh& m, const Eigen::Vector3d& p) {
 double distanceToMesh(const SkinMesh& m, const Eigen::Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& t : m.triangles)
-    best = std::min(best, squaredDistance(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
+    best = std::min(best, squaredDistanceToTriangle(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
   return std::sqrt(best);
 }
 
