@@ -65,7 +65,7 @@ Run run(const std::string& layout, const std::vector<std::string>& sets) {
 }
 
 bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
 // Sensing that feeds nothing: no tactile gains, frozen weights; samples of q, u at 1 kHz.
