@@ -203,9 +203,8 @@ bool integerLiteral(const std::string& text) {
   return true;
 }
 
-// output.<group> with a group name [a-z][a-z0-9_]*.
-bool isGroupTable(const std::string& key) {
-  const std::string prefix = "output.";
+// <prefix><name> with a name [a-z][a-z0-9_]* (prefix "output." or "torque.").
+bool isNamedTable(const std::string& key, const std::string& prefix) {
   if (key.size() <= prefix.size() || key.compare(0, prefix.size(), prefix) != 0) return false;
   if (!(key[prefix.size()] >= 'a' && key[prefix.size()] <= 'z')) return false;
   for (std::size_t i = prefix.size(); i < key.size(); ++i) {
@@ -215,17 +214,9 @@ bool isGroupTable(const std::string& key) {
   return true;
 }
 
-// torque.<name> with a name [a-z][a-z0-9_]*.
-bool isTorqueTable(const std::string& key) {
-  const std::string prefix = "torque.";
-  if (key.size() <= prefix.size() || key.compare(0, prefix.size(), prefix) != 0) return false;
-  if (!(key[prefix.size()] >= 'a' && key[prefix.size()] <= 'z')) return false;
-  for (std::size_t i = prefix.size(); i < key.size(); ++i) {
-    const char c = key[i];
-    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  }
-  return true;
-}
+// output.<group> and torque.<name>.
+bool isGroupTable(const std::string& key) { return isNamedTable(key, "output."); }
+bool isTorqueTable(const std::string& key) { return isNamedTable(key, "torque."); }
 
 std::string allowed(const KeySpec& k) {
   std::ostringstream os;
