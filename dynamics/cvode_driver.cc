@@ -110,10 +110,82 @@ CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunctio
 struct CvodeDriver::Preconditioner {
   std::size_t m = 0;
   Eigen::MatrixXd J;  // m × m block of ∂f/∂y
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  Eigen::MatrixXd M;  // I − γ·J, factorised in place
+  Eigen::PartialPivLU<Eigen::Ref<Eigen::MatrixXd>> lu{M};
+  double gamma = 0;   // the γ of the factorisation
+  bool refactor_on_gamma = false;  // Block: refactorise when γ changes (an exact block solve)
+  Eigen::VectorXd rhs;
   std::vector<double> y, f;
-  long setups = 0, rhs_evals = 0;
+  long setups = 0, rhs_evals = 0, factorisations = 0;
+  explicit Preconditioner(std::size_t m_)
+      : m(m_),
+        J(Eigen::MatrixXd::Zero(static_cast<long>(m_), static_cast<long>(m_))),
+        M(Eigen::MatrixXd::Identity(static_cast<long>(m_), static_cast<long>(m_))),
+        lu(M),
+        rhs(static_cast<long>(m_)) {}
+  void factorise(double g) {
+    M.setIdentity();
+    M.noalias() -= g * J;
+    lu.compute(M);  // in place: no allocation
+    gamma = g;
+    ++factorisations;
+  }
 };
+
+namespace {
+// The Block linear solver (LinearSolver::Block) as a SUNDIALS linear solver of the iterative
+// kind, so that CVODE's linear solver interface decides when to refresh the Jacobian (its
+// preconditioner setup, with the jok logic of an iterative solver) and passes the current γ;
+// its solve is one application of the preconditioner solve: the block's LU, identity elsewhere.
+struct BlockSolverContent {
+  void* p_data = nullptr;
+  SUNPSetupFn psetup = nullptr;
+  SUNPSolveFn psolve = nullptr;
+  long last_flag = 0;
+};
+BlockSolverContent* blockContent(SUNLinearSolver S) { return static_cast<BlockSolverContent*>(S->content); }
+
+SUNLinearSolver makeBlockSolver(SUNContext ctx) {
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) return nullptr;
+  S->content = new BlockSolverContent;
+  S->ops->gettype = [](SUNLinearSolver) { return SUNLINEARSOLVER_ITERATIVE; };
+  S->ops->getid = [](SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; };
+  // CVODE requires an iterative solver to take J·v products; the block solve needs none.
+  S->ops->setatimes = [](SUNLinearSolver, void*, SUNATimesFn) { return SUNLS_SUCCESS; };
+  S->ops->setpreconditioner = [](SUNLinearSolver S, void* p, SUNPSetupFn setup, SUNPSolveFn solve) {
+    BlockSolverContent* c = blockContent(S);
+    c->p_data = p;
+    c->psetup = setup;
+    c->psolve = solve;
+    return SUNLS_SUCCESS;
+  };
+  S->ops->initialize = [](SUNLinearSolver) { return SUNLS_SUCCESS; };
+  S->ops->setup = [](SUNLinearSolver S, SUNMatrix) {
+    BlockSolverContent* c = blockContent(S);
+    const int rc = c->psetup ? c->psetup(c->p_data) : 0;
+    c->last_flag = rc == 0 ? SUNLS_SUCCESS : rc > 0 ? SUNLS_PSET_FAIL_REC : SUNLS_PSET_FAIL_UNREC;
+    return static_cast<int>(c->last_flag);
+  };
+  S->ops->solve = [](SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, sunrealtype tol) {
+    BlockSolverContent* c = blockContent(S);
+    const int rc = c->psolve(c->p_data, b, x, tol, SUN_PREC_LEFT);
+    c->last_flag = rc == 0 ? SUNLS_SUCCESS : rc > 0 ? SUNLS_PSOLVE_FAIL_REC : SUNLS_PSOLVE_FAIL_UNREC;
+    return static_cast<int>(c->last_flag);
+  };
+  S->ops->numiters = [](SUNLinearSolver) { return 1; };
+  S->ops->resnorm = [](SUNLinearSolver) { return sunrealtype(0); };
+  S->ops->lastflag = [](SUNLinearSolver S) { return static_cast<sunindextype>(blockContent(S)->last_flag); };
+  S->ops->free = [](SUNLinearSolver S) {
+    if (!S) return SUNLS_SUCCESS;
+    delete blockContent(S);
+    S->content = nullptr;
+    SUNLinSolFreeEmpty(S);
+    return SUNLS_SUCCESS;
+  };
+  return S;
+}
+}  // namespace
 
 CvodeDriver::~CvodeDriver() = default;
 
@@ -142,21 +214,23 @@ int CvodeDriver::precSetup(double t, void* yv, void* fyv, int jok, int* jcur, do
   } else {
     *jcur = 0;
   }
-  const long m = static_cast<long>(P.m);
-  P.lu.compute(Eigen::MatrixXd::Identity(m, m) - gamma * P.J);
+  P.factorise(gamma);
   ++P.setups;
   return 0;
 }
 
-int CvodeDriver::precSolve(double, void*, void*, void* rv, void* zv, double, double, int, void* user) {
+int CvodeDriver::precSolve(double, void*, void*, void* rv, void* zv, double gamma, double, int, void* user) {
   auto* self = static_cast<CvodeDriver*>(user);
   Preconditioner& P = *self->prec_;
   const double* r = N_VGetArrayPointer(static_cast<N_Vector>(rv));
   double* z = N_VGetArrayPointer(static_cast<N_Vector>(zv));
-  std::copy(r, r + self->n_, z);
+  // The block solve is Newton's whole linear solve: with the γ of this step, not that of the
+  // last setup (the Jacobian J_B itself is reused as CVODE decides).
+  if (P.refactor_on_gamma && gamma != P.gamma) P.factorise(gamma);
   const long m = static_cast<long>(P.m);
-  Eigen::Map<Eigen::VectorXd> zb(z, m);
-  zb = P.lu.solve(Eigen::Map<const Eigen::VectorXd>(r, m));
+  P.rhs = Eigen::Map<const Eigen::VectorXd>(r, m);
+  std::copy(r + P.m, r + self->n_, z + P.m);
+  Eigen::Map<Eigen::VectorXd>(z, m) = P.lu.solve(P.rhs);
   return 0;
 }
 
@@ -188,7 +262,20 @@ void CvodeDriver::reinit(double t0, const double* y0) {
     check(CVodeInit(h_->mem, f, t0, h_->y), "CVodeInit");
     check(CVodeSetUserData(h_->mem, this), "CVodeSetUserData");
     check(CVodeSetErrHandlerFn(h_->mem, errorHandler, &h_->last_message), "CVodeSetErrHandlerFn");
-    check(CVodeSStolerances(h_->mem, options_.rtol, options_.atol), "CVodeSStolerances");
+    if (options_.atol_per_state.empty()) {
+      check(CVodeSStolerances(h_->mem, options_.rtol, options_.atol), "CVodeSStolerances");
+    } else {
+      if (options_.atol_per_state.size() != n_)
+        throw std::invalid_argument("CvodeDriver: atol_per_state has " + std::to_string(options_.atol_per_state.size()) +
+                                    " values for " + std::to_string(n_) + " states");
+      // CVodeSVtolerances copies the vector: a temporary wrapper of the options' data suffices.
+      N_Vector atol = N_VMake_Serial(static_cast<sunindextype>(n_), options_.atol_per_state.data(), h_->ctx);
+      if (!atol) throw SolverError("N_VMake_Serial returned NULL", -1, t0);
+      installOptimisedSerialOps(atol);
+      const int flag = CVodeSVtolerances(h_->mem, options_.rtol, atol);
+      N_VDestroy(atol);
+      check(flag, "CVodeSVtolerances");
+    }
     if (!options_.newton()) {
       h_->NLS = SUNNonlinSol_FixedPoint(h_->y, 0, h_->ctx);
       if (!h_->NLS) throw SolverError("SUNNonlinSol_FixedPoint returned NULL", -1, t0);
@@ -205,12 +292,19 @@ void CvodeDriver::reinit(double t0, const double* y0) {
         if (!h_->LS) throw SolverError("SUNLinSol_Dense returned NULL", -1, t0);
       } else {
         const bool precondition = options_.precondition_block > 0 && options_.precondition_block <= n_;
-        h_->LS = SUNLinSol_SPGMR(h_->y, precondition ? SUN_PREC_LEFT : SUN_PREC_NONE, 0, h_->ctx);
-        if (!h_->LS) throw SolverError("SUNLinSol_SPGMR returned NULL", -1, t0);
+        if (options_.linear_solver == LinearSolver::Block) {
+          if (!precondition)
+            throw std::invalid_argument("CvodeDriver: the block linear solver needs a block (precondition_block) of 1.." +
+                                        std::to_string(n_) + " states");
+          h_->LS = makeBlockSolver(h_->ctx);
+          if (!h_->LS) throw SolverError("SUNLinSolNewEmpty returned NULL", -1, t0);
+        } else {
+          h_->LS = SUNLinSol_SPGMR(h_->y, precondition ? SUN_PREC_LEFT : SUN_PREC_NONE, 0, h_->ctx);
+          if (!h_->LS) throw SolverError("SUNLinSol_SPGMR returned NULL", -1, t0);
+        }
         if (precondition) {
-          prec_ = std::make_unique<Preconditioner>();
-          prec_->m = options_.precondition_block;
-          prec_->J = Eigen::MatrixXd::Zero(static_cast<long>(prec_->m), static_cast<long>(prec_->m));
+          prec_ = std::make_unique<Preconditioner>(options_.precondition_block);
+          prec_->refactor_on_gamma = options_.linear_solver == LinearSolver::Block;
           prec_->y.assign(n_, 0.0);
           prec_->f.assign(n_, 0.0);
         }

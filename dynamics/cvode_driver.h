@@ -15,11 +15,17 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace fetalsim::dynamics {
 
 enum class Method { Adams, Bdf };
-enum class LinearSolver { Dense, Spgmr };
+/// Newton's linear solver. Dense: CVODE's dense direct solver on a difference-quotient
+/// Jacobian of the whole state. Spgmr: matrix-free GMRES, preconditioned by the mechanics
+/// block (precondition_block). Block: a direct solve with that block alone: (I − γ·J_B)⁻¹ on
+/// the leading states (the dense LU of the preconditioner), the identity on the rest (their
+/// Jacobian taken as 0): a modified Newton iteration, no Krylov iterations.
+enum class LinearSolver { Dense, Spgmr, Block };
 
 enum class Iteration { Auto, FixedPoint, Newton };
 
@@ -28,6 +34,7 @@ struct SolverOptions {
   LinearSolver linear_solver = LinearSolver::Dense;  ///< used by Newton iteration only
   double rtol = 1e-6;
   double atol = 1e-8;
+  std::vector<double> atol_per_state;  ///< one per state (empty: atol for every state)
   double max_step = 0.0;      ///< 0: no limit
   double initial_step = 0.0;  ///< 0: CVODE estimates it
   long max_num_steps = 10000000;  ///< most steps between two stops (enforced by Simulation)

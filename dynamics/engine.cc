@@ -272,6 +272,13 @@ void Engine::initialState(std::mt19937_64& rng, double* y0) const {
     blocks_[i]->initialState(rng, y0 + block_slices_[i].offset);
 }
 
+std::vector<double> Engine::stateScales() const {
+  std::vector<double> s(n_, 1.0);
+  if (body_) body_->stateScales(s.data(), s.data() + nq_);
+  for (std::size_t i = 0; i < blocks_.size(); ++i) blocks_[i]->stateScales(s.data() + block_slices_[i].offset);
+  return s;
+}
+
 void Engine::initialDiscrete(std::mt19937_64& rng, double* d) const {
   for (std::size_t i = 0; i < blocks_.size(); ++i)
     blocks_[i]->initialParams(rng, d + block_params_[i].offset, d + block_update_state_[i].offset);

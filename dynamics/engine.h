@@ -131,6 +131,8 @@ class Engine {
   Workspace makeWorkspace() const;
   DelayBank makeDelayBank(double expected_step) const;
   void initialState(std::mt19937_64& rng, double* y0) const;
+  /// Every state's typical magnitude (OdeBlock::stateScales; q and u: Multibody's).
+  std::vector<double> stateScales() const;
 
   /// Discrete data (between-step parameters such as learned weights, the updates' own state,
   /// and the blocks' between-step states): size and initial values.

@@ -231,6 +231,20 @@ std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> Multibody::ma
   return {s, [](Scratch* p) { delete p; }};
 }
 
+void Multibody::stateScales(double* q, double* u) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.mobods.size(); ++i) {
+    const Coordinates& c = m.coords[i];
+    for (std::size_t k = 0; k < c.nq; ++k) q[c.q0 + k] = 1.0;
+    for (std::size_t k = 0; k < c.nu; ++k) u[c.u0 + k] = 1.0;
+    if (m.body.segments[i].joint == JointType::Free) {
+      // Simbody's free mobilizer: q = (quaternion, translation), u = (angular, linear).
+      for (std::size_t k = c.nq - 3; k < c.nq; ++k) q[c.q0 + k] = 0.01;
+      for (std::size_t k = 3; k < c.nu; ++k) u[c.u0 + k] = 0.01;
+    }
+  }
+}
+
 void Multibody::initialState(double* q, double* u) const {
   const Impl& m = *impl_;
   SimTK::State st = m.default_state;

@@ -40,6 +40,9 @@ class Multibody {
 
   /// The initial (q, u) of the description.
   void initialState(double* q, double* u) const;
+  /// Typical magnitudes of q and u (OdeBlock::stateScales): 1 rad (and 1 for a quaternion's
+  /// components) and 1 rad/s; a free or slider joint's translations 0.01 m and 0.01 m/s.
+  void stateScales(double* q, double* u) const;
 
   // --- RHS stages, in call order -----------------------------------------------------------
   /// Stage 1: set t and q, realize Position, fill the segments' poses.

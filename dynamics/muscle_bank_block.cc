@@ -57,6 +57,14 @@ std::vector<std::string> MuscleBankBlock::stateNames() const {
   return n;
 }
 
+// Typical magnitudes (docs/integrators.md, measured over 5 s of simple_uneven: 99th
+// percentiles rate 147 /s, activation 0.95, intrafusal 0.054, Ia filters 0.003, Ib 0.4-1.6).
+void MuscleBankBlock::stateScales(double* scale) const {
+  static const double s[kStates] = {100.0, 1.0, 0.05, 3e-3, 3e-3, 3e-3, 1.0, 1.0, 1.0};
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j)
+    for (std::size_t k = 0; k < kStates; ++k) scale[kStates * j + k] = s[k];
+}
+
 void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
   // At rest in the initial posture (l = 1 by the definition of L0): no drive, the spindle and
   // both filters at their steady states.

@@ -55,6 +55,7 @@ class MuscleBankBlock : public OdeBlock {
   std::string name() const override { return p_.name; }
   std::size_t stateSize() const override { return kStates * p_.muscles.size(); }
   std::vector<std::string> stateNames() const override;
+  void stateScales(double* scale) const override;
   void initialState(std::mt19937_64&, double* y0) const override;
   std::size_t scratchSize() const override { return 4 * p_.muscles.size(); }
   void sense(const EvalContext& ctx, const double* y) const override;

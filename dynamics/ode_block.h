@@ -108,6 +108,12 @@ class OdeBlock {
   virtual std::vector<std::string> stateNames() const = 0;
   /// Initial values of the block's states; random draws come from the run's generator.
   virtual void initialState(std::mt19937_64& rng, double* y0) const = 0;
+  /// Each state's typical magnitude in its own unit (what "small" means for it): with
+  /// solver.atol_scale > 0 the solver's absolute tolerance for the state is atol_scale times
+  /// this (docs/integrators.md). Default 1 for every state.
+  virtual void stateScales(double* scale) const {
+    for (std::size_t i = 0; i < stateSize(); ++i) scale[i] = 1.0;
+  }
 
   /// Scratch doubles the block needs per evaluation (filled by sense()).
   virtual std::size_t scratchSize() const { return 0; }

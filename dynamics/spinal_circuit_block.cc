@@ -30,6 +30,15 @@ std::vector<std::string> SpinalCircuitBlock::stateNames() const {
   return n;
 }
 
+// Typical magnitudes (docs/integrators.md, measured over 5 s of simple_uneven: the first
+// filter states and the oscillators are of order 1, the second filter states 99th
+// percentiles 0.03-0.18).
+void SpinalCircuitBlock::stateScales(double* scale) const {
+  static const double s[kStates] = {1.0, 0.1, 1.0, 0.1, 1.0, 0.1, 1.0, 1.0};
+  for (std::size_t j = 0; j < p_.units; ++j)
+    for (std::size_t k = 0; k < kStates; ++k) scale[kStates * j + k] = s[k];
+}
+
 void SpinalCircuitBlock::initialState(std::mt19937_64& rng, double* y0) const {
   // Neurons at rest; oscillators v ~ U[−0.1, 0], u = 0 (MODEL.md §5.2 CHOICE).
   std::uniform_real_distribution<double> v0(-0.1, 0.0);

@@ -44,6 +44,7 @@ class SpinalCircuitBlock : public OdeBlock {
   std::string name() const override { return p_.name; }
   std::size_t stateSize() const override { return kStates * p_.units; }
   std::vector<std::string> stateNames() const override;
+  void stateScales(double* scale) const override;
   void initialState(std::mt19937_64& rng, double* y0) const override;
   std::size_t scratchSize() const override { return 6 * p_.units; }
   std::vector<std::string> signalNames() const override;

@@ -442,10 +442,64 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
          << (cp.learn ? "on" : "frozen") << (md.circuit.muscle_to_alpha ? "" : ", no muscle-to-alpha paths (M10 III-D)");
 }
 
+// Per-state absolute tolerances (solver.atol_scale, solver.block_atol); empty: the scalar
+// solver.atol for every state, as CVODE's scalar tolerance.
+std::vector<double> absoluteTolerances(const Scenario& sc, const Engine& engine) {
+  const double scale = sc.number("solver.atol_scale");
+  const std::string& spec = sc.text("solver.block_atol");
+  if (!(scale > 0) && spec.find_first_not_of(" \t") == std::string::npos) return {};
+  std::vector<double> atol = engine.stateScales();
+  for (double& a : atol) a = scale > 0 ? scale * a : sc.number("solver.atol");
+  // The blocks that can be named, with their slices.
+  std::vector<std::pair<std::string, Slice>> names;
+  if (engine.hasMultibody()) {
+    names.emplace_back("q", engine.qSlice());
+    names.emplace_back("u", engine.uSlice());
+  }
+  for (std::size_t i = 0; i < engine.numBlocks(); ++i) names.emplace_back(engine.block(i).name(), engine.blockSlice(i));
+  const std::string where = sc.origin() + ": key 'solver.block_atol' = \"" + spec + "\"";
+  std::size_t pos = 0;
+  while (pos < spec.size()) {
+    std::size_t end = spec.find(',', pos);
+    if (end == std::string::npos) end = spec.size();
+    const std::string item = spec.substr(pos, end - pos);
+    pos = end + 1;
+    const auto b = item.find_first_not_of(" \t");
+    if (b == std::string::npos) continue;
+    const auto e = item.find_last_not_of(" \t");
+    const std::string entry = item.substr(b, e - b + 1);
+    const auto eq = entry.find('=');
+    if (eq == std::string::npos) throw InputError(where + ": '" + entry + "' is not name=value");
+    std::string name = entry.substr(0, eq), value = entry.substr(eq + 1);
+    name.erase(name.find_last_not_of(" \t") + 1);
+    value.erase(0, value.find_first_not_of(" \t"));
+    double v = 0;
+    std::size_t used = 0;
+    try {
+      v = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != value.size() || !(v >= 1e-16 && v <= 1.0))
+      throw InputError(where + ": the value of '" + name + "' must be a number in [1e-16, 1], not '" + value + "'");
+    bool found = false;
+    std::string known;
+    for (const auto& [n, slice] : names) {
+      known += (known.empty() ? "" : ", ") + n;
+      if (n != name) continue;
+      found = true;
+      std::fill(atol.begin() + static_cast<long>(slice.offset), atol.begin() + static_cast<long>(slice.offset + slice.size), v);
+    }
+    if (!found) throw InputError(where + ": this model has no block '" + name + "' (its blocks: " + known + ")");
+  }
+  return atol;
+}
+
 SolverOptions solverOptions(const Scenario& sc) {
   SolverOptions o;
   o.method = sc.text("solver.method") == "bdf" ? Method::Bdf : Method::Adams;
-  o.linear_solver = sc.text("solver.linear_solver") == "spgmr" ? LinearSolver::Spgmr : LinearSolver::Dense;
+  const std::string& ls = sc.text("solver.linear_solver");
+  o.linear_solver = ls == "spgmr" ? LinearSolver::Spgmr : ls == "block" ? LinearSolver::Block : LinearSolver::Dense;
   const std::string it = sc.text("solver.iteration");
   o.iteration = it == "newton" ? Iteration::Newton : it == "fixed_point" ? Iteration::FixedPoint : Iteration::Auto;
   o.rtol = sc.number("solver.rtol");
@@ -516,6 +570,7 @@ CompiledModel compileModel(const Scenario& sc) {
   RunSettings& rs = cm.settings;
   rs.duration = sc.number("run.duration");
   rs.solver = solverOptions(sc);
+  rs.solver.atol_per_state = absoluteTolerances(sc, *cm.engine);
   const double dmin = cm.engine->minDelay();
   if (dmin > 0 && rs.solver.max_step >= dmin)
     throw InputError(sc.origin() + ": key 'solver.max_step' = " + formatValue(rs.solver.max_step) +
@@ -526,6 +581,12 @@ CompiledModel compileModel(const Scenario& sc) {
   if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr &&
       sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())
     rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
+  if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Block) {
+    if (!cm.engine->hasMultibody())
+      throw InputError(sc.origin() + ": key 'solver.linear_solver' = \"block\" needs a model with a body (its "
+                       "block is the mechanics, q and u); this model has none: use dense or spgmr");
+    rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
+  }
   // Sampling: each group at the rate its owner declares unless the scenario sets one; a key
   // that names a group the model does not have is refused.
   std::string names;

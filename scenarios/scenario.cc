@@ -79,12 +79,21 @@ std::vector<KeySpec> buildSchema() {
                      "CVODE's method: Adams-Moulton or BDF (see solver.iteration)"));
   s.push_back(choice("solver.iteration", "auto", {"auto", "fixed_point", "newton"},
                      "the corrector's iteration: auto = fixed point for Adams, Newton for BDF"));
-  s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr"},
-                     "BDF's linear solver: dense direct (small models) or matrix-free SPGMR"));
+  s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr", "block"},
+                     "Newton's linear solver: dense direct on the whole state (small models), matrix-free "
+                     "SPGMR (preconditioned by solver.preconditioner), or block: a direct solve with the "
+                     "mechanics block's Jacobian (q, u; by finite differences), the rest taken as "
+                     "non-stiff (docs/integrators.md)"));
   s.push_back(choice("solver.preconditioner", "mechanics", {"mechanics", "none"},
                      "SPGMR's preconditioner: I - γ·J of the mechanical states (q, u) by finite differences, or none"));
   s.push_back(num("solver.rtol", 1e-8, 1e-14, 0.1, "", "relative tolerance"));
-  s.push_back(num("solver.atol", 1e-10, 1e-16, 1.0, "", "absolute tolerance"));
+  s.push_back(num("solver.atol", 1e-10, 1e-16, 1.0, "", "absolute tolerance (every state, unless solver.atol_scale > 0)"));
+  s.push_back(num("solver.atol_scale", 0.0, 0.0, 1.0, "",
+                  "if > 0: each state's absolute tolerance is this times the state's typical magnitude, which "
+                  "its block declares (docs/integrators.md); 0 = solver.atol for every state"));
+  s.push_back(text("solver.block_atol", "",
+                   "absolute tolerances that replace those of whole blocks, \"name=value, ...\" (names: q, u and "
+                   "the model's blocks, `fetalsim info`); e.g. \"skin=1e-4, muscles=1e-6\""));
   s.push_back(num("solver.max_step", 0.0, 0.0, 1e3, "s",
                   "largest step; 0 = half the smallest delay (no limit without delays); must be "
                   "below the smallest delay"));

@@ -4,6 +4,7 @@ add_executable(fetalsim_tests
   main.cc
   dynamics/test_cvode_cpodes.cc
   dynamics/test_cvode_driver.cc
+  dynamics/test_solver_tolerances.cc
   dynamics/test_delay_bank.cc
   dynamics/test_measures.cc
   dynamics/test_multibody.cc

@@ -214,3 +214,54 @@ TEST_CASE("user text in messages is cut to 200 bytes and kept on one line") {
   CHECK(e.size() < 500);
   CHECK(contains(e, "… (100002 bytes in all)"));
 }
+
+TEST_CASE("solver.atol_scale and solver.block_atol: per-state absolute tolerances from the blocks' magnitudes") {
+  const std::string model = "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uniform.toml\"\n";
+  // Unset: one scalar atol (CVODE's scalar tolerance).
+  CHECK(compile(Scenario::fromString(model, "a.toml")).settings.solver.atol_per_state.empty());
+  Scenario sc = Scenario::fromString(model + "[solver]\natol_scale = 1e-6\nblock_atol = \"skin = 1e-4, q=2e-7\"\n", "a.toml");
+  auto cm = compile(sc);
+  const auto& e = *cm.engine;
+  const auto& atol = cm.settings.solver.atol_per_state;
+  REQUIRE(atol.size() == e.stateSize());
+  const auto scales = e.stateScales();
+  for (std::size_t i = 0; i < e.numBlocks(); ++i) {
+    const fetalsim::dynamics::Slice s = e.blockSlice(i);
+    CAPTURE(e.block(i).name());
+    for (std::size_t k = s.offset; k < s.offset + s.size; ++k)
+      CHECK(atol[k] == doctest::Approx(e.block(i).name() == "skin" ? 1e-4 : 1e-6 * scales[k]).epsilon(1e-15));
+  }
+  CHECK(atol[e.qSlice().offset] == 2e-7);
+  CHECK(atol[e.uSlice().offset] == doctest::Approx(1e-6));
+  // The muscles' activation rates (pulses/s, up to 150) get a larger atol than their
+  // activations: the magnitudes differ.
+  const std::size_t m = [&] {
+    for (std::size_t i = 0; i < e.numBlocks(); ++i)
+      if (e.block(i).name() == "muscles") return i;
+    return std::size_t(0);
+  }();
+  REQUIRE(e.block(m).name() == "muscles");
+  CHECK(atol[e.blockSlice(m).offset] > 10 * atol[e.blockSlice(m).offset + 1]);
+  // Bad entries name the key and what is wrong.
+  for (const auto& [spec, what] : std::vector<std::pair<std::string, std::string>>{
+           {"nerves=1e-6", "no block 'nerves'"}, {"skin", "not name=value"}, {"skin=abc", "must be a number"},
+           {"skin=2", "must be a number"}, {"skin=1e-6x", "must be a number"}}) {
+    CAPTURE(spec);
+    try {
+      compile(Scenario::fromString(model + "[solver]\nblock_atol = \"" + spec + "\"\n", "b.toml"));
+      FAIL("no error");
+    } catch (const InputError& err) {
+      CHECK(contains(err.what(), "'solver.block_atol'"));
+      CHECK(contains(err.what(), what));
+    }
+  }
+}
+
+TEST_CASE("solver.linear_solver = block needs a body") {
+  try {
+    compile(Scenario::fromString("[model]\nkind = \"delay_equation\"\n[solver]\nmethod = \"bdf\"\nlinear_solver = \"block\"\n", "d.toml"));
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(contains(e.what(), "'solver.linear_solver'"));
+  }
+}
