@@ -15,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "scenarios/integrator_study.h"
 #include "scenarios/models.h"
 #include "scenarios/posture_check.h"
 #include "scenarios/revision.h"
@@ -260,6 +261,29 @@ int main(int argc, char** argv) {
   compare->add_option("--to", win_to, "end of the window [s]");
   compare->add_option("--bins", bins, "histogram bins per axis");
 
+  CLI::App* study = app.add_subcommand("study", "studies of the numerics of a scenario");
+  study->require_subcommand(1);
+  CLI::App* study_int = study->add_subcommand(
+      "integrators", "cost and error at a horizon of each integration method and tolerance against a reference");
+  scenarios::StudyOptions sopt;
+  std::string study_out, seeds_text;
+  bool study_statistics = false;
+  study_int->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
+  study_int->add_option("--out", study_out, "output folder (created): study.csv, study.json, work_precision.png")->required();
+  study_int->add_option("--horizon", sopt.horizon, "simulated seconds of each run");
+  study_int->add_option("--rtols", sopt.rtols, "relative tolerances of the adaptive methods, comma-separated")->delimiter(',');
+  study_int->add_option("--steps", sopt.steps, "steps of the fixed-step methods [s], comma-separated")->delimiter(',');
+  study_int->add_option("--methods", sopt.methods, "method families, comma-separated (default: every one the build has)")
+      ->delimiter(',');
+  study_int->add_option("--config", sopt.configs, "a configuration of your own: \"label: key=value key=value\" (repeatable)")
+      ->allow_extra_args(false);
+  study_int->add_option("--set", sopt.sets, "override a key in every run (repeatable)")->allow_extra_args(false);
+  study_int->add_option("--repeats", sopt.repeats, "wall time = the minimum over this many runs");
+  study_int->add_option("--reference", sopt.reference, std::string("the reference's keys (default: \"") +
+                                                           scenarios::defaultReference() + "\")");
+  study_int->add_option("--seeds", seeds_text, "statistics mode: seeds, comma-separated");
+  study_int->add_flag("--statistics", study_statistics, "compare the runs' statistics over the seeds instead of states");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -292,6 +316,35 @@ int main(int argc, char** argv) {
       return scenarios::resumeIn(run_dir, resume_duration_opt->count() ? duration : 0.0, opt);
     }
     if (*recover) return scenarios::recoverIn(recover_dir);
+    if (*study) {
+      Scenario sc = loadScenario(scenario_file, sopt.sets, std::nullopt, std::nullopt);
+      std::error_code ec;
+      std::filesystem::create_directories(study_out, ec);
+      if (ec || !std::filesystem::is_directory(study_out))
+        throw InputError("--out '" + study_out + "': cannot create the folder" + (ec ? ": " + ec.message() : ""));
+      if (study_statistics) {
+        std::vector<std::string> seeds;
+        std::string cur;
+        for (const char c : seeds_text + ",") {
+          if (c != ',') {
+            cur += c;
+          } else if (!cur.empty()) {
+            seeds.push_back(cur);
+            cur.clear();
+          }
+        }
+        if (seeds.empty()) seeds = {"1", "2", "3"};
+        const int failed = scenarios::runStatisticsRuns(sc, sopt, seeds, study_out, stderr);
+        if (failed) std::fprintf(stderr, "study: %d run(s) failed (runs.csv)\n", failed);
+        const int rc = runPython({std::string(FETALSIM_TOOLS_DIR) + "/study_statistics.py", "--", study_out});
+        return rc != 0 ? rc : (failed ? 1 : 0);
+      }
+      const scenarios::StudyResult res = scenarios::runStudy(sc, sopt, stderr);
+      scenarios::writeStudy(res, study_out);
+      scenarios::printStudy(res, stdout);
+      std::printf("\nstudy: %s/study.csv, %s/study.json\n", study_out.c_str(), study_out.c_str());
+      return runPython({std::string(FETALSIM_TOOLS_DIR) + "/plot_study.py", "--", study_out});
+    }
     if (*info) {
       const Scenario sc = loadScenario(scenario_file, sets, std::nullopt, std::nullopt);
       printInfo(sc);

@@ -6,6 +6,7 @@ add_library(fetalsim_scenarios STATIC
   hdf5_sink.cc
   input_files.cc
   input_limits.cc
+  integrator_study.cc
   results_journal.cc
   mjcf_reader.cc
   model_file.cc

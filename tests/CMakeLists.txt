@@ -13,6 +13,7 @@ add_executable(fetalsim_tests
   dynamics/test_simple_model.cc
   dynamics/test_sensors_between_steps.cc
   scenarios/test_hdf5_sink.cc
+  scenarios/test_integrator_study.cc
   scenarios/test_results_journal.cc
   scenarios/test_fetal_body.cc
   scenarios/test_mjcf_reader.cc
@@ -104,3 +105,5 @@ add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/proven
 # ctest splits a discovered test name at ';' into names that run nothing and pass: refuse them.
 add_test(NAME meta.test_names_without_semicolons
   COMMAND bash -c "! grep -rn 'TEST_CASE(\"[^\"]*;' '${CMAKE_CURRENT_SOURCE_DIR}'")
+add_test(NAME cli.study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/study.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/pendulum.toml)
