@@ -137,7 +137,7 @@ double maxPointDistance(const std::vector<double>& p, const std::vector<double>&
 }
 
 const char* defaultReference() {
-  return "solver.method=bdf solver.iteration=newton solver.linear_solver=dense solver.rtol=1e-11 solver.atol=1e-13";
+  return "solver.method=adams solver.iteration=newton solver.linear_solver=dense solver.rtol=1e-12 solver.atol=1e-14";
 }
 
 std::vector<StudyConfig> studyConfigs(const Scenario& base, const StudyOptions& opt,
@@ -334,9 +334,9 @@ StudyResult runStudy(const Scenario& base, const StudyOptions& opt, std::FILE* l
     apply(check, ref.keys, "--reference");
   }
   Scenario ref_sc = configScenario(base, ref, opt);
-  // A reference without its own rtol: 1e-11 and atol = rtol·1e-2 (the rule of the other runs).
+  // A reference without its own rtol: 1e-12 and atol = rtol·1e-2 (the rule of the other runs).
   if (!setsKey(ref.keys, "solver.rtol")) {
-    ref.rtol = 1e-11;
+    ref.rtol = 1e-12;
     ref_sc = configScenario(base, ref, opt);
   }
   const double ref_rtol = ref_sc.number("solver.rtol"), ref_atol = ref_sc.number("solver.atol");
@@ -430,13 +430,19 @@ int runStatisticsRuns(const Scenario& base, const StudyOptions& opt, const std::
   for (const auto& s : skipped)
     std::fprintf(log, "study: note: this build has no method family '%s' (its keys are not in the schema): skipped\n",
                  s.c_str());
-  StudyConfig ref{"reference", "reference", splitAssignments(opt.reference.empty() ? defaultReference() : opt.reference),
+  // Long runs: the default reference is Adams, Newton, SPGMR at a tenth of the tightest
+  // --rtols value (rtol 1e-12, or a dense Jacobian of the one-joint model, over 100 s would
+  // take hours: measured 14 s per simulated second for the dense one at rtol 1e-7).
+  StudyConfig ref{"reference", "reference",
+                  splitAssignments(opt.reference.empty() ? "solver.method=adams solver.iteration=newton solver.linear_solver=spgmr"
+                                                         : opt.reference),
                   0, 0, 0};
   {
     Scenario check = base;
     apply(check, ref.keys, "--reference");
   }
-  if (!setsKey(ref.keys, "solver.rtol")) ref.rtol = 1e-11;
+  if (!setsKey(ref.keys, "solver.rtol"))
+    ref.rtol = opt.rtols.empty() ? 1e-9 : *std::min_element(opt.rtols.begin(), opt.rtols.end()) / 10;
   configs.insert(configs.begin(), ref);
   std::vector<std::string> checked;
   for (const auto& s : seeds) {

@@ -88,7 +88,7 @@ struct StudyOptions {
   std::string reference;             ///< "key=value ..."; empty: the default reference
 };
 
-/// The default reference: BDF, Newton, dense at rtol 1e-11, atol 1e-13 (docs/choices.md).
+/// The default reference: Adams, Newton, dense at rtol 1e-12, atol 1e-14 (docs/choices.md).
 const char* defaultReference();
 
 struct StudyResult {
