@@ -107,3 +107,5 @@ add_test(NAME meta.test_names_without_semicolons
   COMMAND bash -c "! grep -rn 'TEST_CASE(\"[^\"]*;' '${CMAKE_CURRENT_SOURCE_DIR}'")
 add_test(NAME cli.study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/study.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/pendulum.toml)
+add_test(NAME cli.study_statistics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_statistics.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/simple_uneven.toml)
