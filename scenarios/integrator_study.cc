@@ -168,8 +168,10 @@ std::vector<StudyConfig> studyConfigs(const Scenario& base, const StudyOptions& 
     }
   }
   std::vector<StudyConfig> out;
+  std::vector<std::string> absent;
   for (const MethodFamily* f : chosen) {
     if (!familyAvailable(*f)) {
+      absent.push_back(f->name);
       if (skipped) skipped->push_back(f->name);
       continue;
     }
@@ -200,6 +202,10 @@ std::vector<StudyConfig> studyConfigs(const Scenario& base, const StudyOptions& 
         out.push_back(cr);
       }
     }
+  }
+  if (out.empty()) {
+    throw InputError("--methods: this build has none of the families given (" + joined(absent, ", ") +
+                     ": their keys or values are not in the schema, `fetalsim keys`) and no --config");
   }
   for (std::size_t i = 0; i < out.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
