@@ -338,6 +338,8 @@ StudyResult runStudy(const Scenario& base, const StudyOptions& opt, std::FILE* l
   {
     Scenario check = base;
     apply(check, ref.keys, "--reference");
+    // Its rtol as the study's, so that atol follows the rule of the other runs.
+    if (setsKey(ref.keys, "solver.rtol")) ref.rtol = check.number("solver.rtol");
   }
   Scenario ref_sc = configScenario(base, ref, opt);
   // A reference without its own rtol: 1e-12 and atol = rtol·1e-2 (the rule of the other runs).
@@ -446,6 +448,7 @@ int runStatisticsRuns(const Scenario& base, const StudyOptions& opt, const std::
   {
     Scenario check = base;
     apply(check, ref.keys, "--reference");
+    if (setsKey(ref.keys, "solver.rtol")) ref.rtol = check.number("solver.rtol");
   }
   if (!setsKey(ref.keys, "solver.rtol"))
     ref.rtol = opt.rtols.empty() ? 1e-9 : *std::min_element(opt.rtols.begin(), opt.rtols.end()) / 10;

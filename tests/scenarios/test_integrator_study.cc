@@ -67,6 +67,12 @@ TEST_CASE("study: the CVODE families are in the schema, and atol follows rtol un
   Scenario given = base;
   given.set("solver.atol=1e-5");
   CHECK(configScenario(given, c, opt).number("solver.atol") == 1e-5);
+  // So is a configuration's own solver.atol; without one, atol = rtol·1e-2 whatever the file says.
+  opt.sets.clear();
+  StudyConfig own{"y", "y", splitAssignments("solver.rtol=1e-9 solver.atol=1e-7"), 1e-9, 0, 0};
+  CHECK(configScenario(base, own, opt).number("solver.atol") == 1e-7);
+  StudyConfig rule{"z", "z", splitAssignments("solver.rtol=1e-9"), 1e-9, 0, 0};
+  CHECK(configScenario(given, rule, opt).number("solver.atol") == doctest::Approx(1e-11).epsilon(1e-12));
 }
 
 TEST_CASE("study: bad options name the option and the value") {
