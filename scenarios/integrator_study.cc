@@ -236,7 +236,11 @@ namespace {
 StudyRun runOne(const StudyConfig& c, const Scenario& sc, int repeats) {
   StudyRun r;
   r.config = c;
-  if (c.atol == 0 && c.rtol > 0) r.config.atol = sc.number("solver.atol");
+  // The tolerances the run used (a --config that sets its own rtol or atol included).
+  if (c.fixed_step == 0) {
+    r.config.rtol = sc.number("solver.rtol");
+    r.config.atol = sc.number("solver.atol");
+  }
   try {
     CompiledModel cm = compile(sc);
     const dynamics::Engine& e = *cm.engine;
