@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
   study_int->add_option("--horizon", sopt.horizon, "simulated seconds of each run");
   study_int->add_option("--rtols", sopt.rtols, "relative tolerances of the adaptive methods, comma-separated")->delimiter(',');
   study_int->add_option("--steps", sopt.steps, "steps of the fixed-step methods [s], comma-separated")->delimiter(',');
-  study_int->add_option("--methods", sopt.methods, "method families, comma-separated (default: every one the build has)")
+  study_int->add_option("--methods", sopt.methods, "method families, comma-separated (default: every one the build has, or none if --config is given)")
       ->delimiter(',');
   study_int->add_option("--config", sopt.configs, "a configuration of your own: \"label: key=value key=value\" (repeatable)")
       ->allow_extra_args(false);

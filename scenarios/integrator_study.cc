@@ -155,7 +155,9 @@ std::vector<StudyConfig> studyConfigs(const Scenario& base, const StudyOptions& 
   const auto& fams = methodFamilies();
   std::vector<const MethodFamily*> chosen;
   if (opt.methods.empty()) {
-    for (const auto& f : fams) chosen.push_back(&f);
+    // Every family, unless the study is of the user's own configurations alone.
+    if (opt.configs.empty())
+      for (const auto& f : fams) chosen.push_back(&f);
   } else {
     for (const auto& m : opt.methods) {
       auto it = std::find_if(fams.begin(), fams.end(), [&](const MethodFamily& f) { return f.name == m; });
