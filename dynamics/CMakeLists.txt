@@ -4,6 +4,9 @@ add_library(fetalsim_dynamics STATIC
   body.cc
   checkpoint.cc
   cvode_driver.cc
+  integrator.cc
+  semi_implicit_euler.cc
+  simbody_integrator.cc
   delay_bank.cc
   engine.cc
   multibody.cc

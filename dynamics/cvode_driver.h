@@ -15,10 +15,16 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "dynamics/integrator.h"
 
 namespace fetalsim::dynamics {
 
-enum class Method { Adams, Bdf };
+/// Adams, Bdf: CVODE (this driver). The others: integrator.h's makeIntegrator() (Simbody's
+/// Runge-Kutta-Merson, CPodes BDF + Newton, CPodes Adams + functional iteration; semi-implicit
+/// Euler at solver.fixed_step).
+enum class Method { Adams, Bdf, RkMerson, CpodesBdf, CpodesAdams, SemiImplicitEuler };
 enum class LinearSolver { Dense, Spgmr };
 
 enum class Iteration { Auto, FixedPoint, Newton };
@@ -28,8 +34,10 @@ struct SolverOptions {
   LinearSolver linear_solver = LinearSolver::Dense;  ///< used by Newton iteration only
   double rtol = 1e-6;
   double atol = 1e-8;
+  std::vector<double> atol_per_state;  ///< one per state (empty: atol for every state)
   double max_step = 0.0;      ///< 0: no limit
   double initial_step = 0.0;  ///< 0: CVODE estimates it
+  double fixed_step = 1e-4;   ///< s, semi-implicit Euler's step (> 0, below the smallest delay)
   long max_num_steps = 10000000;  ///< most steps between two stops (enforced by Simulation)
   int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
   /// BDF + SPGMR: precondition with P = I − γ·J_B, J_B the dense Jacobian of the leading
@@ -75,38 +83,38 @@ class SolverError : public std::runtime_error {
 /// f(t, y, ydot) -> 0 (fine), > 0 (recoverable: retry smaller step), < 0 (unrecoverable).
 using RhsFunction = std::function<int(double t, const double* y, double* ydot)>;
 
-class CvodeDriver {
+class CvodeDriver : public Integrator {
  public:
   CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs);
-  ~CvodeDriver();
+  ~CvodeDriver() override;
   CvodeDriver(const CvodeDriver&) = delete;
   CvodeDriver& operator=(const CvodeDriver&) = delete;
 
   /// (Re)start the integration at (t0, y0): the integrator forgets its history. Used at the
   /// start, at checkpoints and at breakpoints, so an interrupted run restarts exactly as a
   /// continuous one does.
-  void reinit(double t0, const double* y0);
+  void reinit(double t0, const double* y0) override;
 
   /// Take one internal step, never past tstop. Returns the time reached; y() is the state.
-  double step(double tstop);
+  double step(double tstop) override;
   /// Whether the last step ended exactly at its tstop.
-  bool reachedStop() const { return reached_stop_; }
+  bool reachedStop() const override { return reached_stop_; }
 
   /// k-th derivative of CVODE's interpolating polynomial at t within the last step.
-  void interpolate(double t, int k, double* out) const;
+  void interpolate(double t, int k, double* out) const override;
 
-  double t() const { return t_; }
-  const double* y() const;
-  std::size_t size() const { return n_; }
+  double t() const override { return t_; }
+  const double* y() const override;
+  std::size_t size() const override { return n_; }
   const SolverOptions& options() const { return options_; }
   /// Counters so far (all segments since construction).
-  SolverStats stats() const;
+  SolverStats stats() const override;
   /// Index of the component with the largest weighted local error estimate of the last step
   /// (what limits the step size: an integrator-study diagnostic).
-  std::size_t largestErrorComponent() const;
+  std::size_t largestErrorComponent() const override;
   /// Last step size taken and current order.
-  double lastStep() const;
-  int lastOrder() const;
+  double lastStep() const override;
+  int lastOrder() const override;
 
  private:
   static int rhsCallback(double t, void* y, void* ydot, void* user);

@@ -128,6 +128,7 @@ struct Multibody::Scratch {
   SimTK::Vector_<SimTK::SpatialVec> body_forces;
   SimTK::Vector udot;
   SimTK::Vector_<SimTK::SpatialVec> A_GB;
+  SimTK::Vector u_in, qdot_out;  // multiplyByN
 };
 
 Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>()) {
@@ -473,6 +474,19 @@ void Multibody::bodyAccelerations(Scratch& s, const double* udot, double* A) con
 
 double Multibody::kineticEnergy(const Scratch& s) const {
   return impl_->matter.calcKineticEnergy(s.state);
+}
+
+void Multibody::multiplyByN(Scratch& s, double t, const double* q, const double* u, double* qdot) const {
+  const Impl& m = *impl_;
+  s.state.setTime(t);
+  SimTK::Vector& Q = s.state.updQ();
+  for (std::size_t i = 0; i < m.nq; ++i) Q[static_cast<int>(i)] = q[i];
+  m.system.realize(s.state, SimTK::Stage::Position);
+  s.u_in.resize(static_cast<int>(m.nu));
+  for (std::size_t i = 0; i < m.nu; ++i) s.u_in[static_cast<int>(i)] = u[i];
+  s.qdot_out.resize(static_cast<int>(m.nq));
+  m.matter.multiplyByN(s.state, false, s.u_in, s.qdot_out);
+  for (std::size_t i = 0; i < m.nq; ++i) qdot[i] = s.qdot_out[static_cast<int>(i)];
 }
 
 void Multibody::normalizeQuaternions(double* q) const {

@@ -63,6 +63,10 @@ class Multibody {
   double limitPotential(const double* q) const;
   double springPotential(const double* q) const;
 
+  /// q̇ = N(q)·u for the given q and u (semi-implicit Euler's position update): sets t and q
+  /// on the scratch, realizes Position and multiplies by N. nq values into qdot.
+  void multiplyByN(Scratch& s, double t, const double* q, const double* u, double* qdot) const;
+
   /// Renormalise the quaternions in q (checkpoints and restarts).
   void normalizeQuaternions(double* q) const;
 

@@ -32,6 +32,20 @@ SolverOptions withDelayStepLimit(const Engine& engine, SolverOptions o) {
   }
   return o;
 }
+
+IntegratorModel integratorModel(const Engine& engine) {
+  IntegratorModel m;
+  m.n = engine.stateSize();
+  if (engine.hasMultibody()) {
+    m.body = &engine.multibody();
+    m.q_offset = engine.qSlice().offset;
+    m.nq = engine.qSlice().size;
+    m.u_offset = engine.uSlice().offset;
+    m.nu = engine.uSlice().size;
+  }
+  m.min_delay = engine.minDelay();
+  return m;
+}
 }  // namespace
 
 Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::uint64_t seed)
@@ -46,8 +60,8 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
                                                                : 0.5 * engine.minDelay())),
       ws_(engine.makeWorkspace()),
       sample_ws_(engine.makeWorkspace()),
-      driver_(engine.stateSize(), withDelayStepLimit(engine, settings.solver),
-              [this](double t, const double* y, double* ydot) { return rhs(t, y, ydot); }) {
+      driver_(makeIntegrator(integratorModel(engine), withDelayStepLimit(engine, settings.solver),
+                             [this](double t, const double* y, double* ydot) { return rhs(t, y, ydot); })) {
   if (settings_.sampling.size() != engine.outputGroups().size())
     throw std::invalid_argument("Simulation: one sampling setting per output group expected");
   samplers_.resize(settings_.sampling.size());
@@ -67,7 +81,7 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
   hist_values_.assign(engine.numDelayedSignals(), 0.0);
   hist_slopes_.assign(engine.numDelayedSignals(), 0.0);
   breakpoints_ = breakpoints();
-  interp_ = [this](double t, double* y) { driver_.interpolate(t, 0, y); };
+  interp_ = [this](double t, double* y) { driver_->interpolate(t, 0, y); };
 }
 
 std::vector<double> Simulation::breakpoints() const {
@@ -107,7 +121,7 @@ void Simulation::recordHistory(bool first) {
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
     return;
   }
-  driver_.interpolate(t_, 1, ydot_.data());
+  driver_->interpolate(t_, 1, ydot_.data());
   engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
                      hist_slopes_.data(), &interp_);
   bank_.push(t_, hist_values_.data(), hist_slopes_.data());
@@ -118,7 +132,7 @@ void Simulation::start() {
   engine_.initialState(rng_, y_.data());
   engine_.initialDiscrete(rng_, d_.data());
   engine_.normalize(y_.data());
-  driver_.reinit(t_, y_.data());
+  driver_->reinit(t_, y_.data());
   recordHistory(true);
 }
 
@@ -155,7 +169,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to) {
     if (ts == t_)
       std::copy(y_.begin(), y_.end(), yi_.begin());
     else
-      driver_.interpolate(ts, 0, yi_.data());
+      driver_->interpolate(ts, 0, yi_.data());
     engine_.prepareSample(level, ts, yi_.data(), bank_, d_.data(), sample_ws_);
     for (; i < j; ++i) {
       const std::size_t g = due_samples_[i].second;
@@ -277,19 +291,19 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     if (++steps_since_stop > settings_.solver.max_num_steps)
       throw SolverError("more than solver.max_steps = " + std::to_string(settings_.solver.max_num_steps) +
                             " steps between t = " + num(last_stop) + " and t = " + num(t_) +
-                            " s (the step size collapsed; last step " + num(driver_.lastStep()) + " s)",
+                            " s (the step size collapsed; last step " + num(driver_->lastStep()) + " s)",
                         -1, t_);
     const double t_before = t_;
-    t_ = driver_.step(stop);
+    t_ = driver_->step(stop);
     if (!(t_ > t_before))  // CVODE goes on when t + h == t; a step without progress is a failure
       throw SolverError("the step size fell below the floating-point resolution of t = " + num(t_) +
-                            " s (last step " + num(driver_.lastStep()) + " s)",
+                            " s (last step " + num(driver_->lastStep()) + " s)",
                         -1, t_);
-    std::copy(driver_.y(), driver_.y() + y_.size(), y_.begin());
+    std::copy(driver_->y(), driver_->y() + y_.size(), y_.begin());
     recordHistory(false);
     takeSamples(sink, t_);
     if (progress) progress(t_, settings_.duration);
-    if (!driver_.reachedStop()) continue;
+    if (!driver_->reachedStop()) continue;
     // A stop: restart the integrator from the state reached (after renormalising the
     // quaternions), then write a checkpoint if one is due.
     t_ = stop;
@@ -303,7 +317,7 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     // A stop that is only a discrete update keeps the integrator's history unless asked.
     if (updated && !at_end && !ck_due && !at_breakpoint && !settings_.reinit_after_update) continue;
     engine_.normalize(y_.data());
-    driver_.reinit(t_, y_.data());
+    driver_->reinit(t_, y_.data());
     if (ck_due || at_end) {
       sink.flush(t_, stats());
       if (ck_due) ++checkpoints_written_;
@@ -399,7 +413,7 @@ void Simulation::restore(const std::string& payload, OutputSink& sink) {
   std::vector<std::uint64_t> rows(io::read<std::uint64_t>(is));
   for (auto& r : rows) r = io::read<std::uint64_t>(is);
   sink.truncate(rows);
-  driver_.reinit(t_, y_.data());
+  driver_->reinit(t_, y_.data());
   // The checkpoint's counters already include the restart made at that point, and the
   // driver's own counters start from zero again.
   previous_stats_ = s;

@@ -1,6 +1,7 @@
 #pragma once
 // A run of a compiled model: its mutable state (t, y, delay lines, the random generator, the
-// output samplers) and the loop that advances it with CVODE.
+// output samplers) and the loop that advances it with the integrator solver.method names
+// (integrator.h: CVODE, Simbody's RK-Merson and CPodes, semi-implicit Euler).
 //
 // The loop takes one CVODE step at a time, never past the next stop (the end, a checkpoint, a
 // delay breakpoint). After every accepted step it records the delayed signals (value and
@@ -15,11 +16,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "dynamics/cvode_driver.h"
+#include "dynamics/integrator.h"
 #include "dynamics/delay_bank.h"
 #include "dynamics/engine.h"
 
@@ -96,14 +99,14 @@ class Simulation {
   const std::vector<double>& y() const { return y_; }
   /// Discrete data: every block's parameters (learned weights) and update states.
   const std::vector<double>& discrete() const { return d_; }
-  /// CVODE's interpolant (k-th derivative) within the last step; for step observers (the
+  /// The integrator's interpolant (k-th derivative) within the last step; for step observers (the
   /// progress callback runs after every step) that locate events precisely.
-  void interpolate(double t, int k, double* out) const { driver_.interpolate(t, k, out); }
+  void interpolate(double t, int k, double* out) const { driver_->interpolate(t, k, out); }
   /// The state component that limited the last step (largest weighted local error).
-  std::size_t stepLimitingComponent() const { return driver_.largestErrorComponent(); }
-  double lastStep() const { return driver_.lastStep(); }
+  std::size_t stepLimitingComponent() const { return driver_->largestErrorComponent(); }
+  double lastStep() const { return driver_->lastStep(); }
   const DelayBank& history() const { return bank_; }
-  SolverStats stats() const { return previous_stats_ + driver_.stats(); }
+  SolverStats stats() const { return previous_stats_ + driver_->stats(); }
   const Engine& engine() const { return engine_; }
   const RunSettings& settings() const { return settings_; }
   /// Breakpoint times of this model from t0 = 0.
@@ -139,7 +142,7 @@ class Simulation {
   DelayBank bank_;
   Workspace ws_;
   Workspace sample_ws_;
-  CvodeDriver driver_;
+  std::unique_ptr<Integrator> driver_;  // makeIntegrator(): solver.method
   SolverStats previous_stats_;  // from before a restore
   std::vector<Sampler> samplers_;
   std::vector<double> breakpoints_;
