@@ -117,14 +117,27 @@ void printInfo(const Scenario& sc) {
   std::printf("\n");
   const auto& s = cm.settings;
   double max_step = s.solver.max_step > 0 ? s.solver.max_step : 0.5 * e.minDelay();
-  const char* method = s.solver.method == dynamics::Method::Adams ? "Adams" : "BDF";
+  using dynamics::Method;
+  const Method sm = s.solver.method;
+  const char* method = sm == Method::Adams         ? "Adams"
+                       : sm == Method::Bdf         ? "BDF"
+                       : sm == Method::RkMerson    ? "Simbody RK-Merson"
+                       : sm == Method::CpodesBdf   ? "Simbody CPodes BDF (Newton, dense)"
+                       : sm == Method::CpodesAdams ? "Simbody CPodes Adams (functional iteration)"
+                                                   : "semi-implicit Euler";
   std::string iteration = "fixed point";
   if (s.solver.newton())
     iteration = s.solver.linear_solver == dynamics::LinearSolver::Dense
                     ? "Newton, dense"
                     : (s.solver.precondition_block > 0 ? "Newton, SPGMR, mechanics preconditioner" : "Newton, SPGMR");
-  std::printf("solver: %s (%s), rtol %g, atol %g, max step %s\n", method, iteration.c_str(), s.solver.rtol,
-              s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+  if (sm == Method::SemiImplicitEuler)
+    std::printf("solver: %s, fixed step %g s\n", method, s.solver.fixed_step);
+  else if (sm != Method::Adams && sm != Method::Bdf)
+    std::printf("solver: %s, accuracy %g, atol %g, max step %s\n", method, s.solver.rtol, s.solver.atol,
+                max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+  else
+    std::printf("solver: %s (%s), rtol %g, atol %g, max step %s\n", method, iteration.c_str(), s.solver.rtol,
+                s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
   std::printf(
       "output groups (uncompressed bytes per simulated second; the compressed size depends on the data):\n");
   double total = 0;

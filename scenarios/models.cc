@@ -444,7 +444,14 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
 
 SolverOptions solverOptions(const Scenario& sc) {
   SolverOptions o;
-  o.method = sc.text("solver.method") == "bdf" ? Method::Bdf : Method::Adams;
+  const std::string m = sc.text("solver.method");
+  o.method = m == "bdf"                   ? Method::Bdf
+             : m == "rk_merson"           ? Method::RkMerson
+             : m == "cpodes_bdf"          ? Method::CpodesBdf
+             : m == "cpodes_adams"        ? Method::CpodesAdams
+             : m == "semi_implicit_euler" ? Method::SemiImplicitEuler
+                                          : Method::Adams;
+  o.fixed_step = sc.number("solver.fixed_step");
   o.linear_solver = sc.text("solver.linear_solver") == "spgmr" ? LinearSolver::Spgmr : LinearSolver::Dense;
   const std::string it = sc.text("solver.iteration");
   o.iteration = it == "newton" ? Iteration::Newton : it == "fixed_point" ? Iteration::FixedPoint : Iteration::Auto;
@@ -519,6 +526,9 @@ CompiledModel compileModel(const Scenario& sc) {
   const double dmin = cm.engine->minDelay();
   if (dmin > 0 && rs.solver.max_step >= dmin)
     throw InputError(sc.origin() + ": key 'solver.max_step' = " + formatValue(rs.solver.max_step) +
+                     " must be below the smallest delay of the model, " + formatValue(dmin) + " s");
+  if (rs.solver.method == Method::SemiImplicitEuler && dmin > 0 && rs.solver.fixed_step >= dmin)
+    throw InputError(sc.origin() + ": key 'solver.fixed_step' = " + formatValue(rs.solver.fixed_step) +
                      " must be below the smallest delay of the model, " + formatValue(dmin) + " s");
   rs.checkpoint_interval = sc.number("output.checkpoint_interval");
   rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));

@@ -75,8 +75,11 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("run.duration", 10.0, 0, 1e7, "s", "simulated time to run", true));
   s.push_back(integer("run.seed", 1, 0, 9.0e15, "seed of the run's random generator (never the clock)"));
   // --- solver
-  s.push_back(choice("solver.method", "adams", {"adams", "bdf"},
-                     "CVODE's method: Adams-Moulton or BDF (see solver.iteration)"));
+  s.push_back(choice("solver.method", "adams",
+                     {"adams", "bdf", "rk_merson", "cpodes_bdf", "cpodes_adams", "semi_implicit_euler"},
+                     "the integrator: CVODE's Adams-Moulton or BDF (see solver.iteration); Simbody's "
+                     "Runge-Kutta-Merson, CPodes BDF + Newton or CPodes Adams + functional iteration; "
+                     "semi-implicit Euler at solver.fixed_step"));
   s.push_back(choice("solver.iteration", "auto", {"auto", "fixed_point", "newton"},
                      "the corrector's iteration: auto = fixed point for Adams, Newton for BDF"));
   s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr"},
@@ -88,6 +91,8 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("solver.max_step", 0.0, 0.0, 1e3, "s",
                   "largest step; 0 = half the smallest delay (no limit without delays); must be "
                   "below the smallest delay"));
+  s.push_back(num("solver.fixed_step", 1e-4, 0, 1e3, "s",
+                  "semi_implicit_euler's step; must be > 0 and below the smallest delay", true));
   s.push_back(num("solver.initial_step", 0.0, 0.0, 1e3, "s", "first step; 0 = CVODE's estimate"));
   s.push_back(integer("solver.max_steps", 10000000, 10, 1e12, "most integrator steps between two stops (checkpoints, breakpoints, the end) before the run fails"));
   s.push_back(integer("solver.max_order", 0, 0, 12, "largest method order; 0 = method default (Adams 12, BDF 5)"));
