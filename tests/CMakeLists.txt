@@ -5,6 +5,7 @@ add_executable(fetalsim_tests
   dynamics/test_cvode_cpodes.cc
   dynamics/test_cvode_driver.cc
   dynamics/test_delay_bank.cc
+  dynamics/test_integrators.cc
   dynamics/test_measures.cc
   dynamics/test_multibody.cc
   dynamics/test_no_allocation.cc
