@@ -170,10 +170,13 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
     y0_.swap(y1_);
     f0_.swap(f1_);
     guarded("stepTo", t0_, [&] {
-      SimTK::Integrator::SuccessfulStepStatus st;
-      do {
-        st = integ_->stepTo(tstop);
-      } while (st == SimTK::Integrator::StartOfContinuousInterval);
+      // stepTo() first returns StartOfContinuousInterval after initialize(), and CPodes,
+      // continued past a stop it returned at (a discrete update that does not restart the
+      // integrator), first returns once more at that time: call again until time advances.
+      for (int tries = 0; tries < 4; ++tries) {
+        const SimTK::Integrator::SuccessfulStepStatus st = integ_->stepTo(tstop);
+        if (st != SimTK::Integrator::StartOfContinuousInterval && integ_->getState().getTime() > t0_) break;
+      }
     });
     readEnd();
     ++steps_;
@@ -214,8 +217,10 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
     s.reinits = reinits_;
     if (integ_ && !initialize_pending_) {  // (Simbody asserts on counters before initialize)
       s.error_test_fails += integ_->getNumErrorTestFailures();
-      s.nonlin_iters += integ_->getNumIterations();
-      s.nonlin_conv_fails += integ_->getNumConvergenceTestFailures();
+      if (implicit()) {
+        s.nonlin_iters += integ_->getNumIterations();
+        s.nonlin_conv_fails += integ_->getNumConvergenceTestFailures();
+      }
     }
     return s;
   }
@@ -277,10 +282,15 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
     }
   }
 
+  // CPodes iterates its corrector; an explicit RK's "iterations" are one per attempted step.
+  bool implicit() const { return options_.method != Method::RkMerson; }
+
   void addSegmentStats() {
     previous_.error_test_fails += integ_->getNumErrorTestFailures();
-    previous_.nonlin_iters += integ_->getNumIterations();
-    previous_.nonlin_conv_fails += integ_->getNumConvergenceTestFailures();
+    if (implicit()) {
+      previous_.nonlin_iters += integ_->getNumIterations();
+      previous_.nonlin_conv_fails += integ_->getNumConvergenceTestFailures();
+    }
   }
 
   std::size_t n_;

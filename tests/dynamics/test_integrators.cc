@@ -118,6 +118,7 @@ scenarios::CompiledModel model(const std::string& kind, const std::vector<std::s
   const std::string dir = FETALSIM_MODEL_DIR;
   const std::string text = kind == "chain"            ? "[model]\nfile = \"" + dir + "/validation/chain.toml\"\n"
                          : kind == "delayed_feedback" ? "[model]\nkind = \"delayed_feedback\"\nfile = \"" + dir + "/validation/oscillator.toml\"\n"
+                         : kind == "simple"           ? "[model]\nfile = \"" + dir + "/simple/uneven.toml\"\n"
                                                       : "[model]\nkind = \"" + kind + "\"\n";
   auto sc = scenarios::Scenario::fromString(text, "test");
   for (const auto& s : sets) sc.set(s);
@@ -282,6 +283,22 @@ TEST_CASE("the new methods solve the delay equation and the delayed feedback mod
     for (double v : ref.y()) scale = std::max(scale, std::abs(v));
     MESSAGE(std::string(m) << ": delayed_feedback max diff " << maxDiff(sim.y(), ref.y()) << " (state scale " << scale << ")");
     CHECK(maxDiff(sim.y(), ref.y()) < (euler ? 1e-2 : 1e-5) * std::max(scale, 1.0));
+  }
+}
+
+TEST_CASE("every new method runs on through discrete updates that keep the integrator going") {
+  // The one-joint model's learning updates every 0.01 s stop the loop without a restart
+  // (learning.reinit false): the integrator continues from a stop it returned at.
+  for (const char* m : kNewMethods) {
+    INFO(std::string(m));
+    auto cm = model("simple", {"run.duration=0.05", "solver.rtol=1e-6", "solver.atol=1e-8",
+                               "output.checkpoint_interval=0", std::string("solver.method=") + m});
+    Simulation sim(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink(cm.engine->outputGroups());
+    sim.start();
+    sim.run(sink, "");
+    CHECK(sim.t() == 0.05);
+    CHECK(sim.stats().reinits < 5);  // the updates at 0.01, 0.02, ... did not restart it
   }
 }
 
