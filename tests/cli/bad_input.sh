@@ -95,11 +95,18 @@ python3 -c "print('[model]\nkind = \"' + 'x' * 100000 + '\"')" > "$tmp/long_valu
 expect long_value "got \"x*… (100002 bytes in all)" -- "$FETALSIM" info "$tmp/long_value.toml"
 out=$("$FETALSIM" info "$tmp/long_value.toml" 2>&1 >/dev/null)
 if [ "${#out}" -gt 500 ]; then echo "FAIL long_value: message of ${#out} characters"; fail=1; fi
+# semi_implicit_euler's step: > 0, and below the smallest delay (delayed_feedback's is 0.05 s).
+printf '[model]\nkind = "delayed_feedback"\nfile = "%s"\n[solver]\nmethod = "semi_implicit_euler"\n' \
+  "$(cd "$(dirname "$0")/../.." && pwd)/models/validation/oscillator.toml" > "$tmp/euler.toml"
+expect fixed_step_zero "'solver.fixed_step' = 0 is out of range" -- \
+  "$FETALSIM" run "$tmp/euler.toml" --set solver.fixed_step=0 --out "$tmp/o19"
+expect fixed_step_delay "'solver.fixed_step' = 0.06 must be below the smallest delay of the model, 0.05 s" -- \
+  "$FETALSIM" run "$tmp/euler.toml" --set solver.fixed_step=0.06 --out "$tmp/o20"
 # A command-line usage error (CLI11 adds a --help hint line): exit 2.
 "$FETALSIM" run > /dev/null 2>&1; rc=$?
 if [ "$rc" -ne 2 ]; then echo "FAIL usage: exit $rc, expected 2"; fail=1; else echo "ok   usage error: exit 2"; fi
 # Nothing was created for the rejected runs.
-for d in o1 o2 o3 o4 o5 o6 o7 o8 o9 o10 o11 o12 o13 o14 o15 o16 o17 o18; do
+for d in o1 o2 o3 o4 o5 o6 o7 o8 o9 o10 o11 o12 o13 o14 o15 o16 o17 o18 o19 o20; do
   if [ -e "$tmp/$d" ]; then echo "FAIL: rejected run left $tmp/$d"; fail=1; fi
 done
 exit $fail
