@@ -81,6 +81,8 @@ add_test(NAME cli.fetus_layouts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fet
 add_test(NAME cli.measures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/measures.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
+add_test(NAME cli.resume_methods COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_methods.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/delayed_feedback.toml)
 add_test(NAME cli.resume_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_weights.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
 # 24 kills each (half inside a write of results.h5 or its journal), on a Newton scenario and
