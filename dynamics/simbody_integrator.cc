@@ -178,6 +178,10 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
         if (st != SimTK::Integrator::StartOfContinuousInterval && integ_->getState().getTime() > t0_) break;
       }
     });
+    if (!(integ_->getState().getTime() > t0_))  // CPodes goes on with steps where t + h == t
+      throw SolverError(std::string(methodName(options_.method)) + ": no progress at t = " + std::to_string(t0_) +
+                            " s (the step size fell below the floating-point resolution of t)",
+                        -1, t0_);
     readEnd();
     ++steps_;
     stepped_ = true;
@@ -246,10 +250,12 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
                           std::to_string(t) + " s", rc, t));
       throw std::runtime_error("unrecoverable");
     }
+    // A recoverable failure: Simbody retries with a smaller step when realize() throws.
+    if (rc > 0) throw std::runtime_error("recoverable right-hand-side failure");
     // Simbody's error test does not catch NaN (a NaN norm passes "> 1" as false): refuse the
-    // evaluation, which Simbody treats as recoverable (a smaller step).
+    // evaluation, which Simbody treats as recoverable too.
     for (std::size_t i = 0; i < n_; ++i)
-      if (!std::isfinite(zdot[i]) || rc > 0) throw std::runtime_error("non-finite derivative");
+      if (!std::isfinite(zdot[i])) throw std::runtime_error("non-finite derivative");
   }
 
   template <class F>

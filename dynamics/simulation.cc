@@ -99,7 +99,7 @@ int Simulation::rhs(double t, const double* y, double* ydot) {
 }
 
 // Record the delayed signals at the current (t_, y_), after advancing the blocks' between-step
-// states to t_ (Engine::acceptStep). Slopes come from CVODE's interpolant (k = 1) after a step,
+// states to t_ (Engine::acceptStep). Slopes come from the integrator's interpolant (k = 1) after a step,
 // and from one RHS evaluation at the start, where the right-sided derivative is wanted.
 void Simulation::recordHistory(bool first) {
   if (engine_.numDelayedSignals() == 0) {
@@ -136,8 +136,8 @@ void Simulation::start() {
   recordHistory(true);
 }
 
-// Every sample due up to t_to (the end of the last step, or the start), taken from CVODE's
-// interpolant over the last step; a sample at the step's end is the state itself. The samples
+// Every sample due up to t_to (the end of the last step, or the start), taken from the
+// integrator's interpolant over the last step; a sample at the step's end is the state itself. The samples
 // of all groups are taken in time order, and the groups due at one time share one
 // interpolation and one evaluation (sites, measures).
 void Simulation::takeSamples(OutputSink& sink, double t_to) {

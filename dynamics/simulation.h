@@ -3,11 +3,12 @@
 // output samplers) and the loop that advances it with the integrator solver.method names
 // (integrator.h: CVODE, Simbody's RK-Merson and CPodes, semi-implicit Euler).
 //
-// The loop takes one CVODE step at a time, never past the next stop (the end, a checkpoint, a
-// delay breakpoint). After every accepted step it records the delayed signals (value and
-// slope) and takes the output samples that fall in the step from CVODE's interpolant. At a
-// stop it restarts the integrator (CVodeReInit) from the state reached: this is what makes a
-// run resumed from a checkpoint identical, bit for bit, to one that never stopped.
+// The loop takes one integrator step at a time, never past the next stop (the end, a
+// checkpoint, a delay breakpoint). After every accepted step it records the delayed signals
+// (value and slope) and takes the output samples that fall in the step from the integrator's
+// interpolant. At a stop it restarts the integrator (Integrator::reinit) from the state
+// reached: this is what makes a run resumed from a checkpoint identical, bit for bit, to one
+// that never stopped.
 //
 // Breakpoints: where a delayed signal's history joins the solution (t0) its derivative jumps,
 // and the jump reappears at t0 + k·D, one derivative higher each time. The loop stops and
@@ -150,7 +151,7 @@ class Simulation {
   std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
   std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
   std::vector<std::pair<double, std::size_t>> due_samples_;  // (time, group) due in a step
-  Interpolant interp_;  // CVODE's, within the last step
+  Interpolant interp_;  // the integrator's, within the last step
 };
 
 }  // namespace fetalsim::dynamics

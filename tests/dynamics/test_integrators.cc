@@ -371,3 +371,40 @@ TEST_CASE("each new method: a run resumed from a checkpoint equals the uninterru
     }
   }
 }
+
+TEST_CASE("a failing right-hand side: its exception comes through, a persistent NaN is a SolverError") {
+  IntegratorModel m;
+  m.n = 1;
+  for (Method meth : {Method::RkMerson, Method::CpodesBdf, Method::CpodesAdams, Method::SemiImplicitEuler}) {
+    INFO(static_cast<int>(meth));
+    SolverOptions o = opts(meth, 1e-6, 1e-8);
+    o.fixed_step = 1e-3;
+    const double y0[1] = {1.0};
+    // An exception thrown by f at t > 0.5 reaches the caller as itself.
+    auto thrower = makeIntegrator(m, o, [](double t, const double* y, double* yd) {
+      if (t > 0.5) throw std::domain_error("f failed at t > 0.5");
+      yd[0] = -y[0];
+      return 0;
+    });
+    thrower->reinit(0, y0);
+    CHECK_THROWS_AS(
+        [&] {
+          while (thrower->t() < 1) thrower->step(1);
+        }(),
+        std::domain_error);
+    // A derivative that is NaN from t = 0.5 on: no step can pass, the run fails with a
+    // SolverError (not an endless loop, not a NaN state).
+    auto nan = makeIntegrator(m, o, [](double t, const double* y, double* yd) {
+      yd[0] = t > 0.5 ? std::nan("") : -y[0];
+      return 0;
+    });
+    nan->reinit(0, y0);
+    CHECK_THROWS_AS(
+        [&] {
+          while (nan->t() < 1) nan->step(1);
+        }(),
+        SolverError);
+    CHECK(std::isfinite(nan->y()[0]));
+    CHECK(nan->t() <= 0.5 + 1e-3);
+  }
+}
