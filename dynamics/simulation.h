@@ -1,12 +1,14 @@
 #pragma once
 // A run of a compiled model: its mutable state (t, y, delay lines, the random generator, the
-// output samplers) and the loop that advances it with CVODE.
+// output samplers) and the loop that advances it with the integrator solver.method names
+// (integrator.h: CVODE, Simbody's RK-Merson and CPodes, semi-implicit Euler).
 //
-// The loop takes one CVODE step at a time, never past the next stop (the end, a checkpoint, a
-// delay breakpoint). After every accepted step it records the delayed signals (value and
-// slope) and takes the output samples that fall in the step from CVODE's interpolant. At a
-// stop it restarts the integrator (CVodeReInit) from the state reached: this is what makes a
-// run resumed from a checkpoint identical, bit for bit, to one that never stopped.
+// The loop takes one integrator step at a time, never past the next stop (the end, a
+// checkpoint, a delay breakpoint). After every accepted step it records the delayed signals
+// (value and slope) and takes the output samples that fall in the step from the integrator's
+// interpolant. At a stop it restarts the integrator (Integrator::reinit) from the state
+// reached: this is what makes a run resumed from a checkpoint identical, bit for bit, to one
+// that never stopped.
 //
 // Breakpoints: where a delayed signal's history joins the solution (t0) its derivative jumps,
 // and the jump reappears at t0 + k·D, one derivative higher each time. The loop stops and
@@ -15,11 +17,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "dynamics/cvode_driver.h"
+#include "dynamics/integrator.h"
 #include "dynamics/delay_bank.h"
 #include "dynamics/engine.h"
 
@@ -96,14 +100,14 @@ class Simulation {
   const std::vector<double>& y() const { return y_; }
   /// Discrete data: every block's parameters (learned weights) and update states.
   const std::vector<double>& discrete() const { return d_; }
-  /// CVODE's interpolant (k-th derivative) within the last step; for step observers (the
+  /// The integrator's interpolant (k-th derivative) within the last step; for step observers (the
   /// progress callback runs after every step) that locate events precisely.
-  void interpolate(double t, int k, double* out) const { driver_.interpolate(t, k, out); }
+  void interpolate(double t, int k, double* out) const { driver_->interpolate(t, k, out); }
   /// The state component that limited the last step (largest weighted local error).
-  std::size_t stepLimitingComponent() const { return driver_.largestErrorComponent(); }
-  double lastStep() const { return driver_.lastStep(); }
+  std::size_t stepLimitingComponent() const { return driver_->largestErrorComponent(); }
+  double lastStep() const { return driver_->lastStep(); }
   const DelayBank& history() const { return bank_; }
-  SolverStats stats() const { return previous_stats_ + driver_.stats(); }
+  SolverStats stats() const { return previous_stats_ + driver_->stats(); }
   const Engine& engine() const { return engine_; }
   const RunSettings& settings() const { return settings_; }
   /// Breakpoint times of this model from t0 = 0.
@@ -139,7 +143,7 @@ class Simulation {
   DelayBank bank_;
   Workspace ws_;
   Workspace sample_ws_;
-  CvodeDriver driver_;
+  std::unique_ptr<Integrator> driver_;  // makeIntegrator(): solver.method
   SolverStats previous_stats_;  // from before a restore
   std::vector<Sampler> samplers_;
   std::vector<double> breakpoints_;
@@ -147,7 +151,7 @@ class Simulation {
   std::uint64_t checkpoint_files_ = 0;     // files written (periodic and final)
   std::vector<double> row_, yi_, ydot_, hist_values_, hist_slopes_;
   std::vector<std::pair<double, std::size_t>> due_samples_;  // (time, group) due in a step
-  Interpolant interp_;  // CVODE's, within the last step
+  Interpolant interp_;  // the integrator's, within the last step
 };
 
 }  // namespace fetalsim::dynamics
