@@ -1,5 +1,6 @@
 #include "contact/pressure_field.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -21,6 +22,9 @@ PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
                               m.z(),             face.area};
       for (int k = 0; k < 10; ++k) t.data[k * t.size + f] = row[k];
     }
+    double reach = 0;
+    for (const SkinFace& face : mesh->faces) reach = std::max(reach, face.centroid.norm());
+    reach_.push_back(reach);
     tables_.push_back(std::move(t));
   }
 }
@@ -31,9 +35,23 @@ PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
 // to the torque about the segment origin; the two sums are turned into ground once per part.
 // Three passes over structure-of-arrays data: the fluid pressure and the squared distance to
 // the wall's centre (vectorised), the wall for the few faces outside the sphere, and the
-// force sums (vectorised; -fopenmp-simd fixes their order for a given build).
+// force sums (vectorised; -fopenmp-simd fixes their order for a given build). A part whose
+// bounding sphere lies inside the wall's sphere (most of them, most of the time) needs no
+// distances and no wall pass: its fluid pressures and force sums are one pass.
+//
+// The bounding-sphere test is exact: a centroid c (segment frame) is at |c + e| ≤ |c| + |e| ≤
+// reach + |e| from the wall's centre (e the segment origin's offset from it), and the test
+// keeps a relative margin of 1e-9 over that bound, far above the rounding of the squared
+// distances the full pass compares with R², so every face it skips is one the full pass finds
+// inside (wall pressure exactly 0).
+//
+// The fluid pressure is q·max(v_n, 0)², not v_n > 0 ? q·v_n² : 0: the same value for every
+// finite v_n (bit for bit; −0 and 0 give +0), but branch-free, so that the loop vectorises (GCC
+// does not turn the conditional into a select: computing q·v_n² for every face could raise a
+// floating-point exception the branch avoids, and -ftrapping-math is on by default).
 void PressureField::calcPart(std::size_t part, const PartMotion& mo, const PressureFieldParams& p,
-                             double* p_face, double* p_wall, double* force) const {
+                             double* p_face, double* p_wall, double* force, bool* wall_zero,
+                             double* wall_force) const {
   const FaceTable& t = tables_[part];
   const double radius2 = p.wall.radius * p.wall.radius;
   const double q = 0.5 * p.fluid.density * p.fluid.drag;  // p = q·v_n² for v_n > 0
@@ -54,38 +72,68 @@ void PressureField::calcPart(std::size_t part, const PartMotion& mo, const Press
   const std::size_t f0 = first_face_[part];
   double* __restrict pf = p_face + f0;
   double* __restrict d2 = p_wall + f0;  // squared distances first, wall pressures after pass 2
-  for (std::size_t f = 0; f < n; ++f) {
-    const double vn = vb[0] * nx[f] + vb[1] * ny[f] + vb[2] * nz[f] + wb[0] * mx[f] + wb[1] * my[f] +
-                      wb[2] * mz[f];
-    pf[f] = vn > 0 ? q * vn * vn : 0.0;
-    const double dx = cx[f] + eb[0], dy = cy[f] + eb[1], dz = cz[f] + eb[2];
-    d2[f] = dx * dx + dy * dy + dz * dz;
-  }
-  // Inside the sphere (most faces) the wall does nothing.
-  for (std::size_t f = 0; f < n; ++f) {
-    if (d2[f] <= radius2) {
-      d2[f] = 0.0;
-      continue;
-    }
-    const double c[3] = {cx[f], cy[f], cz[f]};
-    const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
-    const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
-                         vb[2] + wb[0] * c[1] - wb[1] * c[0]};
-    const double dist = std::sqrt(d2[f]);
-    const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
-    d2[f] = wall;
-    pf[f] += wall;
-  }
   double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;  // segment frame
+  const double e = std::sqrt(eb[0] * eb[0] + eb[1] * eb[1] + eb[2] * eb[2]);
+  const bool inside = (e + reach_[part]) * (1.0 + 1e-9) <= p.wall.radius;
+  if (inside) {
+    if (!(wall_zero && *wall_zero)) std::fill(d2, d2 + n, 0.0);
+    if (wall_zero) *wall_zero = true;
 #pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
-  for (std::size_t f = 0; f < n; ++f) {
-    const double k = -pf[f] * area[f];
-    Fx += k * nx[f];
-    Fy += k * ny[f];
-    Fz += k * nz[f];
-    Tx += k * mx[f];
-    Ty += k * my[f];
-    Tz += k * mz[f];
+    for (std::size_t f = 0; f < n; ++f) {
+      const double vn = vb[0] * nx[f] + vb[1] * ny[f] + vb[2] * nz[f] + wb[0] * mx[f] + wb[1] * my[f] +
+                        wb[2] * mz[f];
+      const double vp = std::max(vn, 0.0);
+      const double pr = q * vp * vp;
+      pf[f] = pr;
+      const double k = -pr * area[f];
+      Fx += k * nx[f];
+      Fy += k * ny[f];
+      Fz += k * nz[f];
+      Tx += k * mx[f];
+      Ty += k * my[f];
+      Tz += k * mz[f];
+    }
+  } else {
+    if (wall_zero) *wall_zero = false;
+    // (The frame's values as scalars, so that the loop vectorises.)
+    const double v0 = vb[0], v1 = vb[1], v2 = vb[2], w0 = wb[0], w1 = wb[1], w2 = wb[2], e0 = eb[0], e1 = eb[1],
+                 e2 = eb[2];
+#pragma omp simd
+    for (std::size_t f = 0; f < n; ++f) {
+      const double vn = v0 * nx[f] + v1 * ny[f] + v2 * nz[f] + w0 * mx[f] + w1 * my[f] + w2 * mz[f];
+      const double vp = std::max(vn, 0.0);
+      pf[f] = q * vp * vp;
+      const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
+      d2[f] = dx * dx + dy * dy + dz * dz;
+    }
+    // Inside the sphere (most faces) the wall does nothing.
+    double wf = wall_force ? *wall_force : 0.0;
+    for (std::size_t f = 0; f < n; ++f) {
+      if (d2[f] <= radius2) {
+        d2[f] = 0.0;
+        continue;
+      }
+      const double c[3] = {cx[f], cy[f], cz[f]};
+      const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
+      const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
+                           vb[2] + wb[0] * c[1] - wb[1] * c[0]};
+      const double dist = std::sqrt(d2[f]);
+      const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+      d2[f] = wall;
+      pf[f] += wall;
+      wf += wall * area[f];
+    }
+    if (wall_force) *wall_force = wf;
+#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
+    for (std::size_t f = 0; f < n; ++f) {
+      const double k = -pf[f] * area[f];
+      Fx += k * nx[f];
+      Fy += k * ny[f];
+      Fz += k * nz[f];
+      Tx += k * mx[f];
+      Ty += k * my[f];
+      Tz += k * mz[f];
+    }
   }
   for (int i = 0; i < 3; ++i) {
     force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;

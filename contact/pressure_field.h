@@ -44,8 +44,18 @@ class PressureField {
   /// pressure (p_wall, Pa), starting at the part's first face, and the part's summed spatial
   /// force on its segment into force[6] (torque about the segment origin, then force; ground;
   /// N·m, N).
+  ///
+  /// A part whose bounding sphere about its segment origin (reach()) lies inside the wall's
+  /// sphere has zero wall pressure on every face: its wall pass is skipped (the result is the
+  /// same, bit for bit). Optional, for callers that keep their buffers between evaluations:
+  /// with `wall_zero` (in and out), p_wall of such a part is not rewritten when *wall_zero
+  /// says it already holds zeros from the caller's last evaluation; with `wall_force`,
+  /// p_wall·A of the faces outside is added to *wall_force in face order (what a sum over
+  /// all faces of p_wall·A gives, bit for bit, since the others add zero).
   void calcPart(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_face,
-                double* p_wall, double* force) const;
+                double* p_wall, double* force, bool* wall_zero = nullptr, double* wall_force = nullptr) const;
+  /// The largest distance of a part's face centroids from its segment origin (m).
+  double reach(std::size_t part) const { return reach_[part]; }
 
  private:
   // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
@@ -56,6 +66,7 @@ class PressureField {
     const double* row(int k) const { return data.data() + static_cast<std::size_t>(k) * size; }
   };
   std::vector<FaceTable> tables_;
+  std::vector<double> reach_;  // per part: max |centroid|
   std::vector<std::size_t> first_face_;
   std::size_t faces_ = 0;
 };

@@ -68,6 +68,7 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->self_other.assign(faces_, -1);
   ws->self_other_region.assign(faces_, -1);
   ws->motion.assign(p_.parts.size(), contact::PartMotion{});
+  ws->wall_zero = std::make_unique<bool[]>(p_.parts.size());  // false: not yet written
   if (self_) ws->self_scratch = self_->makeScratch();
   if (betweenSteps()) {
     ws->held_states.assign(kStates * points_, 0.0);
@@ -89,13 +90,15 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   double* p_face = ws.p_face.data();
   double* p_wall = ws.p_wall.data();
   double* part_force = ws.part_force.data();
+  // The wall force Σ p_wall·A over all faces, summed in face order by the field over the faces
+  // outside the wall's sphere (the others add exact zeros).
+  double wall_force = 0;
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
-    field_.calcPart(pi, ws.motion[pi], field_params_, p_face, p_wall, part_force + 6 * pi);
+    field_.calcPart(pi, ws.motion[pi], field_params_, p_face, p_wall, part_force + 6 * pi, &ws.wall_zero[pi],
+                    &wall_force);
   }
-  double wall_force = 0;
-  for (std::size_t f = 0; f < faces_; ++f) wall_force += p_wall[f] * face_area_[f];
   ws.wall_force = wall_force;
   if (self_) {
     const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};

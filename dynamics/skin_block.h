@@ -101,6 +101,7 @@ struct SkinWorkspace : BlockWorkspace {
   std::vector<int> self_other, self_other_region;
   double wall_force = 0, self_force = 0, self_energy = 0;
   std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
+  std::unique_ptr<bool[]> wall_zero;        // per part: its p_wall holds zeros (PressureField::calcPart)
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
 };
