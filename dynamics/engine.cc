@@ -376,6 +376,8 @@ void Engine::evaluate(double t, const double* y, const DelayBank& history, const
 
 void Engine::delayedSignals(double t, const double* y, const double* ydot, const DelayBank& history,
                             const double* d, Workspace& ws, double* values, double* slopes) const {
+  // No delay line (the passive fetus): nothing to record, no preparation.
+  if (bank_columns_ == 0) return;
   prepare(t, y, ydot, history, d, ws, true, true);
   for (std::size_t c = 0; c < bank_columns_; ++c) {
     values[c] = ws.signals_now[column_signal_[c]];
