@@ -23,6 +23,7 @@ add_executable(fetalsim_tests
   muscles/test_muscles.cc
   neuro/test_circuit_learning.cc
   neuro/test_neuro.cc
+  neuro/test_covariance_learning.cc
 )
 target_link_libraries(fetalsim_tests PRIVATE fetalsim_scenarios fetalsim_dynamics fetalsim_muscles fetalsim_neuro doctest::doctest
   ${HDF5_C_LIBRARIES})
