@@ -3,7 +3,13 @@
 // of a run, for a scenario (default: the 5-segment ball-joint chain of the validation case)
 // at its own solver settings, or at others given with --set (integrator studies).
 //
+// Times are the thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so that a loaded machine's
+// preemptions do not count; the run also prints its wall time.
+//
 // usage: bench_engine [scenario.toml] [repetitions] [duration] [--set key=value]...
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <random>
@@ -15,10 +21,56 @@
 #include "scenarios/models.h"
 
 using namespace fetalsim;
-using Clock = std::chrono::steady_clock;
 
 namespace {
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+struct Clock {  // the thread's CPU time, s
+  using time_point = double;
+  static double now() {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  }
+};
+double g_clock_overhead = 0;  // s per Clock::now() pair, subtracted from every interval
+double seconds(double a, double b) { return b - a - g_clock_overhead; }
+void calibrateClock() {
+  const int n = 20000;
+  const double a = Clock::now();
+  for (int i = 0; i < n; ++i) Clock::now();
+  g_clock_overhead = (Clock::now() - a) / n;
+}
+double wallNow() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// A between-step block's sensing at the given times, all at one state (the bench's): what the
+// block's advance over a step costs, without a step's interpolant.
+class FixedStateSense final : public dynamics::StepSense {
+ public:
+  FixedStateSense(const dynamics::Engine& e, std::size_t block, const double* y, const double* d, dynamics::Workspace& ws)
+      : e_(e), block_(block), y_(y), d_(d), ws_(ws) {}
+  const dynamics::EvalContext& at(double t) override {
+    if (senses > 0 && t == t_) return ctx_;  // sensed here last (as the engine's step sense)
+    t_ = t;
+    // What Engine::senseBlock does: the kinematics, then the block's sense.
+    if (e_.hasMultibody()) {
+      e_.multibody().setPositions(*ws_.mb, t, y_, ws_.kinematics);
+      e_.multibody().setVelocities(*ws_.mb, y_ + e_.qSlice().size, ws_.kinematics, ws_.ydot.data());
+    }
+    ctx_ = e_.context(block_, t, d_, ws_);
+    e_.block(block_).sense(ctx_, y_ + e_.blockSlice(block_).offset);
+    ++senses;
+    return ctx_;
+  }
+  long senses = 0;
+
+ private:
+  const dynamics::Engine& e_;
+  std::size_t block_;
+  const double* y_;
+  const double* d_;
+  dynamics::Workspace& ws_;
+  dynamics::EvalContext ctx_;
+  double t_ = 0;
+};
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -35,6 +87,7 @@ int main(int argc, char** argv) try {
   const int reps = positional.size() > 1 ? std::stoi(positional[1]) : 20000;
   if (positional.size() > 2) sc.setValue("run.duration", std::stod(positional[2]), "argv");
   for (const auto& s : sets) sc.set(s);
+  calibrateClock();
   scenarios::CompiledModel cm = scenarios::compile(sc);
   const dynamics::Engine& e = *cm.engine;
   std::printf("model: %s\n", cm.description.c_str());
@@ -143,20 +196,67 @@ int main(int argc, char** argv) try {
     }
   }
 
+  // Per accepted step, outside the RHS: the delay recording (the signals at the accepted
+  // state), the between-step states' advance (one step of 1 ms, at the bench's state), and
+  // what the sampling costs per sample at each level.
+  std::printf("  per accepted step, outside the RHS:\n");
+  {
+    e.evaluate(0.0, y.data(), hist, warm.discrete().data(), ws, ydot.data());
+    std::vector<double> d = warm.discrete();
+    std::vector<double> vals(e.numDelayedSignals()), slopes(vals.size());
+    const int n = std::max(reps, 100);
+    auto a = Clock::now();
+    for (int i = 0; i < n; ++i) e.delayedSignals(0.0, y.data(), ydot.data(), hist, d.data(), ws, vals.data(), slopes.data());
+    std::printf("    delay recording (Engine::delayedSignals, %zu columns): %.2f us\n", e.numDelayedSignals(),
+                1e6 * seconds(a, Clock::now()) / n);
+    for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+      if (e.stepStateSlice(b).size == 0) continue;
+      std::vector<double> z(d.begin() + static_cast<long>(e.stepStateSlice(b).offset),
+                            d.begin() + static_cast<long>(e.stepStateSlice(b).offset + e.stepStateSlice(b).size));
+      FixedStateSense sense(e, b, y.data(), d.data(), ws);
+      const int m = std::max(reps / 4, 20);
+      double tz = z[1];
+      a = Clock::now();
+      for (int i = 0; i < m; ++i) {
+        tz += 1e-3;
+        e.block(b).advanceStepState(sense, tz, z.data());
+      }
+      std::printf("    %s: between-step advance over a step (at a fixed state: no halving): %.2f us, %.2f senses\n",
+                  e.block(b).name().c_str(), 1e6 * seconds(a, Clock::now()) / m, static_cast<double>(sense.senses) / m);
+    }
+    using Needs = dynamics::Engine::SampleNeeds;
+    const char* names[] = {"nothing", "kinematics", "sense (stages 1-6)", "full evaluation"};
+    for (Needs lv : {Needs::Kinematics, Needs::Sense, Needs::Evaluation}) {
+      double rate = 0;  // the level's samples per simulated second (the densest group of that level)
+      for (std::size_t g = 0; g < e.outputGroups().size(); ++g)
+        if (e.sampleNeeds(g) == lv) rate = std::max(rate, cm.settings.sampling[g].rate);
+      if (rate <= 0) continue;
+      const int m = std::max(reps / 4, 20);
+      a = Clock::now();
+      for (int i = 0; i < m; ++i) e.prepareSample(lv, 0.0, y.data(), hist, d.data(), ws);
+      const double us = 1e6 * seconds(a, Clock::now()) / m;
+      std::printf("    sampling, %s: %.2f us per sample, densest group %.0f Hz: %.2f ms per simulated s\n",
+                  names[static_cast<int>(lv)], us, rate, 1e-3 * us * rate);
+    }
+  }
+
   // A whole run: cost per accepted step and per simulated second.
   dynamics::Simulation sim(e, cm.settings, cm.seed);
   dynamics::MemorySink sink2(e.outputGroups());
   sim.start();
+  const double w0 = wallNow();
   t0 = Clock::now();
   sim.run(sink2, "");
   const double wall = seconds(t0, Clock::now());
+  const double wall_clock = wallNow() - w0;
   const auto s = sim.stats();
-  std::printf("run of %.3g simulated s: %.3f s wall, %.4g simulated s per wall s\n", sim.t(), wall, sim.t() / wall);
+  std::printf("run of %.3g simulated s: %.3f s CPU (%.3f s wall), %.4g simulated s per CPU s\n", sim.t(), wall, wall_clock,
+              sim.t() / wall);
   std::printf("  %ld steps (%.1f per simulated s), %ld RHS evaluations (%.1f per simulated s, %.2f per step)\n",
               s.steps, s.steps / sim.t(), s.rhs_evals, s.rhs_evals / sim.t(),
               static_cast<double>(s.rhs_evals) / s.steps);
-  std::printf("  one accepted step: %.2f us (RHS evaluations, delay recording, sampling, CVODE)\n",
-              1e6 * wall / s.steps);
+  std::printf("  one accepted step: %.2f us CPU (RHS evaluations, delay recording, sampling, CVODE), of which RHS %.2f us\n",
+              1e6 * wall / s.steps, rhs_us * static_cast<double>(s.rhs_evals) / s.steps);
   return 0;
 } catch (const std::exception& ex) {
   std::fprintf(stderr, "bench_engine: %s\n", ex.what());
