@@ -145,3 +145,78 @@ TEST_CASE("the skin's sensors advanced between steps allocate nothing") {
   g_counting = false;
   CHECK(g_allocations == 0);
 }
+
+namespace {
+// A sink that keeps nothing (and so allocates nothing).
+struct NullSink final : fetalsim::dynamics::OutputSink {
+  long rows_appended = 0;
+  void append(std::size_t, double, const double*) override { ++rows_appended; }
+  void flush(double, const fetalsim::dynamics::SolverStats&) override {}
+  std::vector<std::uint64_t> rows() const override { return {}; }
+  void truncate(const std::vector<std::uint64_t>&) override {}
+};
+}  // namespace
+
+TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8 and the learning's sample") {
+  // Simulation::run over the accepted steps after a warm-up (delay lines full, learning under
+  // way, every buffer at its size), with a sink that keeps nothing: every allocation counted.
+  // What allocates there is known (found by backtraces of every allocation): Simbody's
+  // calcAccelerationIgnoringConstraints, stage 8, in every full evaluation (the RHS
+  // evaluations and the sites' samples) and once more at each stop (the learning's, every
+  // 10 ms); the circuit's learning update, which builds its sample in a fresh vector
+  // (dynamics/spinal_circuit_block.cc, one per update); and containers that grow by doubling
+  // when the steps get shorter than before (the delay lines, the list of due samples: a few
+  // times in a run). The count must stay within that bound: one allocation more per step (in
+  // the delay recording, the sampling, the skin or CVODE's step) exceeds it.
+  using namespace fetalsim;
+  auto sc = scenarios::Scenario::fromString(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n", "test");
+  sc.set("run.duration=0.5");
+  auto cm = scenarios::compile(sc);
+  const dynamics::Engine& e = *cm.engine;
+  // Stage 8's allocations per full evaluation, at a state of the run.
+  long per_evaluation = 0;
+  {
+    dynamics::Simulation warm(e, cm.settings, 1);
+    NullSink sink;
+    warm.start();
+    dynamics::Workspace ws = e.makeWorkspace();
+    std::vector<double> y = warm.y(), d = warm.discrete(), ydot(y.size());
+    e.evaluate(0.0, y.data(), warm.history(), d.data(), ws, ydot.data());
+    g_allocations = 0;
+    g_counting = true;
+    e.evaluate(0.0, y.data(), warm.history(), d.data(), ws, ydot.data());
+    g_counting = false;
+    per_evaluation = g_allocations;
+  }
+  MESSAGE("allocations per full evaluation (Simbody's stage 8): " << per_evaluation);
+  dynamics::Simulation sim(e, cm.settings, 1);
+  NullSink sink;
+  sim.start();
+  const double t_count = 0.3;  // counting from here to the end
+  long steps = 0, rhs0 = 0;
+  sim.run(sink, "", [&](double t, double) {
+    if (t >= t_count) {
+      if (!g_counting) {
+        rhs0 = sim.stats().rhs_evals;
+        g_allocations = 0;
+        g_counting = true;
+      } else {
+        ++steps;
+      }
+    }
+  });
+  g_counting = false;
+  const long allocations = g_allocations;
+  const long rhs = sim.stats().rhs_evals - rhs0;
+  // Full evaluations beside CVODE's: the sites' samples (one per sample time of "sites").
+  const double sites_rate = cm.settings.sampling[e.findGroup("sites")].rate;
+  const long site_samples = std::lround((sim.t() - t_count) * sites_rate) + 1;
+  const long updates = std::lround((sim.t() - t_count) / 0.01) + 1;  // = stops
+  const long growth = 32;
+  MESSAGE(steps << " steps, " << rhs << " RHS evaluations, " << site_samples << " site samples, " << updates
+                << " learning updates: " << allocations << " allocations ("
+                << static_cast<double>(allocations) / static_cast<double>(steps) << " per step)");
+  REQUIRE(steps > 100);
+  CHECK(allocations <= per_evaluation * (rhs + site_samples + updates) + updates + growth);
+}
