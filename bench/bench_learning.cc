@@ -6,9 +6,12 @@
 // by the sample count per element, sequential row norms, a division per element), the form the
 // update had before it was vectorised. Seeded random weights and samples.
 //
+// Times are the thread's CPU time (a loaded machine's preemptions do not count).
+//
 // usage: bench_learning [updates]   (default 400)
+#include <time.h>
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -18,9 +21,13 @@
 #include "neuro/covariance_learning.h"
 
 using namespace fetalsim;
-using Clock = std::chrono::steady_clock;
-
 namespace {
+double cpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 // The plain covariance step of one matrix (before: per element xm/count, then the rows' norms
 // and divisions).
 void plainStep(double step, double count, std::size_t n, std::size_t K, const double* yv, const double* xv,
@@ -59,13 +66,13 @@ int main(int argc, char** argv) {
     for (double& s : samples) s = pos(rng);
     for (int i = 0; i < 8; ++i) L.update(&samples[(i % distinct) * M], W.data(), st.data());  // means started
     // The library's update (whole: the steps of both matrices and the boxcar).
-    auto t0 = Clock::now();
+    double t0 = cpuSeconds();
     for (int i = 0; i < updates; ++i) L.update(&samples[(i % distinct) * M], W.data(), st.data());
-    const double lib_us = 1e6 * std::chrono::duration<double>(Clock::now() - t0).count() / updates;
+    const double lib_us = 1e6 * (cpuSeconds() - t0) / updates;
     // The plain form of the two matrices' steps alone, at the same means.
     const double count = st[0];
     const double* sums = st.data() + 2;
-    t0 = Clock::now();
+    t0 = cpuSeconds();
     for (int i = 0; i < updates; ++i) {
       const double* cur = &samples[(i % distinct) * M];
       for (std::size_t m = 0; m < 2; ++m) {
@@ -74,8 +81,8 @@ int main(int argc, char** argv) {
         plainStep(p.eta * p.interval, count, sz.rows, sz.cols, yv, yv + sz.rows, ym, ym + sz.rows, W.data() + m * nK);
       }
     }
-    const double plain_us = 1e6 * std::chrono::duration<double>(Clock::now() - t0).count() / updates;
-    std::printf("  %-26s update %8.2f us (the plain form's two steps alone: %8.2f us), %.0f ms per simulated s at 100 Hz\n",
+    const double plain_us = 1e6 * (cpuSeconds() - t0) / updates;
+    std::printf("  %-26s update %8.2f us (the plain form's two steps alone: %8.2f us), %.2f ms per simulated s at 100 Hz\n",
                 sz.name, lib_us, plain_us, 0.1 * lib_us);
   }
   return 0;
