@@ -118,8 +118,11 @@ int main(int argc, char** argv) try {
   {  // the per-face outputs' zeroing alone (no candidate pairs)
     contact::SelfContactScratch none = self->makeScratch();
     t0 = Clock::now();
-    for (int i = 0; i < reps; ++i) self->calcDepths(mo, skin.params().self_contact_params, none, out);
-    std::printf("  self-contact per-face output reset alone: %.2f us\n", 1e6 * seconds(t0, Clock::now()) / reps);
+    for (int i = 0; i < reps; ++i) {
+      none.last_p_self = nullptr;  // outputs new to the scratch: reset whole (an evaluation resets the touched faces)
+      self->calcDepths(mo, skin.params().self_contact_params, none, out);
+    }
+    std::printf("  self-contact per-face output reset alone (all faces): %.2f us\n", 1e6 * seconds(t0, Clock::now()) / reps);
   }
   std::printf("  self-contact broad phase: %.3f us (%zu allowed pairs, %zu candidates)\n", broad_us,
               self->allowedPairs().size(), s.candidates);

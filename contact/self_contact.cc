@@ -283,6 +283,9 @@ SelfContactScratch SelfContact::makeScratch() const {
   s.box_W.assign(6 * parts_.size(), 0.0);
   s.pairs.assign(2 * allowed_.size(), 0);
   s.candidates = 0;
+  s.touched.assign(faces_, 0);
+  s.n_touched = 0;
+  s.last_p_self = nullptr;
   return s;
 }
 
@@ -317,15 +320,28 @@ void SelfContact::findCandidates(const PartMotion* motion, SelfContactScratch& s
 }
 
 SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfContactParams& p,
-                                          const SelfContactScratch& s, const SelfContactOutput& out) const {
-  std::fill(out.p_self, out.p_self + faces_, 0.0);
-  std::fill(out.other_segment, out.other_segment + faces_, -1);
-  std::fill(out.other_region, out.other_region + faces_, -1);
+                                          SelfContactScratch& s, const SelfContactOutput& out) const {
+  // Reset: the faces the last call touched (the others hold 0 and −1 already), or all of them
+  // for outputs this scratch has not written.
+  if (s.last_p_self == out.p_self) {
+    for (std::size_t i = 0; i < s.n_touched; ++i) {
+      const std::size_t f = s.touched[i];
+      out.p_self[f] = 0.0;
+      out.other_segment[f] = -1;
+      out.other_region[f] = -1;
+    }
+  } else {
+    std::fill(out.p_self, out.p_self + faces_, 0.0);
+    std::fill(out.other_segment, out.other_segment + faces_, -1);
+    std::fill(out.other_region, out.other_region + faces_, -1);
+    s.last_p_self = out.p_self;
+  }
+  s.n_touched = 0;
   SelfContactTotals tot;
   for (std::size_t c = 0; c < s.candidates; ++c) {
     const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
-    oneWay(a, b, motion, p, out, tot);
-    oneWay(b, a, motion, p, out, tot);
+    oneWay(a, b, motion, p, out, tot, s);
+    oneWay(b, a, motion, p, out, tot, s);
   }
   return tot;
 }
@@ -335,7 +351,7 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
 // ground, the penetration rate δ̇ = −g·(v_A(c) − v_B(c)) from both segments' velocities at the
 // point c (ground), p = E·δ·(1 + d·δ̇)₊, and f = ½·p·A·g on A at c, −f on B at c.
 void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
-                         const SelfContactOutput& out, SelfContactTotals& tot) const {
+                         const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const {
   const Part& A = parts_[a];
   const Part& B = parts_[b];
   const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
@@ -410,7 +426,10 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
         out.other_segment[gf] = B.segment;
         out.other_region[gf] = B.face_region[static_cast<std::size_t>(tri)];
       }
-      if (out.p_self[gf] == 0) ++tot.faces;
+      if (out.p_self[gf] == 0) {
+        ++tot.faces;
+        s.touched[s.n_touched++] = gf;
+      }
       out.p_self[gf] += pr;
       tot.force += pr * Af;
       const double k = 0.5 * pr * Af;

@@ -78,12 +78,16 @@ struct SelfContactParams {
   double damping = 0.5;    ///< d_body, s/m
 };
 
-/// Per-evaluation scratch, sized by SelfContact::makeScratch(): each part's box in ground and
-/// the candidate pairs of the broad phase.
+/// Per-evaluation scratch, sized by SelfContact::makeScratch(): each part's box in ground, the
+/// candidate pairs of the broad phase, and the faces the last evaluation wrote into its
+/// outputs (so that the next one resets those alone).
 struct SelfContactScratch {
   std::vector<double> box_W;  ///< per part: min xyz, max xyz (ground)
   std::vector<int> pairs;     ///< candidate pairs: part a, part b
   std::size_t candidates = 0;
+  std::vector<std::size_t> touched;  ///< faces with p_self > 0 at the last calcDepths (capacity: all faces)
+  std::size_t n_touched = 0;
+  const double* last_p_self = nullptr;  ///< the outputs of the last calcDepths (null: none yet)
 };
 
 /// Where one evaluation writes, all indexed by global face (faces numbered part after part, as
@@ -126,9 +130,16 @@ class SelfContact {
   /// overlap, into s.pairs / s.candidates. motion: one per part.
   void findCandidates(const PartMotion* motion, SelfContactScratch& s) const;
   /// Narrow phase over s's candidate pairs: zeroes and fills out's per-face arrays and adds the
-  /// forces to out.part_force.
-  SelfContactTotals calcDepths(const PartMotion* motion, const SelfContactParams& p, const SelfContactScratch& s,
+  /// forces to out.part_force. Given the same outputs as at the scratch's last call (the same
+  /// p_self pointer), holding what that call wrote, it resets only the faces that call touched;
+  /// other outputs are reset whole.
+  SelfContactTotals calcDepths(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
                                const SelfContactOutput& out) const;
+  /// Faces touched by the last calcDepths with scratch s (p_self > 0 there, 0 elsewhere).
+  static const std::size_t* touchedFaces(const SelfContactScratch& s, std::size_t* n) {
+    *n = s.n_touched;
+    return s.touched.data();
+  }
   /// Both.
   SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
                          const SelfContactOutput& out) const {
@@ -156,7 +167,7 @@ class SelfContact {
   };
   // Faces of part a inside part b: adds into out and the totals.
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
-              const SelfContactOutput& out, SelfContactTotals& tot) const;
+              const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const;
 
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;

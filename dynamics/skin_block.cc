@@ -103,7 +103,10 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   if (self_) {
     const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};
     const contact::SelfContactTotals tot = self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out);
-    for (std::size_t f = 0; f < faces_; ++f) p_face[f] += ws.p_self[f];
+    // p_self is zero but on the faces in contact (adding +0 changes no pressure).
+    std::size_t n_touched = 0;
+    const std::size_t* touched = contact::SelfContact::touchedFaces(ws.self_scratch, &n_touched);
+    for (std::size_t i = 0; i < n_touched; ++i) p_face[touched[i]] += ws.p_self[touched[i]];
     ws.self_force = tot.force;
     ws.self_energy = tot.energy;
   }

@@ -245,3 +245,35 @@ TEST_CASE("self-contact: the other skin's region comes from the closest triangle
     CHECK(n > 0);
   }
 }
+
+TEST_CASE("self-contact: reusing outputs and scratch gives what fresh ones give, bit for bit") {
+  // calcDepths resets only the faces its scratch's last call touched when given the same
+  // outputs: a deep contact, then a shallower one (fewer faces, some touched before and not
+  // now), then none, each against fresh outputs and a fresh scratch.
+  const SkinMesh box = boxSkin(0.03, 0.03, 0.01, 40, "patch");
+  const SkinMesh sphere = ellipsoidSkin(0.02, 0.02, 0.02, 64, 32, "ball");
+  SelfContact sc({&box, &sphere}, {0, 1}, {}, 0.001, 0.002);
+  Motion mb, ms;
+  SelfContactScratch s = sc.makeScratch();
+  Out out(sc.faces(), 2);
+  for (const double z : {0.005 + 0.02 - 0.004, 0.005 + 0.02 - 0.001, 0.005 + 0.03}) {
+    INFO("sphere centre at z = " << z);
+    ms.p = Eigen::Vector3d(0.0011, -0.0004, z);
+    ms.v = Eigen::Vector3d(0.0, 0.0, -0.01);
+    const PartMotion mo[2] = {mb.view(), ms.view()};
+    std::fill(out.force.begin(), out.force.end(), 0.0);
+    const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
+    SelfContactScratch fresh_s = sc.makeScratch();
+    Out fresh(sc.faces(), 2);
+    const SelfContactTotals fresh_tot = sc.calc(mo, SelfContactParams{}, fresh_s, fresh.view());
+    CHECK(out.p_self == fresh.p_self);
+    CHECK(out.other == fresh.other);
+    CHECK(out.region == fresh.region);
+    CHECK(out.force == fresh.force);
+    CHECK(tot.faces == fresh_tot.faces);
+    std::size_t n = 0;
+    SelfContact::touchedFaces(s, &n);
+    CHECK(n == tot.faces);
+    if (z < 0.03) CHECK(tot.faces > 10);
+  }
+}
