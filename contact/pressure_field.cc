@@ -22,6 +22,18 @@ PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
                               m.z(),             face.area};
       for (int k = 0; k < 10; ++k) t.data[k * t.size + f] = row[k];
     }
+    for (std::size_t c0 = 0; c0 < t.size; c0 += kChunk) {
+      const std::size_t c1 = std::min(t.size, c0 + kChunk);
+      Eigen::Vector3d lo = mesh->faces[c0].centroid, hi = lo;
+      for (std::size_t f = c0; f < c1; ++f) {
+        lo = lo.cwiseMin(mesh->faces[f].centroid);
+        hi = hi.cwiseMax(mesh->faces[f].centroid);
+      }
+      const Eigen::Vector3d c = 0.5 * (lo + hi);
+      double r = 0;
+      for (std::size_t f = c0; f < c1; ++f) r = std::max(r, (mesh->faces[f].centroid - c).norm());
+      t.chunks.insert(t.chunks.end(), {c.x(), c.y(), c.z(), r});
+    }
     double reach = 0;
     for (const SkinFace& face : mesh->faces) reach = std::max(reach, face.centroid.norm());
     reach_.push_back(reach);
@@ -33,14 +45,17 @@ PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
 // with the segment's velocity v_o and angular velocity ω expressed there, a face's normal
 // speed is v_o·n + ω·(c × n), and its force −p·A·n adds −p·A·n to the force and −p·A·(c × n)
 // to the torque about the segment origin; the two sums are turned into ground once per part.
-// Three passes over structure-of-arrays data: the fluid pressure and the squared distance to
-// the wall's centre (vectorised), the wall for the few faces outside the sphere, and the
-// force sums (vectorised; -fopenmp-simd fixes their order for a given build). A part whose
-// bounding sphere lies inside the wall's sphere (most of them, most of the time) needs no
-// distances and no wall pass: its fluid pressures and force sums are one pass.
+// Passes over structure-of-arrays data: the fluid pressure (vectorised); the wall, in runs of
+// kChunk faces: a run whose bounding sphere lies inside the wall's sphere has no wall pressure,
+// in the others the squared distances to the wall's centre (vectorised) and the wall for the
+// few faces outside the sphere; then the force sums (vectorised; -fopenmp-simd fixes their
+// order for a given build). A part whose bounding sphere lies inside the wall's sphere (most
+// of the small ones, most of the time) needs no wall at all: its fluid pressures and force
+// sums are one pass.
 //
-// The bounding-sphere test is exact: a centroid c (segment frame) is at |c + e| ≤ |c| + |e| ≤
-// reach + |e| from the wall's centre (e the segment origin's offset from it), and the test
+// The bounding-sphere tests are exact: a centroid c (segment frame) is at |c + e| ≤ |c| + |e| ≤
+// reach + |e| from the wall's centre (e the segment origin's offset from it; for a run,
+// |c + e| ≤ |c_run + e| + |c − c_run| ≤ |c_run + e| + r_run), and the test
 // keeps a relative margin of 1e-9 over that bound, far above the rounding of the squared
 // distances the full pass compares with R², so every face it skips is one the full pass finds
 // inside (wall pressure exactly 0).
@@ -95,7 +110,7 @@ void PressureField::calcPart(std::size_t part, const PartMotion& mo, const Press
     }
   } else {
     if (wall_zero) *wall_zero = false;
-    // (The frame's values as scalars, so that the loop vectorises.)
+    // (The frame's values as scalars, so that the loops vectorise.)
     const double v0 = vb[0], v1 = vb[1], v2 = vb[2], w0 = wb[0], w1 = wb[1], w2 = wb[2], e0 = eb[0], e1 = eb[1],
                  e2 = eb[2];
 #pragma omp simd
@@ -103,25 +118,39 @@ void PressureField::calcPart(std::size_t part, const PartMotion& mo, const Press
       const double vn = v0 * nx[f] + v1 * ny[f] + v2 * nz[f] + w0 * mx[f] + w1 * my[f] + w2 * mz[f];
       const double vp = std::max(vn, 0.0);
       pf[f] = q * vp * vp;
-      const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
-      d2[f] = dx * dx + dy * dy + dz * dz;
     }
-    // Inside the sphere (most faces) the wall does nothing.
+    // The wall, chunk by chunk: a chunk whose bounding sphere lies inside the wall's sphere (the
+    // same exact test as the part's) has none; in the others, the faces outside the sphere.
     double wf = wall_force ? *wall_force : 0.0;
-    for (std::size_t f = 0; f < n; ++f) {
-      if (d2[f] <= radius2) {
-        d2[f] = 0.0;
+    for (std::size_t c0 = 0, ci = 0; c0 < n; c0 += kChunk, ++ci) {
+      const std::size_t c1 = std::min(n, c0 + kChunk);
+      const double* ch = &t.chunks[4 * ci];
+      const double gx = ch[0] + e0, gy = ch[1] + e1, gz = ch[2] + e2;
+      if ((std::sqrt(gx * gx + gy * gy + gz * gz) + ch[3]) * (1.0 + 1e-9) <= p.wall.radius) {
+        std::fill(d2 + c0, d2 + c1, 0.0);
         continue;
       }
-      const double c[3] = {cx[f], cy[f], cz[f]};
-      const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
-      const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
-                           vb[2] + wb[0] * c[1] - wb[1] * c[0]};
-      const double dist = std::sqrt(d2[f]);
-      const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
-      d2[f] = wall;
-      pf[f] += wall;
-      wf += wall * area[f];
+#pragma omp simd
+      for (std::size_t f = c0; f < c1; ++f) {
+        const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
+        d2[f] = dx * dx + dy * dy + dz * dz;
+      }
+      // Inside the sphere (most faces) the wall does nothing.
+      for (std::size_t f = c0; f < c1; ++f) {
+        if (d2[f] <= radius2) {
+          d2[f] = 0.0;
+          continue;
+        }
+        const double c[3] = {cx[f], cy[f], cz[f]};
+        const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
+        const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
+                             vb[2] + wb[0] * c[1] - wb[1] * c[0]};
+        const double dist = std::sqrt(d2[f]);
+        const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+        d2[f] = wall;
+        pf[f] += wall;
+        wf += wall * area[f];
+      }
     }
     if (wall_force) *wall_force = wf;
 #pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)

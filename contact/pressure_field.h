@@ -60,9 +60,13 @@ class PressureField {
  private:
   // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
   // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
+  // Faces in runs of kChunk (in face order), each with a bounding sphere of its centroids
+  // (centre x, y, z and radius), for the wall test of a part that reaches out of the uterus.
+  static constexpr std::size_t kChunk = 128;
   struct FaceTable {
     std::size_t size = 0;
     std::vector<double> data;  // 10 rows of size values
+    std::vector<double> chunks;  // 4 per chunk
     const double* row(int k) const { return data.data() + static_cast<std::size_t>(k) * size; }
   };
   std::vector<FaceTable> tables_;
