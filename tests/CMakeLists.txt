@@ -52,12 +52,14 @@ doctest_discover_tests(fetalsim_contact_tests TEST_PREFIX "contact.")
 find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
 find_library(MUJOCO_LIBRARY mujoco)
 if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
-  add_executable(fetalsim_mujoco_tests main.cc scenarios/test_mjcf_mujoco.cc)
+  add_executable(fetalsim_mujoco_tests main.cc scenarios/test_mjcf_mujoco.cc scenarios/test_chain_mujoco.cc)
   target_include_directories(fetalsim_mujoco_tests PRIVATE ${MUJOCO_INCLUDE_DIR})
   target_link_libraries(fetalsim_mujoco_tests PRIVATE fetalsim_scenarios fetalsim_dynamics doctest::doctest
                         ${MUJOCO_LIBRARY})
   target_compile_definitions(fetalsim_mujoco_tests PRIVATE FETALSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                             FETALSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+                             FETALSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
+                             FETALSIM_MODEL_DIR="${CMAKE_SOURCE_DIR}/models"
+                             FETALSIM_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
   fetalsim_link_engine(fetalsim_mujoco_tests)
   doctest_discover_tests(fetalsim_mujoco_tests)
 else()
