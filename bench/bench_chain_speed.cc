@@ -90,10 +90,10 @@ int main(int argc, char** argv) try {
   for (auto& s : cm.settings.sampling) s = {0.0, 0.0};
   cm.settings.sampling[g] = {1.0 / horizon, 0.0};
   const auto& cols = e.outputGroups()[g].columns;
-  std::size_t c0 = cols.size();
+  std::size_t col = cols.size();
   for (std::size_t c = 0; c < cols.size(); ++c)
-    if (cols[c] == site + ".px") c0 = c;
-  if (c0 == cols.size()) throw scenarios::InputError("--site: '" + site + "': the model has no such site");
+    if (cols[c] == site + ".px") col = c;
+  if (col == cols.size()) throw scenarios::InputError("--site: '" + site + "': the model has no such site");
 
   double best = std::numeric_limits<double>::infinity(), best_cpu = best;
   double p[3] = {0, 0, 0};
@@ -103,9 +103,9 @@ int main(int argc, char** argv) try {
     dynamics::MemorySink sink(e.outputGroups());
     sim.start();
     const auto t0 = Clock::now();
-    const double c0 = cpuSeconds();
+    const double cpu0 = cpuSeconds();
     sim.run(sink, "");
-    best_cpu = std::min(best_cpu, cpuSeconds() - c0);
+    best_cpu = std::min(best_cpu, cpuSeconds() - cpu0);
     best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
     const auto& times = sink.times(g);
     if (times.empty() || std::abs(times.back() - horizon) > 1e-12 * horizon || std::abs(sim.t() - horizon) > 1e-12 * horizon) {
@@ -113,7 +113,7 @@ int main(int argc, char** argv) try {
                    times.empty() ? -1.0 : times.back(), sim.t());
       return 1;
     }
-    for (int c = 0; c < 3; ++c) p[c] = sink.at(g, times.size() - 1, c0 + c);
+    for (int c = 0; c < 3; ++c) p[c] = sink.at(g, times.size() - 1, col + c);
     st = sim.stats();
   }
   std::printf("# %s; %zu states, %zu blocks; horizon %g s, min of %d repeats\n", cm.description.c_str(), e.stateSize(),
