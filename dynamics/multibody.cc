@@ -278,9 +278,13 @@ void readPoses(const std::vector<SimTK::MobilizedBody>& mobods, const SimTK::Sta
 }
 }  // namespace
 
-void Multibody::setPositions(Scratch& s, double t, const double* q, BodyKinematics& kin) const {
+void Multibody::setPositions(Scratch& s, double /*t*/, const double* q, BodyKinematics& kin) const {
   const Impl& m = *impl_;
-  s.state.setTime(t);
+  // The scratch state's time is left alone: nothing in the tree depends on time (no prescribed
+  // motion; the intrinsic force, the only force element, is disabled here and reads none), and
+  // setting it would invalidate Stage::Time, so that every evaluation realized Time again (5 % of
+  // an RHS evaluation of the 5-segment chain, measured with callgrind). Results are the same bit
+  // for bit.
   SimTK::Vector& Q = s.state.updQ();
   for (std::size_t i = 0; i < m.nq; ++i) Q[static_cast<int>(i)] = q[i];
   m.system.realize(s.state, SimTK::Stage::Position);
