@@ -95,7 +95,7 @@ struct Coordinates {
 }  // namespace
 
 // The intrinsic forces of the tree as a Simbody force element, used only when a Simbody
-// integrator (CPodes) advances the system itself. The engine's RHS keeps it disabled and
+// integrator (CPodes) advances a copy of the tree itself (integrateWithCPodes). The engine's RHS
 // applies the same forces through its own buffers.
 class IntrinsicForceImpl : public SimTK::Force::Custom::Implementation {
  public:
@@ -110,14 +110,16 @@ class IntrinsicForceImpl : public SimTK::Force::Custom::Implementation {
   const std::vector<SimTK::MobilizedBody>& mobods_;
 };
 
+// The engine's system has the tree alone, no force subsystem: the RHS passes every force to
+// calcAccelerationIgnoringConstraints itself, and a GeneralForceSubsystem (even with its one
+// force disabled) cost 4.7 % of an RHS evaluation of the 5-segment chain in its Dynamics stage
+// (callgrind). integrateWithCPodes builds its own copy of the tree with the forces.
 struct Multibody::Impl {
   BodyDescription body;
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter{system};
-  SimTK::GeneralForceSubsystem forces{system};
   std::vector<SimTK::MobilizedBody> mobods;  // segment i -> mobilized body index i + 1
   std::vector<Coordinates> coords;
-  SimTK::Force::Custom intrinsic;
   SimTK::State default_state;
   std::size_t nq = 0, nu = 0;
 };
@@ -130,10 +132,10 @@ struct Multibody::Scratch {
   SimTK::Vector_<SimTK::SpatialVec> A_GB;
 };
 
-Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>()) {
-  checkBodyDescription(body);
-  Impl& m = *impl_;
-  m.body = body;
+namespace {
+// The description's segments as mobilized bodies of `matter`, in segment order.
+void addSegments(const BodyDescription& body, SimTK::SimbodyMatterSubsystem& matter,
+                 std::vector<SimTK::MobilizedBody>& mobods) {
   for (const Segment& s : body.segments) {
     SimTK::Mat33 I;
     for (int i = 0; i < 3; ++i)
@@ -143,22 +145,28 @@ Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>
     const SimTK::MassProperties mp(s.mass, com, I_com.shiftFromMassCenter(com, s.mass));
     const SimTK::Body::Rigid info(mp);
     SimTK::MobilizedBody& parent =
-        s.parent < 0 ? m.matter.updGround() : m.mobods[static_cast<std::size_t>(s.parent)];
+        s.parent < 0 ? matter.updGround() : mobods[static_cast<std::size_t>(s.parent)];
     const SimTK::Transform X_PF = toSimTK(s.X_PF), X_BM = toSimTK(s.X_BM);
     switch (s.joint) {
-      case JointType::Weld: m.mobods.push_back(SimTK::MobilizedBody::Weld(parent, X_PF, info, X_BM)); break;
-      case JointType::Pin: m.mobods.push_back(SimTK::MobilizedBody::Pin(parent, X_PF, info, X_BM)); break;
+      case JointType::Weld: mobods.push_back(SimTK::MobilizedBody::Weld(parent, X_PF, info, X_BM)); break;
+      case JointType::Pin: mobods.push_back(SimTK::MobilizedBody::Pin(parent, X_PF, info, X_BM)); break;
       case JointType::Universal:
-        m.mobods.push_back(SimTK::MobilizedBody::Universal(parent, X_PF, info, X_BM));
+        mobods.push_back(SimTK::MobilizedBody::Universal(parent, X_PF, info, X_BM));
         break;
-      case JointType::Ball: m.mobods.push_back(SimTK::MobilizedBody::Ball(parent, X_PF, info, X_BM)); break;
-      case JointType::Free: m.mobods.push_back(SimTK::MobilizedBody::Free(parent, X_PF, info, X_BM)); break;
+      case JointType::Ball: mobods.push_back(SimTK::MobilizedBody::Ball(parent, X_PF, info, X_BM)); break;
+      case JointType::Free: mobods.push_back(SimTK::MobilizedBody::Free(parent, X_PF, info, X_BM)); break;
     }
   }
-  m.intrinsic = SimTK::Force::Custom(m.forces, new IntrinsicForceImpl(*this, m.mobods));
+}
+}  // namespace
+
+Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>()) {
+  checkBodyDescription(body);
+  Impl& m = *impl_;
+  m.body = body;
+  addSegments(body, m.matter, m.mobods);
   m.system.realizeTopology();
   m.default_state = m.system.getDefaultState();
-  m.intrinsic.disable(m.default_state);
   m.system.realizeModel(m.default_state);
   for (const SimTK::MobilizedBody& mb : m.mobods) {
     Coordinates c;
@@ -281,10 +289,9 @@ void readPoses(const std::vector<SimTK::MobilizedBody>& mobods, const SimTK::Sta
 void Multibody::setPositions(Scratch& s, double /*t*/, const double* q, BodyKinematics& kin) const {
   const Impl& m = *impl_;
   // The scratch state's time is left alone: nothing in the tree depends on time (no prescribed
-  // motion; the intrinsic force, the only force element, is disabled here and reads none), and
-  // setting it would invalidate Stage::Time, so that every evaluation realized Time again (5 % of
-  // an RHS evaluation of the 5-segment chain, measured with callgrind). Results are the same bit
-  // for bit.
+  // motion, no force elements), and setting it would invalidate Stage::Time, so that every
+  // evaluation realized Time again (5 % of an RHS evaluation of the 5-segment chain, measured
+  // with callgrind). Results are the same bit for bit.
   SimTK::Vector& Q = s.state.updQ();
   for (std::size_t i = 0; i < m.nq; ++i) Q[static_cast<int>(i)] = q[i];
   m.system.realize(s.state, SimTK::Stage::Position);
@@ -522,16 +529,24 @@ std::vector<double> Multibody::integrateWithCPodes(double t_end, double rtol) co
   const Impl& m = *impl_;
   std::vector<double> q(m.nq), u(m.nu);
   initialState(q.data(), u.data());
-  SimTK::State st = m.default_state;
-  m.intrinsic.enable(st);
-  m.system.realizeModel(st);
+  // The same tree in a system of its own, with the intrinsic forces as a force element (same
+  // segment order, so the same q and u layout as the engine's system).
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter(system);
+  SimTK::GeneralForceSubsystem forces(system);
+  std::vector<SimTK::MobilizedBody> mobods;
+  addSegments(m.body, matter, mobods);
+  SimTK::Force::Custom intrinsic(forces, new IntrinsicForceImpl(*this, mobods));
+  system.realizeTopology();
+  SimTK::State st = system.getDefaultState();
+  system.realizeModel(st);
   for (std::size_t i = 0; i < m.nq; ++i) st.updQ()[static_cast<int>(i)] = q[i];
   for (std::size_t i = 0; i < m.nu; ++i) st.updU()[static_cast<int>(i)] = u[i];
-  SimTK::CPodesIntegrator integ(m.system, SimTK::CPodes::BDF);
+  SimTK::CPodesIntegrator integ(system, SimTK::CPodes::BDF);
   integ.setAccuracy(rtol);
   integ.setProjectEveryStep(false);
   integ.setInternalStepLimit(1000000);
-  SimTK::TimeStepper ts(m.system, integ);
+  SimTK::TimeStepper ts(system, integ);
   ts.initialize(st);
   ts.stepTo(t_end);
   const SimTK::State& out = integ.getState();
