@@ -143,7 +143,7 @@ void SpinalCircuitBlock::update(const EvalContext& ctx, const double* y, double*
   if (!learning_) return;
   const std::size_t n = p_.units, K = p_.tactile;
   // The current sample: y_α (from this evaluation's signals), x_D, y_NO, IN_D.
-  std::vector<double> cur(learning_->sampleSize());  // between steps: allocation is allowed here
+  double* cur = ctx.scratch + 6 * n;  // the scratch's tail: no allocation per update
   const double* x_merkel = ctx.delayed + kReadsPerUnit * n;
   const double* x_in = x_merkel + K;
   for (std::size_t j = 0; j < n; ++j) {
@@ -154,7 +154,7 @@ void SpinalCircuitBlock::update(const EvalContext& ctx, const double* y, double*
     cur[n + k] = x_merkel[k];
     cur[2 * n + K + k] = x_in[k];
   }
-  learning_->update(cur.data(), W, st);
+  learning_->update(cur, W, st);
 }
 
 }  // namespace fetalsim::dynamics

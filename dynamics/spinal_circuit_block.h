@@ -46,7 +46,8 @@ class SpinalCircuitBlock : public OdeBlock {
   std::vector<std::string> stateNames() const override;
   void stateScales(double* scale) const override;
   void initialState(std::mt19937_64& rng, double* y0) const override;
-  std::size_t scratchSize() const override { return 6 * p_.units; }
+  /// 6 per unit from sense(); then the learning's current sample (update(), no allocation).
+  std::size_t scratchSize() const override { return 6 * p_.units + (learning_ ? learning_->sampleSize() : 0); }
   std::vector<std::string> signalNames() const override;
   void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                double* slopes) const override;

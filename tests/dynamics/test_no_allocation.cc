@@ -157,14 +157,13 @@ struct NullSink final : fetalsim::dynamics::OutputSink {
 };
 }  // namespace
 
-TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8 and the learning's sample") {
+TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8") {
   // Simulation::run over the accepted steps after a warm-up (delay lines full, learning under
   // way, every buffer at its size), with a sink that keeps nothing: every allocation counted.
   // What allocates there is known (found by backtraces of every allocation): Simbody's
   // calcAccelerationIgnoringConstraints, stage 8, in every full evaluation (the RHS
   // evaluations and the sites' samples) and once more at each stop (the learning's, every
-  // 10 ms); the circuit's learning update, which builds its sample in a fresh vector
-  // (dynamics/spinal_circuit_block.cc, one per update); and containers that grow by doubling
+  // 10 ms); and containers that grow by doubling
   // when the steps get shorter than before (the delay lines, the list of due samples: a few
   // times in a run). The count must stay within that bound: one allocation more per step (in
   // the delay recording, the sampling, the skin or CVODE's step) exceeds it.
@@ -218,5 +217,5 @@ TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8 
                 << " learning updates: " << allocations << " allocations ("
                 << static_cast<double>(allocations) / static_cast<double>(steps) << " per step)");
   REQUIRE(steps > 100);
-  CHECK(allocations <= per_evaluation * (rhs + site_samples + updates) + updates + growth);
+  CHECK(allocations <= per_evaluation * (rhs + site_samples + updates) + growth);
 }
