@@ -453,4 +453,118 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Some faces alone (the tactile ones): the same computation as calcDepths, restricted to them.
+
+SelfContactFaces SelfContact::faceSubset(const std::vector<std::size_t>& faces) const {
+  SelfContactFaces sub;
+  sub.size = faces.size();
+  std::vector<long> entry_of(faces_, -1);  // global face -> its index in `faces`
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    if (faces[i] >= faces_) throw std::invalid_argument("self-contact: face index out of range");
+    if (entry_of[faces[i]] >= 0) throw std::invalid_argument("self-contact: a face given twice");
+    entry_of[faces[i]] = static_cast<long>(i);
+  }
+  sub.part_group.push_back(0);
+  for (const Part& P : parts_) {
+    for (std::size_t ci = 0; ci < P.clusters.size(); ++ci) {
+      const Cluster& cl = P.clusters[ci];
+      SelfContactFaces::Group g;
+      g.cluster = ci;
+      g.begin = sub.entry_face.size();
+      for (std::size_t f = cl.begin; f < cl.end; ++f) {
+        const long e = entry_of[P.first_face + static_cast<std::size_t>(P.face_index[f])];
+        if (e < 0) continue;
+        sub.entry_face.push_back(f);
+        sub.entry_out.push_back(static_cast<std::size_t>(e));
+      }
+      g.end = sub.entry_face.size();
+      if (g.end > g.begin) sub.groups.push_back(g);
+    }
+    sub.part_group.push_back(sub.groups.size());
+  }
+  return sub;
+}
+
+void SelfContact::calcFaces(const PartMotion* motion, const SelfContactParams& p, const SelfContactFaces& sub,
+                            SelfContactScratch& s, double* p_self) const {
+  std::fill(p_self, p_self + sub.size, 0.0);
+  findCandidates(motion, s);
+  for (std::size_t c = 0; c < s.candidates; ++c) {
+    const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
+    oneWayFaces(a, b, motion, p, sub, p_self);
+    oneWayFaces(b, a, motion, p, sub, p_self);
+  }
+}
+
+// oneWay's tests and arithmetic, line for line, for the subset's faces of A (the forces, the
+// energy and the other skin's name left out: they do not change p_self).
+void SelfContact::oneWayFaces(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
+                              const SelfContactFaces& sub, double* p_self) const {
+  const std::size_t g0 = sub.part_group[a], g1 = sub.part_group[a + 1];
+  if (g0 == g1) return;
+  const Part& A = parts_[a];
+  const Part& B = parts_[b];
+  const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
+  double R[9], t[3];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
+    t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
+    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
+                     std::fabs(R[3 * i + 2]) * A.box_e[2];
+    if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return;
+  }
+  const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
+  const double* cx = A.face.data();
+  const double* cy = cx + A.size;
+  const double* cz = cy + A.size;
+  const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
+               hi2 = B.box_hi[2];
+  const double slack = B.sdf.spacing();
+  for (std::size_t gi = g0; gi < g1; ++gi) {
+    const SelfContactFaces::Group& grp = sub.groups[gi];
+    const Cluster& cl = A.clusters[grp.cluster];
+    const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
+                          t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],
+                          t[2] + R[6] * cl.c[0] + R[7] * cl.c[1] + R[8] * cl.c[2]};
+    bool apart = false;
+    for (int i = 0; i < 3 && !apart; ++i) {
+      const double e = std::fabs(R[3 * i]) * cl.e[0] + std::fabs(R[3 * i + 1]) * cl.e[1] + std::fabs(R[3 * i + 2]) * cl.e[2];
+      apart = xc[i] - e > B.box_hi[i] || xc[i] + e < B.box_lo[i];
+    }
+    if (apart) continue;
+    double gc[3];
+    const double phi_c = B.sdf.query(xc, gc);
+    if (std::isfinite(phi_c) && phi_c > 1.7320508075688772 * cl.radius + slack) continue;
+    for (std::size_t en = grp.begin; en < grp.end; ++en) {
+      const std::size_t f = sub.entry_face[en];
+      const double x[3] = {t[0] + R[0] * cx[f] + R[1] * cy[f] + R[2] * cz[f],
+                           t[1] + R[3] * cx[f] + R[4] * cy[f] + R[5] * cz[f],
+                           t[2] + R[6] * cx[f] + R[7] * cy[f] + R[8] * cz[f]};
+      if (x[0] < lo0 || x[0] > hi0 || x[1] < lo1 || x[1] > hi1 || x[2] < lo2 || x[2] > hi2) continue;
+      double g[3];
+      const double phi = B.sdf.query(x, g);
+      if (!(phi < 0)) continue;
+      const double delta = -phi;
+      double gw[3], c[3], rA[3], rB[3];
+      for (int i = 0; i < 3; ++i) {
+        gw[i] = RB[3 * i] * g[0] + RB[3 * i + 1] * g[1] + RB[3 * i + 2] * g[2];
+        rA[i] = RA[3 * i] * cx[f] + RA[3 * i + 1] * cy[f] + RA[3 * i + 2] * cz[f];
+        c[i] = pA[i] + rA[i];
+        rB[i] = c[i] - pB[i];
+      }
+      const double dv[3] = {vA[0] + wA[1] * rA[2] - wA[2] * rA[1] - (vB[0] + wB[1] * rB[2] - wB[2] * rB[1]),
+                            vA[1] + wA[2] * rA[0] - wA[0] * rA[2] - (vB[1] + wB[2] * rB[0] - wB[0] * rB[2]),
+                            vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
+      const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
+      const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
+      if (!(pr > 0)) continue;
+      p_self[sub.entry_out[en]] += pr;
+    }
+  }
+}
+
 }  // namespace fetalsim::contact

@@ -101,6 +101,20 @@ struct SelfContactOutput {
   double* part_force = nullptr;
 };
 
+/// Some faces for SelfContact::calcFaces (built once by SelfContact::faceSubset): per part the
+/// clusters holding some of them and, per cluster, those faces (their place in the part's
+/// cluster order and in the caller's list).
+struct SelfContactFaces {
+  struct Group {
+    std::size_t cluster = 0, begin = 0, end = 0;  ///< the cluster; its faces in entries [begin, end)
+  };
+  std::vector<std::size_t> part_group;  ///< per part, its groups [part_group[p], part_group[p + 1])
+  std::vector<Group> groups;
+  std::vector<std::size_t> entry_face;  ///< per entry: the face's index in its part's cluster order
+  std::vector<std::size_t> entry_out;   ///< per entry: its index in the caller's list
+  std::size_t size = 0;                 ///< faces in the caller's list
+};
+
 /// Per-evaluation totals.
 struct SelfContactTotals {
   double force = 0;   ///< Σ over faces of p_self·A, N
@@ -140,6 +154,16 @@ class SelfContact {
     *n = s.n_touched;
     return s.touched.data();
   }
+  /// The subset of the faces `faces` (global indices, distinct), for calcFaces.
+  /// @throws std::invalid_argument for an index out of range or given twice.
+  SelfContactFaces faceSubset(const std::vector<std::size_t>& faces) const;
+  /// p_self of the subset's faces alone: p_self[i] for faces[i] of faceSubset(), bit for bit
+  /// what calc() writes into out.p_self there: the same broad phase, the same pair, cluster
+  /// and face tests, the same arithmetic per face, and each face's contributions summed in the
+  /// same order (candidate pairs in order, both directions). Broad-phase scratch from s (its
+  /// boxes and pairs only; calcDepths' reset bookkeeping is not touched).
+  void calcFaces(const PartMotion* motion, const SelfContactParams& p, const SelfContactFaces& sub,
+                 SelfContactScratch& s, double* p_self) const;
   /// Both.
   SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
                          const SelfContactOutput& out) const {
@@ -168,6 +192,10 @@ class SelfContact {
   // Faces of part a inside part b: adds into out and the totals.
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
               const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const;
+
+  // calcFaces' one direction: the subset's faces of part a inside part b, added into p_self.
+  void oneWayFaces(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
+                   const SelfContactFaces& sub, double* p_self) const;
 
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;

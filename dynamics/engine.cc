@@ -397,7 +397,7 @@ void Engine::senseBlock(std::size_t i, double t, const double* y, const double* 
     body_->setPositions(*ws.mb, t, y, ws.kinematics);
     body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
   }
-  if (block_senses_[i]) blocks_[i]->sense(context(i, t, d, ws), y + block_slices_[i].offset);
+  if (block_senses_[i]) blocks_[i]->senseStepState(context(i, t, d, ws), y + block_slices_[i].offset);
 }
 
 // A block's sensing inside the last step: at its end the state given, elsewhere the

@@ -92,7 +92,7 @@ W& workspaceOf(const EvalContext& ctx) {
 
 /// What a block that advances between-step states may ask for (OdeBlock::advanceStepState):
 /// the context of an evaluation at a time t within the last accepted step, up to the block's
-/// sense(), with the state from the integrator's interpolant (exactly the accepted state at
+/// senseStepState() (by default its whole sense()), with the state from the integrator's interpolant (exactly the accepted state at
 /// the step's end). Each call overwrites the workspace the previous one returned.
 class StepSense {
  public:
@@ -190,6 +190,9 @@ class OdeBlock {
   /// After an accepted step ending at t: advance z to t, sensing where it needs to within the
   /// step (`sense`). Called again at the same t it changes nothing.
   virtual void advanceStepState(StepSense& sense, double t, double* z) const {}
+  /// What StepSense::at() runs after the kinematics: the part of sense() that advanceStepState
+  /// and sampleStepState read (default: all of it).
+  virtual void senseStepState(const EvalContext& ctx, const double* y) const { sense(ctx, y); }
   /// The sampled values (stepOutputNames()) at t within the last accepted step, from z (as
   /// advanced to the step's end) and `sense`; at the step's end they equal the advanced states.
   virtual void sampleStepState(StepSense& sense, double t, const double* z, double* row) const {}

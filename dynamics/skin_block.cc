@@ -37,6 +37,21 @@ SkinBlock::SkinBlock(SkinParams p)
     self_ = std::make_unique<contact::SelfContact>(meshes(p_.parts), segments, p_.self_contact_ignore,
                                                    p_.self_contact_grid, p_.self_contact_margin);
   }
+  // The faces carrying points, in face order (so part by part), each once.
+  std::vector<std::size_t> faces;
+  for (std::size_t k = 0; k < points_; ++k) faces.push_back(sampling_.face(k));
+  std::sort(faces.begin(), faces.end());
+  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+  for (std::size_t k = 0; k < points_; ++k)
+    point_slot_.push_back(static_cast<std::size_t>(std::lower_bound(faces.begin(), faces.end(), sampling_.face(k)) - faces.begin()));
+  std::size_t i = 0;
+  for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
+    tactile_part_.push_back(i);
+    const std::size_t f0 = field_.firstFace(pi), f1 = f0 + p_.parts[pi].mesh.faces.size();
+    for (; i < faces.size() && faces[i] < f1; ++i) tactile_local_.push_back(faces[i] - f0);
+  }
+  tactile_part_.push_back(i);
+  if (self_) self_tactile_ = self_->faceSubset(faces);
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
@@ -70,6 +85,9 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->motion.assign(p_.parts.size(), contact::PartMotion{});
   ws->wall_zero = std::make_unique<bool[]>(p_.parts.size());  // false: not yet written
   if (self_) ws->self_scratch = self_->makeScratch();
+  ws->p_tactile.assign(tactile_local_.size(), 0.0);
+  ws->p_tactile_self.assign(tactile_local_.size(), 0.0);
+  if (self_) ws->tactile_scratch = self_->makeScratch();
   if (betweenSteps()) {
     ws->held_states.assign(kStates * points_, 0.0);
     ws->held_drives.assign((2 + static_cast<std::size_t>(p_.sensor_refine)) * points_, 0.0);
@@ -111,6 +129,33 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
     ws.self_energy = tot.energy;
   }
   sampling_.sample(p_face, ws.p_point.data());
+}
+
+// The tactile faces alone: per part the wall and fluid at its faces carrying points
+// (PressureField::calcFaces), plus the self-contact there (SelfContact::calcFaces, from every
+// part's motion), then the points' samples. sense() gives each such face
+// (p_fluid + p_wall) + p_self (the last added only where p_self > 0; adding +0 to a pressure,
+// which is never −0, changes nothing), so these are its values bit for bit.
+void SkinBlock::senseStepState(const EvalContext& ctx, const double*) const {
+  const BodyKinematics& kin = *ctx.kinematics;
+  SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
+  double* pt = ws.p_tactile.data();
+  for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
+    const std::size_t s = p_.parts[pi].segment;
+    ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
+  }
+  for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
+    const std::size_t i0 = tactile_part_[pi], i1 = tactile_part_[pi + 1];
+    if (i1 > i0) field_.calcFaces(pi, ws.motion[pi], field_params_, tactile_local_.data() + i0, i1 - i0, pt + i0);
+  }
+  if (self_) {
+    double* ps = ws.p_tactile_self.data();
+    self_->calcFaces(ws.motion.data(), p_.self_contact_params, self_tactile_, ws.tactile_scratch, ps);
+    for (std::size_t i = 0; i < ws.p_tactile.size(); ++i)
+      if (ps[i] > 0) pt[i] += ps[i];
+  }
+  double* pp = ws.p_point.data();
+  for (std::size_t k = 0; k < points_; ++k) pp[k] = pt[point_slot_[k]];
 }
 
 std::vector<std::string> SkinBlock::signalNames() const {

@@ -104,6 +104,10 @@ struct SkinWorkspace : BlockWorkspace {
   std::unique_ptr<bool[]> wall_zero;        // per part: its p_wall holds zeros (PressureField::calcPart)
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
+  // senseStepState: the pressure of each face carrying points (SkinBlock's tactile faces),
+  // its self-contact part, and the self-contact's broad-phase scratch.
+  std::vector<double> p_tactile, p_tactile_self;
+  contact::SelfContactScratch tactile_scratch;
 };
 
 class SkinBlock : public OdeBlock {
@@ -126,6 +130,10 @@ class SkinBlock : public OdeBlock {
   void initialState(std::mt19937_64&, double* y0) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void sense(const EvalContext& ctx, const double* y) const override;
+  /// For the between-step states: only the pressures of the faces carrying tactile points
+  /// (wall and fluid of their parts, self-contact at them) and the points' samples (p_point),
+  /// bit for bit what sense() gives them; the workspace's other fields are left as they were.
+  void senseStepState(const EvalContext& ctx, const double* y) const override;
   bool signalsNeedSense() const override { return false; }  // Merkel and IN outputs are states
   std::vector<std::string> signalNames() const override;
   void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
@@ -167,6 +175,11 @@ class SkinBlock : public OdeBlock {
   std::vector<std::string> point_group_names_;
   void setUpMeasures();
   std::unique_ptr<contact::SelfContact> self_;
+  // The faces carrying points (global, ascending, each once): per part its range
+  // [tactile_part_[p], tactile_part_[p + 1]) of tactile_local_ (indices into the part's faces);
+  // per point its face's index in that list; the same faces for the self-contact.
+  std::vector<std::size_t> tactile_part_, tactile_local_, point_slot_;
+  contact::SelfContactFaces self_tactile_;
 
   static constexpr std::size_t kHeld = kStates + 1;  // per point between steps: x, w1, w2, drive
   std::vector<std::string> sensorStateNames() const;

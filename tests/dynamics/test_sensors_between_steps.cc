@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <random>
 #include <vector>
 
 #include "contact/merkel.h"
@@ -312,4 +313,93 @@ TEST_CASE("sensors between steps: read only through a delay") {
   };
   e.addBlock(std::make_unique<Reader>());
   CHECK_THROWS_WITH_AS(e.finalize(), doctest::Contains("only through a delay"), std::invalid_argument);
+}
+
+namespace {
+// The tactile-only sense (SkinBlock::senseStepState, what the between-step advance reads)
+// against the full sense() over random postures and speeds around the initial state of the
+// model of scenario text `text`: the points' pressures equal bit for bit. Counts the postures'
+// points with wall, fluid and self-contact pressure (so that the comparison is not vacuous).
+struct TactileCounts {
+  long compared = 0, wall = 0, fluid = 0, self = 0;
+};
+TactileCounts compareTactileSense(const std::string& text, int trials, double q_amp, double u_amp) {
+  auto sc = scenarios::Scenario::fromString(text, "test");
+  const scenarios::CompiledModel cm = scenarios::compile(sc);
+  const Engine& e = *cm.engine;
+  Workspace ws = e.makeWorkspace();
+  std::mt19937_64 rng(7);
+  std::vector<double> y0(e.stateSize()), y(e.stateSize()), ydot(e.stateSize()), d(e.discreteSize());
+  e.initialState(rng, y0.data());
+  e.initialDiscrete(rng, d.data());
+  DelayBank bank = e.makeDelayBank(0.001);
+  std::size_t b = e.numBlocks();
+  for (std::size_t i = 0; i < e.numBlocks(); ++i)
+    if (dynamic_cast<const SkinBlock*>(&e.block(i))) b = i;
+  REQUIRE(b < e.numBlocks());
+  const auto& skin = static_cast<const SkinBlock&>(e.block(b));
+  REQUIRE(skin.betweenSteps());
+  auto& sws = static_cast<SkinWorkspace&>(*ws.blocks[b]);
+  std::vector<std::size_t> point_face;
+  {
+    std::size_t k = 0;
+    for (std::size_t pi = 0, f0 = 0; pi < skin.params().parts.size(); ++pi) {
+      for (const auto& pt : skin.params().parts[pi].points) point_face.push_back(f0 + static_cast<std::size_t>(pt.face)), ++k;
+      f0 += skin.params().parts[pi].mesh.faces.size();
+    }
+    REQUIRE(k == skin.points());
+  }
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Slice qs = e.qSlice(), us = e.uSlice();
+  TactileCounts c;
+  for (int trial = 0; trial < trials; ++trial) {
+    y = y0;
+    const double s = (trial + 1.0) / trials;  // from near the initial posture to far from it
+    for (std::size_t i = 0; i < qs.size; ++i) y[qs.offset + i] += s * q_amp * n01(rng);
+    for (std::size_t i = 0; i < us.size; ++i) y[us.offset + i] += s * u_amp * n01(rng);
+    e.normalize(y.data());
+    e.evaluate(0.0, y.data(), bank, d.data(), ws, ydot.data());  // kinematics and the full sense
+    const std::vector<double> full = sws.p_point;
+    const std::vector<double> face = sws.p_face, wall = sws.p_wall, self = sws.p_self;
+    std::fill(sws.p_point.begin(), sws.p_point.end(), -1.0);
+    EvalContext ctx;
+    ctx.t = 0.0;
+    ctx.kinematics = &ws.kinematics;
+    ctx.workspace = ws.blocks[b].get();
+    skin.senseStepState(ctx, y.data() + e.blockSlice(b).offset);
+    CHECK(sameBits(sws.p_point, full));
+    // The full sense's other outputs are left as they were.
+    CHECK(sameBits(sws.p_face, face));
+    CHECK(sameBits(sws.p_wall, wall));
+    CHECK(sameBits(sws.p_self, self));
+    for (std::size_t k = 0; k < skin.points(); ++k) {
+      const std::size_t f = point_face[k];
+      c.wall += wall[f] > 0;
+      c.self += self[f] > 0;
+      c.fluid += face[f] - wall[f] - self[f] > 0;
+    }
+    ++c.compared;
+  }
+  return c;
+}
+}  // namespace
+
+TEST_CASE("sensors between steps: the tactile-only sense gives the full sense's pressures bit for bit, fetus") {
+  const TactileCounts c = compareTactileSense(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/fetus/tpd.toml\"\n[skin]\nsensors = \"between_steps\"\n", 24,
+      0.5, 3.0);
+  MESSAGE("fetus: tactile points with wall ", c.wall, ", fluid ", c.fluid, ", self-contact ", c.self, " pressure");
+  CHECK(c.compared == 24);
+  CHECK(c.wall > 0);
+  CHECK(c.fluid > 0);
+  CHECK(c.self > 0);
+}
+
+TEST_CASE("sensors between steps: the tactile-only sense gives the full sense's pressures bit for bit, one joint") {
+  const TactileCounts c = compareTactileSense(
+      "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n[skin]\nsensors = \"between_steps\"\n",
+      200, 1.5, 20.0);
+  MESSAGE("one joint: tactile points with wall ", c.wall, ", fluid ", c.fluid, " pressure");
+  CHECK(c.wall > 0);
+  CHECK(c.fluid > 0);
 }
