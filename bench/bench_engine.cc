@@ -50,13 +50,13 @@ class FixedStateSense final : public dynamics::StepSense {
   const dynamics::EvalContext& at(double t) override {
     if (senses > 0 && t == t_) return ctx_;  // sensed here last (as the engine's step sense)
     t_ = t;
-    // What Engine::senseBlock does: the kinematics, then the block's sense.
+    // What Engine::senseBlock does: the kinematics, then the block's sense for its step states.
     if (e_.hasMultibody()) {
       e_.multibody().setPositions(*ws_.mb, t, y_, ws_.kinematics);
       e_.multibody().setVelocities(*ws_.mb, y_ + e_.qSlice().size, ws_.kinematics, ws_.ydot.data());
     }
     ctx_ = e_.context(block_, t, d_, ws_);
-    e_.block(block_).sense(ctx_, y_ + e_.blockSlice(block_).offset);
+    e_.block(block_).senseStepState(ctx_, y_ + e_.blockSlice(block_).offset);
     ++senses;
     return ctx_;
   }
