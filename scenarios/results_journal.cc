@@ -360,6 +360,16 @@ bool FileJournal::recover() {
   const std::string jp = journalPath();
   std::error_code ec;
   if (!std::filesystem::exists(jp, ec)) return false;
+  if (!std::filesystem::exists(path_, ec)) {
+    // A journal without its file: the file was removed on purpose (a run restarted from
+    // t = 0 removes results.h5, then its journal), so there is nothing to restore. Replaying
+    // the records into a new empty file would leave a file of the old size with only the
+    // journalled pages in it (not an HDF5 file: cli.kill_resume_fixed_point found it).
+    if (std::remove(jp.c_str()) != 0)
+      throw std::runtime_error("cannot remove the journal " + jp + ": " + std::strerror(errno));
+    syncPath(parentDir(path_));
+    return true;
+  }
   const int jfd = ::open(jp.c_str(), O_RDONLY | O_CLOEXEC);
   if (jfd < 0) throw std::runtime_error("cannot read the journal " + jp + ": " + std::strerror(errno));
   std::string bytes;
