@@ -350,23 +350,31 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
 // R_BA = R_Bᵀ·R_A and t_BA = R_Bᵀ·(p_A − p_B). Inside B (φ < 0): δ = −φ, the gradient g in
 // ground, the penetration rate δ̇ = −g·(v_A(c) − v_B(c)) from both segments' velocities at the
 // point c (ground), p = E·δ·(1 + d·δ̇)₊, and f = ½·p·A·g on A at c, −f on B at c.
+// B's frame from A's (R_BA row-major, t_BA), and whether A's box, seen in B's frame, overlaps
+// B's box (if not, the pair has nothing to do).
+bool SelfContact::relativePose(const Part& A, const Part& B, const PartMotion& ma, const PartMotion& mb, double* R,
+                               double* t) {
+  const double *RA = ma.R_WB, *RB = mb.R_WB, *pA = ma.p_WB, *pB = mb.p_WB;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
+    t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
+    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
+                     std::fabs(R[3 * i + 2]) * A.box_e[2];
+    if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return false;
+  }
+  return true;
+}
+
 void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
                          const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const {
   const Part& A = parts_[a];
   const Part& B = parts_[b];
   const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
   double R[9], t[3];  // R_BA (row-major), t_BA
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
-    t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
-  }
-  // A's box in B's frame against B's box: nothing to do if apart.
-  for (int i = 0; i < 3; ++i) {
-    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
-    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
-                     std::fabs(R[3 * i + 2]) * A.box_e[2];
-    if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return;
-  }
+  if (!relativePose(A, B, motion[a], motion[b], R, t)) return;
   const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
   const double* cx = A.face.data();
   const double* cy = cx + A.size;
@@ -506,17 +514,8 @@ void SelfContact::oneWayFaces(std::size_t a, std::size_t b, const PartMotion* mo
   const Part& A = parts_[a];
   const Part& B = parts_[b];
   const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
-  double R[9], t[3];
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
-    t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
-  }
-  for (int i = 0; i < 3; ++i) {
-    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
-    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
-                     std::fabs(R[3 * i + 2]) * A.box_e[2];
-    if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return;
-  }
+  double R[9], t[3];  // R_BA (row-major), t_BA
+  if (!relativePose(A, B, motion[a], motion[b], R, t)) return;
   const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
   const double* cx = A.face.data();
   const double* cy = cx + A.size;

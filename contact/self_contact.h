@@ -190,6 +190,8 @@ class SelfContact {
     Eigen::Vector3d box_lo, box_hi, box_c, box_e;  // the skin's bounding box (segment frame)
   };
   // Faces of part a inside part b: adds into out and the totals.
+  static bool relativePose(const Part& A, const Part& B, const PartMotion& ma, const PartMotion& mb, double* R,
+                           double* t);
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
               const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const;
 
