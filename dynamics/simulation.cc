@@ -33,6 +33,14 @@ SolverOptions withDelayStepLimit(const Engine& engine, SolverOptions o) {
   return o;
 }
 
+// Two stop times closer than this are one stop (64 ulp of the larger; the smallest step any
+// method takes is far longer). 3 × 0.05 (a breakpoint) and 0.15 (a checkpoint) differ by
+// 1 ulp: taken as two stops, the integrator is asked for a step of 1 ulp, which CVODE
+// refuses (CV_TOO_CLOSE).
+double stopTolerance(double t) { return 64.0 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)); }
+// Whether a time t has reached an event at `target` (within the stop tolerance).
+bool reached(double t, double target) { return t >= target - stopTolerance(target); }
+
 IntegratorModel integratorModel(const Engine& engine) {
   IntegratorModel m;
   m.n = engine.stateSize();
@@ -248,18 +256,33 @@ void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink&
   ++s.count;
 }
 
+// The next stop after t_: the earliest of the end, the next checkpoint, breakpoint and update
+// that t_ has not reached (Simulation's reached(): events within the stop tolerance of t_ are
+// past). Events within the tolerance of one another are one stop, at the end if the end is
+// one of them, else at the earliest.
 double Simulation::nextStop() const {
-  double stop = settings_.duration;
-  if (settings_.checkpoint_interval > 0) {
-    const double next_ck = static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval;
-    stop = std::min(stop, next_ck);
-  }
-  auto it = std::upper_bound(breakpoints_.begin(), breakpoints_.end(), t_);
-  if (it != breakpoints_.end()) stop = std::min(stop, *it);
+  double stop = std::numeric_limits<double>::infinity();
+  auto consider = [&](double c) {
+    if (!reached(t_, c)) stop = std::min(stop, c);
+  };
+  consider(settings_.duration);
+  if (settings_.checkpoint_interval > 0)
+    consider(static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval);
+  for (auto it = std::upper_bound(breakpoints_.begin(), breakpoints_.end(), t_); it != breakpoints_.end(); ++it)
+    if (!reached(t_, *it)) {
+      consider(*it);
+      break;
+    }
   const auto& iv = engine_.updateIntervals();
   for (std::size_t i = 0; i < iv.size(); ++i)
-    if (iv[i] > 0) stop = std::min(stop, static_cast<double>(updates_done_[i] + 1) * iv[i]);
-  return stop;
+    if (iv[i] > 0) consider(static_cast<double>(updates_done_[i] + 1) * iv[i]);
+  if (std::abs(stop - settings_.duration) <= stopTolerance(settings_.duration)) stop = settings_.duration;
+  return std::min(stop, settings_.duration);
+}
+
+bool Simulation::atBreakpoint(double t) const {
+  auto it = std::lower_bound(breakpoints_.begin(), breakpoints_.end(), t - stopTolerance(t));
+  return it != breakpoints_.end() && *it <= t + stopTolerance(t);
 }
 
 // Discrete updates due at t (t = n·interval of a block); true if any ran.
@@ -267,7 +290,7 @@ bool Simulation::runUpdates(double t) {
   const auto& iv = engine_.updateIntervals();
   bool any = false;
   for (std::size_t i = 0; i < iv.size(); ++i) {
-    due_[i] = iv[i] > 0 && t >= static_cast<double>(updates_done_[i] + 1) * iv[i];
+    due_[i] = iv[i] > 0 && reached(t, static_cast<double>(updates_done_[i] + 1) * iv[i]);
     any = any || due_[i];
   }
   if (!any) return false;
@@ -283,7 +306,7 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
   double abort_at = std::numeric_limits<double>::infinity();
   long steps_since_stop = 0;
   double last_stop = t_;
-  while (t_ < settings_.duration) {
+  while (!reached(t_, settings_.duration)) {
     if (t_ >= abort_at) std::_Exit(137);  // testing aid: a kill after a checkpoint
     const double stop = nextStop();
     // CVODE's mxstep counts steps per CVode call, and this loop calls it once per step: the
@@ -310,10 +333,10 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     steps_since_stop = 0;
     last_stop = t_;
     const bool updated = runUpdates(t_);
-    const bool at_end = t_ >= settings_.duration;
+    const bool at_end = reached(t_, settings_.duration);
     const bool ck_due = settings_.checkpoint_interval > 0 &&
-                        t_ >= static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval;
-    const bool at_breakpoint = std::binary_search(breakpoints_.begin(), breakpoints_.end(), t_);
+                        reached(t_, static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval);
+    const bool at_breakpoint = atBreakpoint(t_);
     // A stop that is only a discrete update keeps the integrator's history unless asked.
     if (updated && !at_end && !ck_due && !at_breakpoint && !settings_.reinit_after_update) continue;
     engine_.normalize(y_.data());

@@ -129,6 +129,7 @@ class Simulation {
   void recordHistory(bool first);
   void takeSamples(OutputSink& sink, double t_to);
   double nextStop() const;
+  bool atBreakpoint(double t) const;  // within the stop tolerance of a breakpoint
   bool runUpdates(double t);
   int rhs(double t, const double* y, double* ydot);
 

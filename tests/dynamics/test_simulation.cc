@@ -3,7 +3,9 @@
 // limit and breakpoints are as documented.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 
@@ -93,6 +95,45 @@ TEST_CASE("a step limit at or above the smallest delay is refused, the default i
   REQUIRE(bp.size() == 3);  // breakpoint_order 3 by default
   CHECK(bp[0] == 0.05);
   CHECK(bp[2] == doctest::Approx(0.15));
+}
+
+TEST_CASE("stops 1 ulp apart are one stop: checkpoint intervals that are not binary fractions") {
+  // The breakpoint 3 × 0.05 is 0.15000000000000002, a checkpoint at 0.15 is 1 ulp before it; a
+  // learning interval of 0.01 puts an update at 15 × 0.01 = 0.15 too. As two stops, the second
+  // asks CVODE for a step of 1 ulp (CV_TOO_CLOSE). Intervals 0.1, 0.15, 0.3 and 0.07 (neither is a
+  // binary fraction) each run to the end with every checkpoint written, and a resume from each
+  // checkpoint ends bit for bit where the run ends.
+  REQUIRE(3 * 0.05 != 0.15);
+  for (const std::string interval : {"0.15", "0.1", "0.3", "0.07"}) {
+    INFO("checkpoint_interval = " << interval);
+    const std::vector<std::string> sets = {"run.duration=0.45", "output.checkpoint_interval=" + interval};
+    auto cm = model("simple", sets);
+    Simulation full(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink_full(cm.engine->outputGroups());
+    full.start();
+    std::vector<std::string> payloads;
+    // Checkpoints are taken from inside the run through its callback: the payload at each one.
+    const std::string dir = "stop_merge_ck_" + interval;
+    full.run(sink_full, dir, {}, [&](const std::string&) { payloads.push_back(full.checkpoint(sink_full)); });
+    CHECK(full.t() == 0.45);
+    const double ival = std::stod(interval);
+    // One checkpoint per interval that ends within the run (the last one may be the end), then
+    // the final one.
+    const auto periodic = static_cast<std::size_t>(std::floor(0.45 / ival + 1e-9));
+    const bool last_is_end = std::abs(periodic * ival - 0.45) < 1e-12;
+    CHECK(payloads.size() == periodic + (last_is_end ? 0 : 1));
+    REQUIRE(payloads.size() >= 2);
+    const double t_first = Simulation::peek(payloads.front()).t;
+    CHECK(t_first == doctest::Approx(ival).epsilon(1e-14));
+    Simulation resumed(*cm.engine, cm.settings, cm.seed);
+    MemorySink sink_part(cm.engine->outputGroups());
+    resumed.restore(payloads.front(), sink_part);
+    resumed.run(sink_part, "");
+    CHECK(sameBits(full.y(), resumed.y()));
+    CHECK(full.stats().steps == resumed.stats().steps);
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
 }
 
 TEST_CASE("window reducer: one row per window holding the mean of that window's samples") {
