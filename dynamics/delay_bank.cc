@@ -38,6 +38,7 @@ double DelayBank::estimateSlope(std::size_t i, double t, double v) const {
   if (count_ < 2) return (v - v1) / (t - t1);
   const std::size_t k0 = ring(count_ - 2);
   const double t0 = times_[k0], v0 = values_[k0 * n_ + i];
+  if (t0 == t1) return (v - v1) / (t - t1);  // a jump at t1 (pushJump): the secant after it
   return v0 * (t - t1) / ((t0 - t1) * (t0 - t)) + v1 * (t - t0) / ((t1 - t0) * (t1 - t)) +
          v * (2 * t - t0 - t1) / ((t - t0) * (t - t1));
 }
@@ -77,6 +78,19 @@ void DelayBank::push(double t, const double* values, const double* slopes) {
   const std::size_t k = ring(count_);
   for (std::size_t i = 0; i < n_; ++i)
     slopes_[k * n_ + i] = std::isnan(slopes[i]) ? estimateSlope(i, t, values[i]) : slopes[i];
+  times_[k] = t;
+  std::copy(values, values + n_, values_.begin() + k * n_);
+  ++count_;
+}
+
+void DelayBank::pushJump(double t, const double* values, const double* slopes) {
+  if (count_ == 0 || t != lastTime())
+    throw std::logic_error("DelayBank::pushJump: time " + std::to_string(t) + " is not the last sample's");
+  if (count_ == times_.size()) grow();
+  const std::size_t k_prev = ring(count_ - 1);
+  const std::size_t k = ring(count_);
+  for (std::size_t i = 0; i < n_; ++i)
+    slopes_[k * n_ + i] = std::isnan(slopes[i]) ? slopes_[k_prev * n_ + i] : slopes[i];
   times_[k] = t;
   std::copy(values, values + n_, values_.begin() + k * n_);
   ++count_;

@@ -44,6 +44,10 @@ class DelayBank {
   /// longer needed for interpolation. A NaN slope is estimated from the previous two samples
   /// (the derivative of the interpolating quadratic: second-order accurate).
   void push(double t, const double* values, const double* slopes);
+  /// Record a second sample at lastTime() itself: a jump of some signals at that time (after a
+  /// discrete update). A read at exactly that time, or later, sees the new sample; a read
+  /// before it the interval that ends with the old one. A NaN slope keeps the old sample's.
+  void pushJump(double t, const double* values, const double* slopes);
 
   /// Weights for reading every signal at time t. Requires t <= lastTime(). No allocation.
   HermiteWeights locate(double t) const;

@@ -55,6 +55,33 @@ void Engine::finalize() {
     block_signal_offset_.push_back(signal_names_.size());
     for (const auto& s : b->signalNames()) add_signal(b->name() + "." + s);
   }
+  // Recorded signals last: formed only when the delay lines record (never in the RHS).
+  recorded_first_ = signal_names_.size();
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    block_recorded_offset_.push_back(signal_names_.size());
+    const auto names = blocks_[i]->recordedSignalNames();
+    for (const auto& s : names) add_signal(blocks_[i]->name() + "." + s);
+    if (!names.empty()) recorded_blocks_.push_back(i);
+  }
+  // A recorded signal's and an update's inputs: ordinary signals, read at the recording or the
+  // update time.
+  auto resolve = [&](const OdeBlock& b, const std::vector<std::string>& names, const char* what) {
+    std::vector<std::size_t> idx;
+    for (const auto& n : names) {
+      auto it = by_name.find(n);
+      if (it == by_name.end())
+        throw std::invalid_argument("block '" + b.name() + "': " + what + " '" + n + "' is no signal");
+      if (it->second >= recorded_first_)
+        throw std::invalid_argument("block '" + b.name() + "': " + what + " '" + n +
+                                    "' is a recorded signal (only ordinary signals can be inputs)");
+      idx.push_back(it->second);
+    }
+    return idx;
+  };
+  for (const auto& b : blocks_) {
+    recorded_inputs_.push_back(resolve(*b, b->recordedInputs(), "recorded input"));
+    update_inputs_.push_back(resolve(*b, b->updateInputs(), "update input"));
+  }
 
   // Delayed reads: resolve names, collect distinct delays, give each delayed signal a column.
   signal_column_.assign(signal_names_.size(), -1);
@@ -68,6 +95,9 @@ void Engine::finalize() {
       if (!(r.delay >= 0) || !std::isfinite(r.delay))
         throw std::invalid_argument("block '" + b->name() + "': delay of '" + r.signal +
                                     "' must be >= 0");
+      if (it->second >= recorded_first_ && !(r.delay > 0))
+        throw std::invalid_argument("block '" + b->name() + "' reads the recorded signal '" + r.signal +
+                                    "' without a delay: a recorded signal exists only in the delay lines");
       raw.emplace_back(it->second, r.delay);
       if (r.delay > 0) delays_.push_back(r.delay);
     }
@@ -254,6 +284,12 @@ Workspace Engine::makeWorkspace() const {
   ws.sample_ydot.assign(n_, 0.0);
   ws.accelerations.assign(6 * nb, 0.0);
   ws.y_step.assign(n_, 0.0);
+  std::size_t rec = 0, upd = 0;
+  for (const auto& v : recorded_inputs_) rec = std::max(rec, v.size());
+  for (const auto& v : update_inputs_) upd = std::max(upd, v.size());
+  ws.recorded_in.assign(rec, 0.0);
+  ws.recorded_in_slopes.assign(rec, 0.0);
+  ws.update_inputs.assign(upd, 0.0);
   return ws;
 }
 
@@ -386,6 +422,17 @@ void Engine::delayedSignals(double t, const double* y, const double* ydot, const
   // No delay line (the passive fetus): nothing to record, no preparation.
   if (bank_columns_ == 0) return;
   prepare(t, y, ydot, history, d, ws, true, true);
+  // The recorded signals, from their inputs' current values and slopes.
+  for (std::size_t i : recorded_blocks_) {
+    const auto& in = recorded_inputs_[i];
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      ws.recorded_in[k] = ws.signals_now[in[k]];
+      ws.recorded_in_slopes[k] = ws.signal_slopes[in[k]];
+    }
+    const std::size_t off = block_recorded_offset_[i];
+    blocks_[i]->recordedSignals(context(i, t, d, ws), ws.recorded_in.data(), ws.recorded_in_slopes.data(),
+                                ws.signals_now.data() + off, ws.signal_slopes.data() + off);
+  }
   for (std::size_t c = 0; c < bank_columns_; ++c) {
     values[c] = ws.signals_now[column_signal_[c]];
     slopes[c] = ydot ? ws.signal_slopes[column_signal_[c]] : 0.0;
@@ -444,16 +491,21 @@ void Engine::acceptStep(double t, const double* y, const double* ydot, const Del
     BlockStepSense sense(*this, i, t, y, d, ws, interp);
     blocks_[i]->advanceStepState(sense, t, d + block_step_state_[i].offset);
   }
-  delayedSignals(t, y, ydot, history, d, ws, values, slopes);
+  if (values) delayedSignals(t, y, ydot, history, d, ws, values, slopes);
 }
 
 void Engine::update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
                     const std::vector<bool>& which) const {
   prepare(t, y, nullptr, history, d, ws, false);
-  for (std::size_t i = 0; i < blocks_.size(); ++i)
-    if (which[i])
-      blocks_[i]->update(context(i, t, d, ws), y + block_slices_[i].offset, d + block_params_[i].offset,
-                         d + block_update_state_[i].offset);
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (!which[i]) continue;
+    EvalContext ctx = context(i, t, d, ws);
+    const auto& in = update_inputs_[i];
+    for (std::size_t k = 0; k < in.size(); ++k) ws.update_inputs[k] = ws.signals_now[in[k]];
+    ctx.update_inputs = ws.update_inputs.data();
+    blocks_[i]->update(ctx, y + block_slices_[i].offset, d + block_params_[i].offset,
+                       d + block_update_state_[i].offset);
+  }
 }
 
 std::size_t Engine::findGroup(const std::string& name) const {

@@ -92,6 +92,8 @@ struct Workspace {
   std::vector<double> sample_ydot;  // sampling the sites: a full evaluation's ẏ
   std::vector<double> accelerations;  // 6 per segment
   std::vector<double> y_step;  // a state inside the last step (between-step states' sensing)
+  std::vector<double> recorded_in, recorded_in_slopes;  // a block's recorded signals' inputs
+  std::vector<double> update_inputs;  // a block's update inputs
 };
 
 class Engine {
@@ -155,10 +157,14 @@ class Engine {
   /// After an accepted step ending at (t, y, ydot): advance the blocks' between-step states
   /// (OdeBlock::stepStateSize) in d to t, sensing inside the step at states from `interp`
   /// (null: only at t itself, as at the start), then give the delayed signals' values and
-  /// slopes as delayedSignals() does (from the advanced states). Without such states it is
-  /// delayedSignals(). Called again at the same t it changes nothing.
+  /// slopes as delayedSignals() does (from the advanced states); values null: only the advance.
+  /// Without such states it is delayedSignals(). Called again at the same t it changes nothing.
   void acceptStep(double t, const double* y, const double* ydot, const DelayBank& history, double* d,
                   Workspace& ws, double* values, double* slopes, const Interpolant* interp) const;
+  /// Whether some block has recorded signals (OdeBlock::recordedSignalNames): the delay lines
+  /// then record again after a discrete update, at the same time, since the recorded signals
+  /// may depend on the parameters that changed (a jump in the history).
+  bool hasRecordedSignals() const { return !recorded_blocks_.empty(); }
   /// Whether some block has between-step states.
   bool hasStepStates() const { return !step_blocks_.empty(); }
   /// Block i's between-step states in d.
@@ -231,6 +237,10 @@ class Engine {
   std::vector<Slice> block_slices_;
   std::vector<std::string> signal_names_;
   std::vector<std::size_t> block_signal_offset_;  // first signal of each block
+  std::size_t recorded_first_ = 0;                // signals from here on are recorded signals
+  std::vector<std::size_t> block_recorded_offset_;  // first recorded signal of each block
+  std::vector<std::size_t> recorded_blocks_;        // blocks with recorded signals
+  std::vector<std::vector<std::size_t>> recorded_inputs_, update_inputs_;  // per block: signals
   std::size_t mb_signals_ = 0;                    // q and u signals of the multibody
   std::vector<long> signal_column_;               // signal -> bank column, -1 if not delayed
   std::vector<std::size_t> column_signal_;        // bank column -> signal

@@ -82,6 +82,8 @@ struct EvalContext {
   BlockWorkspace* workspace = nullptr;  ///< this block's typed workspace (null if it has none)
   const double* params = nullptr;       ///< this block's discrete parameters (e.g. learned weights)
   const double* step_state = nullptr;   ///< this block's between-step states (null if it has none)
+  /// In update() only: the current values of the block's updateInputs(), in declaration order.
+  const double* update_inputs = nullptr;
 };
 
 /// ctx.workspace as the block's own type W (the one its makeWorkspace() returned).
@@ -139,6 +141,21 @@ class OdeBlock {
                        double* slopes) const {}
   virtual std::vector<DelayedRead> delayedReads() const { return {}; }
 
+  /// Recorded signals: exported signals computed only when the delay lines record an
+  /// accepted step (and again after a discrete update at a stop, where the parameters they
+  /// depend on may jump), never inside the RHS; so they can be read only through a delay. A
+  /// block uses them for a delayed quantity that is costly to form from many delayed signals
+  /// in every evaluation (the tactile drive W·x: one sum per step instead of one per RHS,
+  /// over the 2 × K delayed tactile columns it replaces). Names without the block prefix.
+  virtual std::vector<std::string> recordedSignalNames() const { return {}; }
+  /// The signals ("block.signal") the recorded signals are formed from, read at the recorded
+  /// time itself (between-step states' signals included: at a recording they are current).
+  virtual std::vector<std::string> recordedInputs() const { return {}; }
+  /// The recorded signals' values and slopes from the inputs' values and slopes (a slope
+  /// left NaN is estimated by the delay line), with ctx.params (the block's parameters now).
+  virtual void recordedSignals(const EvalContext& ctx, const double* in_values, const double* in_slopes,
+                               double* values, double* slopes) const {}
+
   /// Stage 6d: the block's derivatives.
   virtual void derivatives(const EvalContext& ctx, const double* y, double* ydot) const = 0;
   /// Stage 7: forces the block applies to the body (into its own buffer), if any.
@@ -173,6 +190,10 @@ class OdeBlock {
   /// an RHS evaluation at (t, y) and may change the parameters and its own state.
   virtual double updateInterval() const { return 0.0; }
   virtual void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const {}
+  /// Signals ("block.signal") update() reads at the update time itself (ctx.update_inputs):
+  /// an update runs at a stop, where every signal, a between-step state's included, is
+  /// current. A block that needs such a signal's past keeps it in its update state.
+  virtual std::vector<std::string> updateInputs() const { return {}; }
 
   // --- states integrated by the block itself, between accepted steps ------------------------
   // Continuous states kept out of CVODE's vector (so out of its error test, norms and linear

@@ -64,8 +64,9 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
       d_(engine.discreteSize(), 0.0),
       updates_done_(engine.numBlocks(), 0),
       due_(engine.numBlocks(), false),
-      bank_(engine.makeDelayBank(settings.solver.max_step > 0 ? settings.solver.max_step
-                                                               : 0.5 * engine.minDelay())),
+      bank_(engine.makeDelayBank(settings.history_step > 0     ? settings.history_step
+                                 : settings.solver.max_step > 0 ? settings.solver.max_step
+                                                                : 0.5 * engine.minDelay())),
       ws_(engine.makeWorkspace()),
       sample_ws_(engine.makeWorkspace()),
       driver_(makeIntegrator(integratorModel(engine), withDelayStepLimit(engine, settings.solver),
@@ -109,7 +110,9 @@ int Simulation::rhs(double t, const double* y, double* ydot) {
 // Record the delayed signals at the current (t_, y_), after advancing the blocks' between-step
 // states to t_ (Engine::acceptStep). Slopes come from the integrator's interpolant (k = 1) after a step,
 // and from one RHS evaluation at the start, where the right-sided derivative is wanted.
-void Simulation::recordHistory(bool first) {
+// With settings.history_step > 0 a step that ends within history_step of the last sample only
+// advances the between-step states; a stop is always recorded.
+void Simulation::recordHistory(bool first, bool at_stop) {
   if (engine_.numDelayedSignals() == 0) {
     if (engine_.hasStepStates())
       engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, nullptr, nullptr, first ? nullptr : &interp_);
@@ -127,6 +130,10 @@ void Simulation::recordHistory(bool first) {
     engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
                        hist_slopes_.data(), nullptr);
     bank_.reset(t_, hist_values_.data(), hist_slopes_.data());
+    return;
+  }
+  if (settings_.history_step > 0 && !at_stop && t_ - bank_.lastTime() < settings_.history_step) {
+    engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, nullptr, nullptr, &interp_);
     return;
   }
   driver_->interpolate(t_, 1, ydot_.data());
@@ -323,7 +330,7 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
                             " s (last step " + num(driver_->lastStep()) + " s)",
                         -1, t_);
     std::copy(driver_->y(), driver_->y() + y_.size(), y_.begin());
-    recordHistory(false);
+    recordHistory(false, driver_->reachedStop());
     takeSamples(sink, t_);
     if (progress) progress(t_, settings_.duration);
     if (!driver_->reachedStop()) continue;
@@ -333,6 +340,14 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     steps_since_stop = 0;
     last_stop = t_;
     const bool updated = runUpdates(t_);
+    // Recorded signals may depend on the parameters the update changed: record them again,
+    // as a jump in the history at t_ (DelayBank::pushJump).
+    if (updated && engine_.hasRecordedSignals() && engine_.numDelayedSignals() > 0) {
+      driver_->interpolate(t_, 1, ydot_.data());
+      engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
+                         hist_slopes_.data(), &interp_);
+      bank_.pushJump(t_, hist_values_.data(), hist_slopes_.data());
+    }
     const bool at_end = reached(t_, settings_.duration);
     const bool ck_due = settings_.checkpoint_interval > 0 &&
                         reached(t_, static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval);

@@ -45,6 +45,9 @@ struct RunSettings {
   SolverOptions solver;
   double checkpoint_interval = 0;  ///< s; 0: only at the end
   int breakpoint_order = 3;
+  /// Shortest time between two samples of the delay lines (0: every accepted step). A step
+  /// that ends closer to the last sample is not recorded, except at a stop.
+  double history_step = 0;
   std::vector<GroupSampling> sampling;  ///< one per engine output group
   /// Testing aid: after writing this checkpoint (1-based), run on for half an interval and
   /// end the process at once, without flushing, as a kill would.
@@ -126,7 +129,7 @@ class Simulation {
                                      // whether there is one
   };
   void reduce(std::size_t g, double ts, const double* row, OutputSink& sink);
-  void recordHistory(bool first);
+  void recordHistory(bool first, bool at_stop = false);
   void takeSamples(OutputSink& sink, double t_to);
   double nextStop() const;
   bool atBreakpoint(double t) const;  // within the stop tolerance of a breakpoint

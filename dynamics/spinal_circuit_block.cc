@@ -1,5 +1,6 @@
 #include "dynamics/spinal_circuit_block.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -11,15 +12,40 @@ enum : std::size_t { kAlpha = 0, kGamma = 2, kS0 = 4, kV = 6, kU = 7 };
 enum : std::size_t { sInAlpha = 0, sInGamma = 1, sInS0 = 2, sTactile = 3, sMuscle = 4, sYAlpha = 5 };
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Read layout: per unit Ia, Ib, y_S0 (D_LR), y_NO (D_LR); then per tactile point x (D_α), IN (D_NO).
+// Read layout: per unit Ia, Ib, y_S0 (D_LR), y_NO (D_LR); then per unit the tactile drives
+// s_α (D_α), then s_NO (D_NO).
 enum : std::size_t { rIa = 0, rIb = 1, rS0 = 2, rNO = 3, kReadsPerUnit = 4 };
+
+// The points whose value or slope is non-zero (a NaN slope counts: the sum's slope is then NaN).
+struct CircuitWorkspace final : BlockWorkspace {
+  std::vector<std::size_t> active_x, active_in;
+};
+
+void activePoints(const double* v, const double* s, std::size_t K, std::vector<std::size_t>& out) {
+  out.clear();  // capacity K from makeWorkspace(): no allocation
+  for (std::size_t k = 0; k < K; ++k)
+    if (v[k] != 0.0 || !(s[k] == 0.0)) out.push_back(k);
+}
 }  // namespace
 
 SpinalCircuitBlock::SpinalCircuitBlock(SpinalCircuitParams p) : p_(std::move(p)) {
   if (p_.units == 0) throw std::invalid_argument("circuit: no units");
   if (p_.learn && !(p_.learning.interval > 0 && p_.learning.window >= p_.learning.interval))
     throw std::invalid_argument("circuit: learning needs 0 < interval <= window");
-  if (p_.learn && p_.tactile > 0) learning_.emplace(p_.learning, 2, p_.units, p_.tactile);
+  if (p_.learn && p_.tactile > 0) {
+    learning_.emplace(p_.learning, 2, p_.units, p_.tactile);
+    auto record = [&](double delay) {
+      Record r;
+      const double a = delay / p_.learning.interval;
+      r.m = static_cast<long>(std::floor(a + 1e-9));
+      r.r = a - static_cast<double>(r.m);
+      if (r.r < 1e-9) r.r = 0.0;
+      r.length = static_cast<std::size_t>(r.m) + 2;
+      return r;
+    };
+    rec_alpha_ = record(p_.d_alpha);
+    rec_no_ = record(p_.d_no);
+  }
 }
 
 std::vector<std::string> SpinalCircuitBlock::stateNames() const {
@@ -66,20 +92,73 @@ std::vector<DelayedRead> SpinalCircuitBlock::delayedReads() const {
     r.push_back({p_.name + ".s0" + i, p_.d_lr});
     r.push_back({p_.name + ".no" + i, p_.d_lr});
   }
-  for (std::size_t k = 0; k < p_.tactile; ++k) r.push_back({p_.merkel_signal + std::to_string(k), p_.d_alpha});
-  for (std::size_t k = 0; k < p_.tactile; ++k) r.push_back({p_.in_signal + std::to_string(k), p_.d_no});
+  if (p_.tactile > 0) {
+    for (std::size_t j = 0; j < p_.units; ++j) r.push_back({p_.name + ".tactile_alpha" + std::to_string(j), p_.d_alpha});
+    for (std::size_t j = 0; j < p_.units; ++j) r.push_back({p_.name + ".tactile_no" + std::to_string(j), p_.d_no});
+  }
   return r;
+}
+
+std::vector<std::string> SpinalCircuitBlock::recordedSignalNames() const {
+  std::vector<std::string> n;
+  if (p_.tactile == 0) return n;
+  for (const char* kind : {"tactile_alpha", "tactile_no"})
+    for (std::size_t j = 0; j < p_.units; ++j) n.push_back(kind + std::to_string(j));
+  return n;
+}
+
+std::vector<std::string> SpinalCircuitBlock::recordedInputs() const {
+  std::vector<std::string> n;
+  for (std::size_t k = 0; k < p_.tactile; ++k) n.push_back(p_.merkel_signal + std::to_string(k));
+  for (std::size_t k = 0; k < p_.tactile; ++k) n.push_back(p_.in_signal + std::to_string(k));
+  return n;
+}
+
+std::vector<std::string> SpinalCircuitBlock::updateInputs() const {
+  return learning_ ? recordedInputs() : std::vector<std::string>{};
+}
+
+std::unique_ptr<BlockWorkspace> SpinalCircuitBlock::makeWorkspace() const {
+  if (p_.tactile == 0) return nullptr;
+  auto ws = std::make_unique<CircuitWorkspace>();
+  ws->active_x.reserve(p_.tactile);
+  ws->active_in.reserve(p_.tactile);
+  return ws;
+}
+
+// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k with their slopes, over the active
+// points only (an inactive point adds exactly 0), in ascending k.
+void SpinalCircuitBlock::recordedSignals(const EvalContext& ctx, const double* in, const double* in_slopes,
+                                         double* values, double* slopes) const {
+  const std::size_t n = p_.units, K = p_.tactile;
+  if (K == 0) return;
+  auto& ws = workspaceOf<CircuitWorkspace>(ctx);
+  activePoints(in, in_slopes, K, ws.active_x);
+  activePoints(in + K, in_slopes + K, K, ws.active_in);
+  const double* W[2] = {ctx.params, ctx.params + n * K};
+  const std::vector<std::size_t>* act[2] = {&ws.active_x, &ws.active_in};
+  for (int m = 0; m < 2; ++m) {
+    const double* v = in + m * K;
+    const double* sl = in_slopes + m * K;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double* w = W[m] + j * K;
+      double a = 0, b = 0;
+      for (std::size_t k : *act[m]) {
+        a += w[k] * v[k];
+        b += w[k] * sl[k];
+      }
+      values[m * n + j] = a;
+      slopes[m * n + j] = b;
+    }
+  }
 }
 
 // Stage 6b: every neuron's input and output (the outputs are the block's signals; the inputs
 // go to the scratch for the derivatives).
 void SpinalCircuitBlock::signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                                  double* slopes) const {
-  const std::size_t n = p_.units, K = p_.tactile;
-  const double* x_merkel = ctx.delayed + kReadsPerUnit * n;
-  const double* x_in = x_merkel + K;
-  const double* W_alpha = ctx.params;
-  const double* W_no = ctx.params ? ctx.params + n * K : nullptr;
+  const std::size_t n = p_.units;
+  const double* s_alpha = p_.tactile > 0 ? ctx.delayed + kReadsPerUnit * n : nullptr;
   for (std::size_t j = 0; j < n; ++j) {
     const double* yj = y + kStates * j;
     const double* rd = ctx.delayed + kReadsPerUnit * j;
@@ -88,7 +167,10 @@ void SpinalCircuitBlock::signals(const EvalContext& ctx, const double* y, const 
     r.ib = rd[rIb];
     r.y_s0 = rd[rS0];
     r.y_no = rd[rNO];
-    if (W_alpha) neuro::tactileSums(W_alpha + j * K, W_no + j * K, x_merkel, x_in, K, &r.tactile_alpha, &r.tactile_no);
+    if (s_alpha) {
+      r.tactile_alpha = s_alpha[j];
+      r.tactile_no = s_alpha[n + j];
+    }
     const neuro::UnitInputs in = neuro::unitInputs(p_.gains, r, yj + kAlpha);
     double* s = ctx.scratch + 6 * j;
     s[sInAlpha] = in.alpha;
@@ -126,7 +208,10 @@ void SpinalCircuitBlock::derivatives(const EvalContext& ctx, const double* y, do
 
 // Update state: the learning's own (neuro/covariance_learning.h), with samples of
 // M = 2n + 2K values: y_α, x_D(α), y_NO, IN_D(NO).
-std::size_t SpinalCircuitBlock::updateStateSize() const { return learning_ ? learning_->stateSize() : 0; }
+// Then the record: rec_alpha_.length vectors of x, rec_no_.length vectors of IN (K each).
+std::size_t SpinalCircuitBlock::updateStateSize() const {
+  return learning_ ? learning_->stateSize() + (rec_alpha_.length + rec_no_.length) * p_.tactile : 0;
+}
 
 void SpinalCircuitBlock::initialParams(std::mt19937_64& rng, double* W, double* st) const {
   const std::size_t n = p_.units, K = p_.tactile;
@@ -144,16 +229,32 @@ void SpinalCircuitBlock::update(const EvalContext& ctx, const double* y, double*
   const std::size_t n = p_.units, K = p_.tactile;
   // The current sample: y_α (from this evaluation's signals), x_D, y_NO, IN_D.
   double* cur = ctx.scratch + 6 * n;  // the scratch's tail: no allocation per update
-  const double* x_merkel = ctx.delayed + kReadsPerUnit * n;
-  const double* x_in = x_merkel + K;
   for (std::size_t j = 0; j < n; ++j) {
     cur[j] = ctx.scratch[6 * j + sYAlpha];
     cur[n + K + j] = neuro::oscillatorOutput(y[kStates * j + kV]);
   }
-  for (std::size_t k = 0; k < K; ++k) {
-    cur[n + k] = x_merkel[k];
-    cur[2 * n + K + k] = x_in[k];
-  }
+  // This update's place k (t = k·interval), x and IN now into the record, then the delayed
+  // vectors from it: slot of update j is j mod length; the slots of j <= 0 still hold 0.
+  const long k_now = std::lround(ctx.t / p_.learning.interval);
+  double* rec_x = st + recordOffset();
+  double* rec_in = rec_x + rec_alpha_.length * K;
+  auto slot = [](long j, std::size_t length) {
+    const long L = static_cast<long>(length);
+    return static_cast<std::size_t>(((j % L) + L) % L);
+  };
+  std::copy(ctx.update_inputs, ctx.update_inputs + K, rec_x + slot(k_now, rec_alpha_.length) * K);
+  std::copy(ctx.update_inputs + K, ctx.update_inputs + 2 * K, rec_in + slot(k_now, rec_no_.length) * K);
+  auto delayed = [&](const Record& r, const double* record, double* out) {
+    const double* a = record + slot(k_now - r.m, r.length) * K;
+    if (r.r == 0.0) {
+      std::copy(a, a + K, out);
+      return;
+    }
+    const double* b = record + slot(k_now - r.m - 1, r.length) * K;
+    for (std::size_t i = 0; i < K; ++i) out[i] = (1.0 - r.r) * a[i] + r.r * b[i];
+  };
+  delayed(rec_alpha_, rec_x, cur + n);
+  delayed(rec_no_, rec_in, cur + 2 * n + K);
   learning_->update(cur, W, st);
 }
 

@@ -4,11 +4,23 @@
 // (the learning of the tactile weights): one unit per muscle j with an α motor neuron, a γ
 // motor neuron, a spindle interneuron S0 (each the spinal-neuron filter, 2 states) and a BVP
 // oscillator NO (v, u): 8 states per unit. This block owns the state layout, the delayed
-// reads (Ia, Ib at the afferent delay; S0 and NO at D_LR; the Merkel outputs at D_α and the
-// tactile interneurons at D_NO), the exported signals and the weights' place in the run's
-// discrete data (W_α then W_NO, each units × tactile), and learns between steps every
-// `interval` seconds with y = y_α for W_α and y = y_NO for W_NO. Initial W: U(−1, 1), rows
-// normalised, from the run's seed.
+// reads (Ia, Ib at the afferent delay; S0 and NO at D_LR; the tactile drives at D_α and
+// D_NO), the exported signals and the weights' place in the run's discrete data (W_α then
+// W_NO, each units × tactile), and learns between steps every `interval` seconds with
+// y = y_α for W_α and y = y_NO for W_NO. Initial W: U(−1, 1), rows normalised, from the run's
+// seed.
+//
+// The tactile drives are recorded signals (OdeBlock::recordedSignalNames): per unit
+// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k, formed once per accepted step
+// over the points that are active (x_k or its slope non-zero), with exact slopes, and read at
+// t − D_α and t − D_NO: the drive at t is W(t − D)·x(t − D), the weights as they were when the
+// signal was recorded (docs/choices.md, "The tactile drive"). The delay lines then carry 2n
+// columns instead of 2K, and no RHS evaluation touches W.
+//
+// The learning reads x(t − D_α) and IN(t − D_NO) at its update times t = k·interval from a
+// record of its own (in the update state): x and IN at the last updates, read at t − D (exact
+// when D is a multiple of the interval, as by default; otherwise linear between the two
+// update times around t − D). Before t = 0 the record holds 0, the skin's rest output.
 
 #include <optional>
 #include <string>
@@ -52,6 +64,11 @@ class SpinalCircuitBlock : public OdeBlock {
   void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                double* slopes) const override;
   std::vector<DelayedRead> delayedReads() const override;
+  std::vector<std::string> recordedSignalNames() const override;
+  std::vector<std::string> recordedInputs() const override;
+  void recordedSignals(const EvalContext& ctx, const double* in_values, const double* in_slopes, double* values,
+                       double* slopes) const override;
+  std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
 
   std::size_t paramSize() const override { return 2 * p_.units * p_.tactile; }
@@ -63,12 +80,22 @@ class SpinalCircuitBlock : public OdeBlock {
   }
   double updateInterval() const override { return learning_ ? p_.learning.interval : 0.0; }
   void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const override;
+  std::vector<std::string> updateInputs() const override;
 
   const SpinalCircuitParams& params() const { return p_; }
 
  private:
   SpinalCircuitParams p_;
   std::optional<neuro::CovarianceLearning> learning_;  // if it learns (and has tactile points)
+  // The learning's record of past tactile vectors (x and IN at update times): per signal kind
+  // the whole updates in D / interval (m), the fraction left (r), the record's length.
+  struct Record {
+    long m = 0;
+    double r = 0;
+    std::size_t length = 0;
+  };
+  Record rec_alpha_, rec_no_;
+  std::size_t recordOffset() const { return learning_ ? learning_->stateSize() : 0; }
 };
 
 }  // namespace fetalsim::dynamics

@@ -587,6 +587,16 @@ CompiledModel compileModel(const Scenario& sc) {
                      " must be below the smallest delay of the model, " + formatValue(dmin) + " s");
   rs.checkpoint_interval = sc.number("output.checkpoint_interval");
   rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));
+  rs.history_step = sc.number("solver.history_step");
+  if (dmin > 0 && rs.history_step > 0) {
+    // A read at t − D must fall inside the recorded history: the newest sample is at most
+    // history_step + one step old.
+    const double h_max = rs.solver.max_step > 0 ? rs.solver.max_step : 0.5 * dmin;
+    if (rs.history_step + h_max >= dmin)
+      throw InputError(sc.origin() + ": key 'solver.history_step' = " + formatValue(rs.history_step) +
+                       " plus the largest step " + formatValue(h_max) + " s must stay below the smallest delay " +
+                       formatValue(dmin) + " s");
+  }
   rs.reinit_after_update = sc.flag("learning.reinit");
   if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr &&
       sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())

@@ -95,3 +95,37 @@ TEST_CASE("a slope left NaN is estimated from the previous samples: exact for qu
   // exact and the Hermite pieces between them reproduce f.
   for (double tr = 0.35; tr <= t; tr += 0.013) CHECK(bank.read(0, tr) == doctest::Approx(f(tr)).epsilon(1e-12));
 }
+
+TEST_CASE("a jump sample: reads before the jump see the old piece, at and after it the new one") {
+  // Signal 0 is t until t = 1, then t + 10 (a jump of 10 at t = 1); signal 1 is continuous (2t).
+  DelayBank bank(2, 5.0, 4);
+  double v[2] = {0, 0}, s[2] = {1, 2};
+  bank.reset(0.0, v, s);
+  for (int k = 1; k <= 10; ++k) {
+    const double t = 0.1 * k;
+    v[0] = t;
+    v[1] = 2 * t;
+    bank.push(t, v, s);
+  }
+  const double t_jump = bank.lastTime();
+  const double nan = std::nan("");
+  double vj[2] = {t_jump + 10, 2 * t_jump}, sj[2] = {1, nan};
+  bank.pushJump(t_jump, vj, sj);
+  CHECK(bank.samples() == 12);
+  for (int k = 1; k <= 5; ++k) {
+    const double t = t_jump + 0.1 * k;
+    v[0] = t + 10;
+    v[1] = 2 * t;
+    s[1] = nan;  // estimated: the secant after the jump, then the quadratic
+    bank.push(t, v, s);
+  }
+  CHECK(bank.read(0, t_jump - 0.05) == doctest::Approx(t_jump - 0.05).epsilon(1e-13));
+  CHECK(bank.read(0, t_jump - 1e-12) == doctest::Approx(t_jump).epsilon(1e-10));
+  CHECK(bank.read(0, t_jump) == t_jump + 10);
+  CHECK(bank.read(0, t_jump + 0.05) == doctest::Approx(t_jump + 10.05).epsilon(1e-13));
+  // The continuous signal is unaffected (its NaN slope at the jump kept the old sample's, 2;
+  // the secant after it is exact for a line).
+  for (double tr = 0.5; tr <= t_jump + 0.5; tr += 0.0173) CHECK(bank.read(1, tr) == doctest::Approx(2 * tr).epsilon(1e-12));
+  // A jump must be at the last sample's time.
+  CHECK_THROWS_AS(bank.pushJump(t_jump, vj, sj), std::logic_error);
+}
