@@ -7,15 +7,19 @@
 // preemptions do not count; the run also prints its wall time.
 //
 // usage: bench_engine [scenario.toml] [repetitions] [duration] [--set key=value]...
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "dynamics/checkpoint.h"
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
 #include "scenarios/models.h"
@@ -257,6 +261,29 @@ int main(int argc, char** argv) try {
               static_cast<double>(s.rhs_evals) / s.steps);
   std::printf("  one accepted step: %.2f us CPU (RHS evaluations, delay recording, sampling, CVODE), of which RHS %.2f us\n",
               1e6 * wall / s.steps, rhs_us * static_cast<double>(s.rhs_evals) / s.steps);
+  // Memory: the delay history at the end (samples held, capacity, bytes) and a checkpoint's
+  // size and cost (payload, then the file written, synced and renamed).
+  const dynamics::DelayBank& bank = sim.history();
+  const double bank_mb = 1e-6 * static_cast<double>(bank.capacity()) * (1 + 2 * bank.signals()) * sizeof(double);
+  std::printf("delay history: %zu columns, %zu samples held over the last %.3g s (capacity %zu): %.1f MB\n",
+              bank.signals(), bank.samples(), bank.samples() > 1 ? bank.lastTime() - bank.firstTime() : 0.0,
+              bank.capacity(), bank_mb);
+  {
+    const auto dir = std::filesystem::temp_directory_path() / ("bench_engine_ck_" + std::to_string(::getpid()));
+    const double a = wallNow();
+    const std::string payload = sim.checkpoint(sink2);
+    const double b = wallNow();
+    dynamics::writeCheckpoint(dir, 1, payload);
+    const double c = wallNow();
+    std::printf("checkpoint: %.1f MB, %.3f s to serialise, %.3f s to write and sync (wall)\n",
+                1e-6 * static_cast<double>(payload.size()), b - a, c - b);
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  std::printf("peak resident set: %.0f MB (the process: both runs and their in-memory samples)\n",
+              static_cast<double>(ru.ru_maxrss) / 1024.0);
   return 0;
 } catch (const std::exception& ex) {
   std::fprintf(stderr, "bench_engine: %s\n", ex.what());

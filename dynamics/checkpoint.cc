@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -69,26 +70,33 @@ std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uin
   std::filesystem::create_directories(dir);
   const std::filesystem::path final_path = dir / fileName(index);
   const std::filesystem::path tmp = dir / (fileName(index) + ".tmp");
-  std::string bytes(kMagic, sizeof kMagic);
+  // Header, payload and checksum written in turn, straight from the payload (no second copy
+  // of a checkpoint that can be tens of MB).
   const std::uint64_t size = payload.size(), hash = fnv1a64(payload);
-  bytes.append(reinterpret_cast<const char*>(&kVersion), sizeof kVersion);
-  bytes.append(reinterpret_cast<const char*>(&size), sizeof size);
-  bytes.append(payload);
-  bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
+  char header[sizeof kMagic + sizeof kVersion + sizeof size];
+  std::memcpy(header, kMagic, sizeof kMagic);
+  std::memcpy(header + sizeof kMagic, &kVersion, sizeof kVersion);
+  std::memcpy(header + sizeof kMagic + sizeof kVersion, &size, sizeof size);
 
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(errno));
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (w < 0) {
-      const int err = errno;
-      ::close(fd);
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(err));
+  auto writeAll = [&](const char* data, std::size_t n) {
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t w = ::write(fd, data + done, n - done);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        const int err = errno;
+        ::close(fd);
+        std::remove(tmp.c_str());
+        throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(err));
+      }
+      done += static_cast<std::size_t>(w);
     }
-    done += static_cast<std::size_t>(w);
-  }
+  };
+  writeAll(header, sizeof header);
+  writeAll(payload.data(), payload.size());
+  writeAll(reinterpret_cast<const char*>(&hash), sizeof hash);
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const int err = errno;
     std::remove(tmp.c_str());

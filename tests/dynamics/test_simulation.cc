@@ -136,6 +136,60 @@ TEST_CASE("stops 1 ulp apart are one stop: checkpoint intervals that are not bin
   }
 }
 
+TEST_CASE("a thinned delay history (solver.history_step) keeps the Hermite bound and resumes bit for bit") {
+  // The pin oscillator angle = A·sin(ωt) (A 0.1 rad, ω 2 rad/s) fed through a 50 ms delay line
+  // into dz/dt = g·angle(t − D): z = gA(1 − cos ω(t − D))/ω. With samples at least 20 ms apart
+  // (and a step of at most 25 ms) a Hermite piece is at most h = 45 ms long, so the delayed
+  // angle is off by at most h⁴/384·Aω⁴ = 1.7e-8 rad and z by at most T times that.
+  const double A = 0.1, w = 2.0, g = 1.0, D = 0.05, T = 3.0, h_max = 0.045;
+  const std::vector<std::string> sets = {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.dde.rate=100",
+                                         "output.checkpoint_interval=1", "solver.history_step=0.02"};
+  auto cm = model("delayed_feedback", sets);
+  REQUIRE(cm.settings.history_step == 0.02);
+  Simulation sim(*cm.engine, cm.settings, cm.seed);
+  MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  const std::size_t cap = sim.history().capacity();
+  double last = 0, min_gap = 1.0;
+  std::size_t samples_seen = 0;
+  std::vector<std::string> payloads;
+  sim.run(sink, "thinned_history_ck", [&](double, double) {
+    const auto& h = sim.history();
+    if (h.lastTime() != last) {
+      min_gap = std::min(min_gap, h.lastTime() - last);
+      last = h.lastTime();
+      ++samples_seen;
+    }
+  }, [&](const std::string&) { payloads.push_back(sim.checkpoint(sink)); });
+  // Samples at least history_step apart, except where a stop (a breakpoint 0.05, 0.1, 0.15 s, a
+  // checkpoint) comes sooner: no gap below the shortest distance of a stop to a sample.
+  CHECK(samples_seen < T / 0.02 + 20);
+  CHECK(min_gap > 1e-6);
+  CHECK(sim.history().capacity() == cap);  // fixed: never grown
+  const std::size_t g_dde = cm.engine->findGroup("dde");
+  double worst = 0;
+  for (std::size_t r = 0; r < sink.times(g_dde).size(); ++r) {
+    const double t = sink.times(g_dde)[r];
+    const double z = t <= D ? 0.0 : g * A * (1 - std::cos(w * (t - D))) / w;
+    worst = std::max(worst, std::abs(sink.at(g_dde, r, 0) - z));
+  }
+  const double bound = T * g * std::pow(h_max, 4) / 384 * A * std::pow(w, 4);
+  MESSAGE("thinned history: max |z - z_exact| " << worst << ", bound " << bound << ", " << samples_seen << " samples");
+  CHECK(worst <= bound + 1e-9);
+  // Resumed from the first checkpoint: the same end, bit for bit.
+  REQUIRE(!payloads.empty());
+  Simulation resumed(*cm.engine, cm.settings, cm.seed);
+  MemorySink sink2(cm.engine->outputGroups());
+  resumed.restore(payloads.front(), sink2);
+  resumed.run(sink2, "");
+  CHECK(sameBits(sim.y(), resumed.y()));
+  std::error_code ec;
+  std::filesystem::remove_all("thinned_history_ck", ec);
+  // A history step that, with the largest step, reaches the smallest delay is refused.
+  CHECK_THROWS_WITH(model("delayed_feedback", {"solver.history_step=0.03"}),
+                    doctest::Contains("solver.history_step"));
+}
+
 TEST_CASE("window reducer: one row per window holding the mean of that window's samples") {
   auto raw_cm = model("delay_equation", {"run.duration=3", "output.dde.rate=100"});
   auto red_cm = model("delay_equation", {"run.duration=3", "output.dde.rate=100", "output.dde.window=0.5"});
