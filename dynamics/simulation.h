@@ -47,7 +47,7 @@ struct RunSettings {
   int breakpoint_order = 3;
   /// Shortest time between two samples of the delay lines (0: every accepted step). A step
   /// that ends closer to the last sample is not recorded, except at a stop.
-  double history_step = 0;
+  double history_step = 0;  // (scenarios default to 1e-4 s: solver.history_step)
   std::vector<GroupSampling> sampling;  ///< one per engine output group
   /// Testing aid: after writing this checkpoint (1-based), run on for half an interval and
   /// end the process at once, without flushing, as a kill would.

@@ -105,7 +105,7 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("solver.initial_step", 0.0, 0.0, 1e3, "s", "first step; 0 = CVODE's estimate"));
   s.push_back(integer("solver.max_steps", 10000000, 10, 1e12, "most integrator steps between two stops (checkpoints, breakpoints, the end) before the run fails"));
   s.push_back(integer("solver.max_order", 0, 0, 12, "largest method order; 0 = method default (Adams 12, BDF 5)"));
-  s.push_back(num("solver.history_step", 0.0, 0.0, 1.0, "s",
+  s.push_back(num("solver.history_step", 1e-4, 0.0, 1.0, "s",
                   "shortest simulated time between two samples of the delay lines' history: an accepted "
                   "step that ends closer than this to the last sample is not recorded (stops always are); "
                   "0 = every accepted step; with the largest step it must stay below the smallest delay"));
