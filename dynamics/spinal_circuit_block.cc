@@ -140,15 +140,31 @@ void SpinalCircuitBlock::recordedSignals(const EvalContext& ctx, const double* i
   for (int m = 0; m < 2; ++m) {
     const double* v = in + m * K;
     const double* sl = in_slopes + m * K;
+    const std::size_t* idx = act[m]->data();
+    const std::size_t na = act[m]->size(), n4 = na - na % 4;
     for (std::size_t j = 0; j < n; ++j) {
       const double* w = W[m] + j * K;
-      double a = 0, b = 0;
-      for (std::size_t k : *act[m]) {
-        a += w[k] * v[k];
-        b += w[k] * sl[k];
+      // Four partial sums each (independent chains: the loop is bound by the additions'
+      // latency otherwise), added in a fixed order.
+      double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+      std::size_t i = 0;
+      for (; i < n4; i += 4) {
+        const std::size_t k0 = idx[i], k1 = idx[i + 1], k2 = idx[i + 2], k3 = idx[i + 3];
+        a0 += w[k0] * v[k0];
+        a1 += w[k1] * v[k1];
+        a2 += w[k2] * v[k2];
+        a3 += w[k3] * v[k3];
+        b0 += w[k0] * sl[k0];
+        b1 += w[k1] * sl[k1];
+        b2 += w[k2] * sl[k2];
+        b3 += w[k3] * sl[k3];
       }
-      values[m * n + j] = a;
-      slopes[m * n + j] = b;
+      for (; i < na; ++i) {
+        a0 += w[idx[i]] * v[idx[i]];
+        b0 += w[idx[i]] * sl[idx[i]];
+      }
+      values[m * n + j] = (a0 + a1) + (a2 + a3);
+      slopes[m * n + j] = (b0 + b1) + (b2 + b3);
     }
   }
 }
