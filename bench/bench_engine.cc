@@ -271,12 +271,10 @@ int main(int argc, char** argv) try {
   {
     const auto dir = std::filesystem::temp_directory_path() / ("bench_engine_ck_" + std::to_string(::getpid()));
     const double a = wallNow();
-    const std::string payload = sim.checkpoint(sink2);
+    const auto path = dynamics::writeCheckpoint(dir, 1, [&](std::ostream& os) { sim.writeCheckpointPayload(os, sink2); });
     const double b = wallNow();
-    dynamics::writeCheckpoint(dir, 1, payload);
-    const double c = wallNow();
-    std::printf("checkpoint: %.1f MB, %.3f s to serialise, %.3f s to write and sync (wall)\n",
-                1e-6 * static_cast<double>(payload.size()), b - a, c - b);
+    std::printf("checkpoint: %.1f MB, %.3f s to stream into its file and sync it (wall)\n",
+                1e-6 * static_cast<double>(std::filesystem::file_size(path)), b - a);
     std::error_code ec;
     std::filesystem::remove_all(dir, ec);
   }

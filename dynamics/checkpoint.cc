@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <ostream>
+#include <streambuf>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -65,38 +68,98 @@ void syncPath(const std::string& path) {
   if (rc != 0 && err != EINVAL) throw std::runtime_error("cannot sync " + path + ": " + std::strerror(err));
 }
 
+namespace {
+// A stream buffer that writes to a file descriptor through a fixed buffer and keeps the
+// FNV-1a hash and the count of every byte it passes: the payload goes straight to the file,
+// never whole in memory. A failed write sets `error` (errno) and fails the stream.
+class HashingFileBuf final : public std::streambuf {
+ public:
+  explicit HashingFileBuf(int fd) : fd_(fd), buf_(1 << 20) { setp(buf_.data(), buf_.data() + buf_.size()); }
+  std::uint64_t hash() const { return hash_; }
+  std::uint64_t bytes() const { return bytes_; }
+  int error = 0;
+  bool flushAll() { return drain() && error == 0; }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  int sync() override { return drain() ? 0 : -1; }
+
+ private:
+  bool drain() {
+    const char* p = pbase();
+    const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
+    for (std::size_t i = 0; i < n; ++i) {
+      hash_ ^= static_cast<unsigned char>(p[i]);
+      hash_ *= 1099511628211ull;
+    }
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t w = ::write(fd_, p + done, n - done);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        error = errno;
+        return false;
+      }
+      done += static_cast<std::size_t>(w);
+    }
+    bytes_ += n;
+    setp(buf_.data(), buf_.data() + buf_.size());
+    return true;
+  }
+  int fd_;
+  std::vector<char> buf_;
+  std::uint64_t hash_ = 1469598103934665603ull;
+  std::uint64_t bytes_ = 0;
+};
+}  // namespace
+
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
-                                      const std::string& payload) {
+                                      const std::function<void(std::ostream&)>& write_payload) {
   std::filesystem::create_directories(dir);
   const std::filesystem::path final_path = dir / fileName(index);
   const std::filesystem::path tmp = dir / (fileName(index) + ".tmp");
-  // Header, payload and checksum written in turn, straight from the payload (no second copy
-  // of a checkpoint that can be tens of MB).
-  const std::uint64_t size = payload.size(), hash = fnv1a64(payload);
-  char header[sizeof kMagic + sizeof kVersion + sizeof size];
-  std::memcpy(header, kMagic, sizeof kMagic);
-  std::memcpy(header + sizeof kMagic, &kVersion, sizeof kVersion);
-  std::memcpy(header + sizeof kMagic + sizeof kVersion, &size, sizeof size);
-
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(errno));
+  auto fail = [&](int err, const char* what) {
+    ::close(fd);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(std::string(what) + " checkpoint " + tmp.string() + ": " + std::strerror(err));
+  };
   auto writeAll = [&](const char* data, std::size_t n) {
     std::size_t done = 0;
     while (done < n) {
       const ssize_t w = ::write(fd, data + done, n - done);
       if (w < 0) {
         if (errno == EINTR) continue;
-        const int err = errno;
-        ::close(fd);
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(err));
+        fail(errno, "cannot write");
       }
       done += static_cast<std::size_t>(w);
     }
   };
+  // Header (the payload's size, patched in once known), the payload streamed, the checksum.
+  char header[sizeof kMagic + sizeof kVersion + sizeof(std::uint64_t)] = {};
+  std::memcpy(header, kMagic, sizeof kMagic);
+  std::memcpy(header + sizeof kMagic, &kVersion, sizeof kVersion);
   writeAll(header, sizeof header);
-  writeAll(payload.data(), payload.size());
+  HashingFileBuf buf(fd);
+  {
+    std::ostream os(&buf);
+    write_payload(os);
+    os.flush();
+    if (!buf.flushAll() || !os) fail(buf.error ? buf.error : EIO, "cannot write");
+  }
+  const std::uint64_t size = buf.bytes(), hash = buf.hash();
   writeAll(reinterpret_cast<const char*>(&hash), sizeof hash);
+  if (::pwrite(fd, &size, sizeof size, static_cast<off_t>(sizeof kMagic + sizeof kVersion)) !=
+      static_cast<ssize_t>(sizeof size))
+    fail(errno, "cannot write");
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const int err = errno;
     std::remove(tmp.c_str());
@@ -112,6 +175,11 @@ std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uin
     all.erase(all.begin());
   }
   return final_path;
+}
+
+std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
+                                      const std::string& payload) {
+  return writeCheckpoint(dir, index, [&](std::ostream& os) { os.write(payload.data(), static_cast<std::streamsize>(payload.size())); });
 }
 
 std::string readCheckpoint(const std::filesystem::path& file) {

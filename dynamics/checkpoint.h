@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +17,10 @@ namespace fetalsim::dynamics {
 /// Returns the path written. Throws std::runtime_error on I/O failure (naming the path).
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
                                       const std::string& payload);
+/// The same, with the payload streamed into the file by `write_payload` (through a 1 MiB
+/// buffer, hashed as it goes): the payload is never whole in memory. The file is the same.
+std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
+                                      const std::function<void(std::ostream&)>& write_payload);
 
 /// The payload of the newest valid checkpoint in `dir` (invalid or partial files are skipped,
 /// and why is appended to `problems`), or nothing if there is none. Only files named exactly

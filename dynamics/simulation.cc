@@ -361,7 +361,8 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
       if (ck_due) ++checkpoints_written_;
       if (!checkpoint_dir.empty()) {
         ++checkpoint_files_;
-        const auto path = writeCheckpoint(checkpoint_dir, checkpoint_files_, checkpoint(sink));
+        const auto path = writeCheckpoint(checkpoint_dir, checkpoint_files_,
+                                          [&](std::ostream& os) { writeCheckpointPayload(os, sink); });
         if (on_checkpoint) on_checkpoint(path.string());
       }
       if (ck_due && settings_.abort_after_checkpoint > 0 &&
@@ -373,6 +374,11 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
 
 std::string Simulation::checkpoint(const OutputSink& sink) const {
   std::ostringstream os(std::ios::binary);
+  writeCheckpointPayload(os, sink);
+  return os.str();
+}
+
+void Simulation::writeCheckpointPayload(std::ostream& os, const OutputSink& sink) const {
   io::writeString(os, checkpoint_tag_);
   io::write(os, t_);
   io::write(os, static_cast<std::uint64_t>(y_.size()));
@@ -402,7 +408,6 @@ std::string Simulation::checkpoint(const OutputSink& sink) const {
   const auto rows = sink.rows();
   io::write(os, static_cast<std::uint64_t>(rows.size()));
   for (auto r : rows) io::write(os, r);
-  return os.str();
 }
 
 Simulation::CheckpointHead Simulation::peek(const std::string& payload) {

@@ -94,6 +94,8 @@ class Simulation {
   static CheckpointHead peek(const std::string& payload);
   /// The run's full state as bytes.
   std::string checkpoint(const OutputSink& sink) const;
+  /// The same bytes, into a stream (a checkpoint file, without the payload whole in memory).
+  void writeCheckpointPayload(std::ostream& os, const OutputSink& sink) const;
 
   /// Advance to settings.duration, writing checkpoints into `checkpoint_dir` (if not empty).
   void run(OutputSink& sink, const std::string& checkpoint_dir, const ProgressFn& progress = {},

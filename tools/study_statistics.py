@@ -15,7 +15,9 @@ The fetus (a body run, tools/analyze_body.py): the jerk index per site (the mean
 windows of the jerk_windows group, when the scenario samples it) and the hand-face contact
 fraction per hand (share of the contact group's samples with hfc_<hand> > 0); the distance is
 the largest relative jerk difference over the sites and the largest hfc fraction difference
-over the hands.
+over the hands; with muscles and the contact reducers, also the wall-contact time (the mean
+per-window wall_contact_fraction of contact_windows) and each muscle's mean activation over the
+second half of the run (the largest difference over the muscles).
 
 Yardstick: the reference's seed-to-seed spread, the mean of the same distance over every pair
 of the reference's seeds. A configuration whose distance to the reference is well below that
@@ -60,7 +62,22 @@ def run_statistics(run_dir):
                 for i, c in enumerate(analyze.columns(f["contact"])):
                     if c.startswith("hfc_") and not c.endswith("_force"):
                         hfc[c[4:]] = float(np.mean(data[:, i] > 0))
-            return "body", {"jerk": jerk, "hfc": hfc}
+            # Wall-contact time: the mean over the windows of the per-window fraction.
+            wall = None
+            if "contact_windows" in f and f["contact_windows/data"].shape[0] > 0:
+                cols = analyze.columns(f["contact_windows"])
+                if "wall_contact_fraction" in cols:
+                    wall = float(np.mean(f["contact_windows/data"][:, cols.index("wall_contact_fraction")]))
+            # Activation per muscle: its mean over the second half of the run (muscle bank states).
+            act = {}
+            if "muscles" in f and f["muscles/data"].shape[0] > 0:
+                t = f["muscles/time"][:]
+                keep = t >= t[-1] / 2
+                data = f["muscles/data"][keep, :]
+                for i, c in enumerate(analyze.columns(f["muscles"])):
+                    if c.endswith(".activation"):
+                        act[c[: -len(".activation")]] = float(np.mean(data[:, i]))
+            return "body", {"jerk": jerk, "hfc": hfc, "wall": wall, "activation": act}
     h, _, _, _, _ = analyze.direction_histogram(run_dir, end / 2, end, BINS)
     return "direction", h
 
@@ -76,6 +93,11 @@ def distance(kind, a, b):
     hands = [h for h in a["hfc"] if h in b["hfc"]]
     if hands:
         out["hfc_diff"] = max(abs(a["hfc"][h] - b["hfc"][h]) for h in hands)
+    if a.get("wall") is not None and b.get("wall") is not None:
+        out["wall_contact_diff"] = abs(a["wall"] - b["wall"])
+    muscles = [m for m in a.get("activation", {}) if m in b.get("activation", {})]
+    if muscles:
+        out["activation_diff"] = max(abs(a["activation"][m] - b["activation"][m]) for m in muscles)
     return out
 
 

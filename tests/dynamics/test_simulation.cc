@@ -6,9 +6,12 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
+#include "dynamics/checkpoint.h"
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
 #include "scenarios/models.h"
@@ -251,4 +254,29 @@ TEST_CASE("output groups are found by name, a missing name is an error that name
     CHECK(std::string(ex.what()).find("dde") != std::string::npos);
   }
   CHECK_THROWS_AS(e.outputGroups()[g].findColumn("y"), std::invalid_argument);
+}
+
+TEST_CASE("a checkpoint streamed into its file is the file of the whole payload, byte for byte") {
+  auto cm = model("simple", {"run.duration=0.1", "output.checkpoint_interval=0"});
+  Simulation sim(*cm.engine, cm.settings, cm.seed);
+  MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const std::string payload = sim.checkpoint(sink);
+  REQUIRE(payload.size() > (1u << 20));  // more than the stream's 1 MiB buffer
+  const auto a = dynamics::writeCheckpoint("ck_stream_a", 1, payload);
+  const auto b = dynamics::writeCheckpoint("ck_stream_b", 1, [&](std::ostream& os) { sim.writeCheckpointPayload(os, sink); });
+  auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  CHECK(bytes(a) == bytes(b));
+  CHECK(dynamics::readCheckpoint(b) == payload);
+  // A payload writer that fails (as a full disk would) leaves no file behind and names the file.
+  CHECK_THROWS_WITH(dynamics::writeCheckpoint("ck_stream_b", 2, [](std::ostream& os) { os.setstate(std::ios::badbit); }),
+                    doctest::Contains("checkpoint_00000002.bin.tmp"));
+  CHECK_FALSE(std::filesystem::exists("ck_stream_b/checkpoint_00000002.bin.tmp"));
+  std::error_code ec;
+  std::filesystem::remove_all("ck_stream_a", ec);
+  std::filesystem::remove_all("ck_stream_b", ec);
 }
