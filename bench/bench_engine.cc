@@ -255,6 +255,9 @@ int main(int argc, char** argv) try {
   std::printf("  %ld steps (%.1f per simulated s), %ld RHS evaluations (%.1f per simulated s, %.2f per step)\n",
               s.steps, s.steps / sim.t(), s.rhs_evals, s.rhs_evals / sim.t(),
               static_cast<double>(s.rhs_evals) / s.steps);
+  std::printf("  error test failures %ld, Newton/fixed-point iterations %ld, convergence failures %ld, linear "
+              "iterations %ld, Jacobian evaluations %ld, restarts %ld\n",
+              s.error_test_fails, s.nonlin_iters, s.nonlin_conv_fails, s.lin_iters, s.jac_evals, s.reinits);
   std::printf("  one accepted step: %.2f us CPU (RHS evaluations, delay recording, sampling, CVODE), of which RHS %.2f us\n",
               1e6 * wall / s.steps, rhs_us * static_cast<double>(s.rhs_evals) / s.steps);
   return 0;

@@ -3,6 +3,11 @@
 // block and name, and the distribution of step sizes. An integrator-study tool (prints only).
 //
 // usage: step_diagnosis SCENARIO [duration] [--set key=value]...
+//
+// It also prints the run's solver counters and its CPU time (the thread's; the per-step
+// diagnosis itself adds a little).
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -42,12 +47,25 @@ int main(int argc, char** argv) {
   std::vector<long> count(e.stateSize(), 0);
   std::map<int, long> hist;  // log2 of step size
   long steps = 0;
+  auto cpu = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  };
+  const double cpu0 = cpu();
   sim.run(sink, "", [&](double, double) {
     ++count[sim.stepLimitingComponent()];
     const double h = sim.lastStep();
     if (h > 0) ++hist[static_cast<int>(std::floor(std::log2(h)))];
     ++steps;
   });
+  const double cpu_s = cpu() - cpu0;
+  const auto st = sim.stats();
+  std::printf("solver: %ld steps, %ld RHS evaluations (%.0f and %.0f per simulated s), error test failures %ld, "
+              "iterations %ld, convergence failures %ld, linear iterations %ld, Jacobian evaluations %ld, "
+              "restarts %ld; %.2f CPU s (%.1f per simulated s)\n",
+              st.steps, st.rhs_evals, st.steps / sim.t(), st.rhs_evals / sim.t(), st.error_test_fails, st.nonlin_iters,
+              st.nonlin_conv_fails, st.lin_iters, st.jac_evals, st.reinits, cpu_s, cpu_s / sim.t());
   std::vector<std::size_t> order(count.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] > count[b]; });

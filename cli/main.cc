@@ -127,10 +127,18 @@ void printInfo(const Scenario& sc) {
                        : sm == Method::CpodesAdams ? "Simbody CPodes Adams (functional iteration)"
                                                    : "semi-implicit Euler";
   std::string iteration = "fixed point";
-  if (s.solver.newton())
-    iteration = s.solver.linear_solver == dynamics::LinearSolver::Dense
-                    ? "Newton, dense"
-                    : (s.solver.precondition_block > 0 ? "Newton, SPGMR, mechanics preconditioner" : "Newton, SPGMR");
+  if (s.solver.newton()) {
+    switch (s.solver.linear_solver) {
+      case dynamics::LinearSolver::Dense: iteration = "Newton, dense"; break;
+      case dynamics::LinearSolver::Block: iteration = "Newton, mechanics block solve"; break;
+      case dynamics::LinearSolver::Structured: iteration = "Newton, structured solve"; break;
+      case dynamics::LinearSolver::Spgmr:
+        iteration = s.solver.precondition_block == 0 ? "Newton, SPGMR"
+                    : s.solver.structured_preconditioner ? "Newton, SPGMR, structured preconditioner"
+                                                         : "Newton, SPGMR, mechanics preconditioner";
+        break;
+    }
+  }
   if (sm == Method::SemiImplicitEuler)
     std::printf("solver: %s, fixed step %g s\n", method, s.solver.fixed_step);
   else if (sm != Method::Adams && sm != Method::Bdf)

@@ -106,7 +106,45 @@ CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunctio
   if (!h_->mem) throw SolverError("CVodeCreate returned NULL", -1, 0.0);
 }
 
-// Block preconditioner (see SolverOptions::precondition_block).
+namespace {
+// In-place LU with partial pivoting of the row-major n × n matrix a (the small group blocks
+// of the structured solve; no allocation). piv[i]: the row swapped with row i at step i.
+void luFactor(double* a, int* piv, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k) {
+    std::size_t p = k;
+    double best = std::abs(a[k * n + k]);
+    for (std::size_t i = k + 1; i < n; ++i)
+      if (std::abs(a[i * n + k]) > best) {
+        best = std::abs(a[i * n + k]);
+        p = i;
+      }
+    piv[k] = static_cast<int>(p);
+    if (p != k)
+      for (std::size_t j = 0; j < n; ++j) std::swap(a[k * n + j], a[p * n + j]);
+    const double d = a[k * n + k];
+    if (d == 0.0) continue;  // singular: the solve gives inf/NaN, which CVODE treats as a failure
+    for (std::size_t i = k + 1; i < n; ++i) {
+      const double l = a[i * n + k] / d;
+      a[i * n + k] = l;
+      for (std::size_t j = k + 1; j < n; ++j) a[i * n + j] -= l * a[k * n + j];
+    }
+  }
+}
+
+void luSolve(const double* a, const int* piv, std::size_t n, double* x) {
+  for (std::size_t k = 0; k < n; ++k) {
+    std::swap(x[k], x[piv[k]]);
+    for (std::size_t i = k + 1; i < n; ++i) x[i] -= a[i * n + k] * x[k];
+  }
+  for (std::size_t k = n; k-- > 0;) {
+    for (std::size_t j = k + 1; j < n; ++j) x[k] -= a[k * n + j] * x[j];
+    x[k] /= a[k * n + k];
+  }
+}
+}  // namespace
+
+// Block preconditioner (see SolverOptions::precondition_block), and its structured form
+// (SolverOptions::jacobian_groups).
 struct CvodeDriver::Preconditioner {
   std::size_t m = 0;
   Eigen::MatrixXd J;  // m × m block of ∂f/∂y
@@ -116,17 +154,68 @@ struct CvodeDriver::Preconditioner {
   bool refactor_on_gamma = false;  // Block: refactorise when γ changes (an exact block solve)
   Eigen::VectorXd rhs;
   std::vector<double> y, f;
-  long setups = 0, rhs_evals = 0, factorisations = 0;
+  long setups = 0, rhs_evals = 0, factorisations = 0, jac_evals = 0;
+
+  // --- the structured form ---
+  bool structured = false;
+  struct Slab {  // one StateGroups entry
+    std::size_t offset, size, group_size;
+    std::size_t k_row;   // its first row in K
+    std::size_t g_base;  // its first entry in Gj, G
+  };
+  std::vector<Slab> slabs;
+  std::size_t max_group = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> K;  // grouped rows × m
+  std::vector<double> Gj;  // each group's block of ∂f/∂y, row-major, group after group
+  std::vector<double> G;   // I − γ·Gj, LU-factorised
+  std::vector<int> piv;    // one per grouped state
+  std::vector<double> x;   // max_group: one group's solve
+  // The Jacobian's age: its segment (reinit count) and CVODE's step count when evaluated.
+  bool have_jacobian = false;
+  long jac_segment = -1, jac_step = -1;
+
   explicit Preconditioner(std::size_t m_)
       : m(m_),
         J(Eigen::MatrixXd::Zero(static_cast<long>(m_), static_cast<long>(m_))),
         M(Eigen::MatrixXd::Identity(static_cast<long>(m_), static_cast<long>(m_))),
         lu(M),
         rhs(static_cast<long>(m_)) {}
+  void setGroups(const std::vector<StateGroups>& groups, std::size_t n) {
+    structured = true;
+    std::size_t rows = 0, entries = 0;
+    for (const StateGroups& g : groups) {
+      if (g.group_size == 0 || g.size % g.group_size != 0 || g.offset < m || g.offset + g.size > n)
+        throw std::invalid_argument("CvodeDriver: state groups at " + std::to_string(g.offset) + " (" +
+                                    std::to_string(g.size) + " states in groups of " + std::to_string(g.group_size) +
+                                    ") must split evenly and lie after the mechanics block, within the state");
+      if (!slabs.empty() && g.offset < slabs.back().offset + slabs.back().size)
+        throw std::invalid_argument("CvodeDriver: state groups must be in state order and not overlap");
+      slabs.push_back({g.offset, g.size, g.group_size, rows, entries});
+      rows += g.size;
+      entries += g.size * g.group_size;
+      max_group = std::max(max_group, g.group_size);
+    }
+    K = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(static_cast<long>(rows),
+                                                                                   static_cast<long>(m));
+    Gj.assign(entries, 0.0);
+    G.assign(entries, 0.0);
+    piv.assign(rows, 0);
+    x.assign(max_group, 0.0);
+  }
   void factorise(double g) {
     M.setIdentity();
     M.noalias() -= g * J;
     lu.compute(M);  // in place: no allocation
+    for (const Slab& s : slabs) {
+      const std::size_t gs = s.group_size, ng = s.size / gs;
+      for (std::size_t b = 0; b < ng; ++b) {
+        const double* src = Gj.data() + s.g_base + b * gs * gs;
+        double* dst = G.data() + s.g_base + b * gs * gs;
+        for (std::size_t i = 0; i < gs; ++i)
+          for (std::size_t j = 0; j < gs; ++j) dst[i * gs + j] = (i == j ? 1.0 : 0.0) - g * src[i * gs + j];
+        luFactor(dst, piv.data() + s.k_row + b * gs, gs);
+      }
+    }
     gamma = g;
     ++factorisations;
   }
@@ -194,22 +283,26 @@ int CvodeDriver::precSetup(double t, void* yv, void* fyv, int jok, int* jcur, do
   Preconditioner& P = *self->prec_;
   const double* y = N_VGetArrayPointer(static_cast<N_Vector>(yv));
   const double* fy = N_VGetArrayPointer(static_cast<N_Vector>(fyv));
-  if (!jok) {
-    // Finite-difference columns of the leading block, with CVODE's increment rule.
-    std::copy(y, y + self->n_, P.y.begin());
-    for (std::size_t c = 0; c < P.m; ++c) {
-      const double inc = std::sqrt(2.2e-16) * std::max(std::abs(y[c]), 1e-3);
-      P.y[c] = y[c] + inc;
-      try {
-        if (self->rhs_(t, P.y.data(), P.f.data()) != 0) return 1;
-      } catch (...) {
-        self->pending_ = std::current_exception();
-        return -1;
-      }
-      ++P.rhs_evals;
-      for (std::size_t r = 0; r < P.m; ++r) P.J(static_cast<long>(r), static_cast<long>(c)) = (P.f[r] - fy[r]) / inc;
-      P.y[c] = y[c];
+  long nst = 0;
+  if (P.structured) {
+    // CVODE asks for a fresh Jacobian after every convergence failure. Within one step (the
+    // same step count, the same segment) the stored one was taken at a nearby state and step
+    // size: refactorising with the new γ is all that changes. It is then reported current,
+    // so that the Newton iteration does not ask again but lets CVODE shrink the step.
+    if (CVodeGetNumSteps(self->h_->mem, &nst) != CV_SUCCESS) return -1;
+    if (!jok && P.have_jacobian && P.jac_segment == self->previous_.reinits && P.jac_step == nst) {
+      P.factorise(gamma);
+      ++P.setups;
+      *jcur = 1;
+      return 0;
     }
+  }
+  if (!jok) {
+    if (const int rc = formJacobian(P, self->rhs_, self->n_, t, y, fy, &self->pending_)) return rc;
+    ++P.jac_evals;
+    P.have_jacobian = true;
+    P.jac_segment = self->previous_.reinits;
+    P.jac_step = nst;
     *jcur = 1;
   } else {
     *jcur = 0;
@@ -217,6 +310,78 @@ int CvodeDriver::precSetup(double t, void* yv, void* fyv, int jok, int* jcur, do
   P.factorise(gamma);
   ++P.setups;
   return 0;
+}
+
+int CvodeDriver::formJacobian(Preconditioner& P, const RhsFunction& rhs, std::size_t n, double t, const double* y,
+                              const double* fy, std::exception_ptr* pending) {
+  auto eval = [&]() -> int {
+    try {
+      if (rhs(t, P.y.data(), P.f.data()) != 0) return 1;
+    } catch (...) {
+      *pending = std::current_exception();
+      return -1;
+    }
+    ++P.rhs_evals;
+    return 0;
+  };
+  auto increment = [&](std::size_t i) { return std::sqrt(2.2e-16) * std::max(std::abs(y[i]), 1e-3); };
+  // Finite-difference columns of the leading block, with CVODE's increment rule; the
+  // structured form keeps the grouped states' rows too (J_km).
+  std::copy(y, y + n, P.y.begin());
+  for (std::size_t c = 0; c < P.m; ++c) {
+    const double inc = increment(c);
+    P.y[c] = y[c] + inc;
+    if (const int rc = eval()) return rc;
+    for (std::size_t r = 0; r < P.m; ++r) P.J(static_cast<long>(r), static_cast<long>(c)) = (P.f[r] - fy[r]) / inc;
+    for (const auto& s : P.slabs)
+      for (std::size_t r = 0; r < s.size; ++r)
+        P.K(static_cast<long>(s.k_row + r), static_cast<long>(c)) = (P.f[s.offset + r] - fy[s.offset + r]) / inc;
+    P.y[c] = y[c];
+  }
+  // The groups' diagonal blocks by colouring (Curtis, Powell and Reid): colour c perturbs
+  // state c of every group at once; group b's rows see only its own perturbed state.
+  for (std::size_t c = 0; c < P.max_group; ++c) {
+    for (const auto& s : P.slabs)
+      if (c < s.group_size)
+        for (std::size_t i = s.offset + c; i < s.offset + s.size; i += s.group_size) P.y[i] = y[i] + increment(i);
+    if (const int rc = eval()) return rc;
+    for (const auto& s : P.slabs) {
+      if (c >= s.group_size) continue;
+      const std::size_t gs = s.group_size;
+      for (std::size_t b = 0; b < s.size / gs; ++b) {
+        const std::size_t first = s.offset + b * gs, i = first + c;
+        const double inc = P.y[i] - y[i];  // the increment as represented
+        double* blk = P.Gj.data() + s.g_base + b * gs * gs;
+        for (std::size_t r = 0; r < gs; ++r) blk[r * gs + c] = (P.f[first + r] - fy[first + r]) / inc;
+        P.y[i] = y[i];
+      }
+    }
+  }
+  return 0;
+}
+
+CvodeDriver::StructuredJacobian CvodeDriver::structuredJacobian(double t, const double* y) const {
+  if (!prec_ || !prec_->structured)
+    throw std::logic_error("CvodeDriver::structuredJacobian: the driver has no structured solve or preconditioner");
+  Preconditioner P(prec_->m);
+  std::vector<StateGroups> groups;
+  for (const auto& s : prec_->slabs) groups.push_back({s.offset, s.size, s.group_size});
+  P.setGroups(groups, n_);
+  P.y.assign(n_, 0.0);
+  P.f.assign(n_, 0.0);
+  std::vector<double> fy(n_);
+  if (rhs_(t, y, fy.data()) != 0) throw std::runtime_error("CvodeDriver::structuredJacobian: the RHS failed");
+  std::exception_ptr pending;
+  const int rc = formJacobian(P, rhs_, n_, t, y, fy.data(), &pending);
+  if (pending) std::rethrow_exception(pending);
+  if (rc != 0) throw std::runtime_error("CvodeDriver::structuredJacobian: the RHS failed");
+  StructuredJacobian out;
+  for (std::size_t r = 0; r < P.m; ++r)
+    for (std::size_t c = 0; c < P.m; ++c) out.mm.push_back(P.J(static_cast<long>(r), static_cast<long>(c)));
+  for (long r = 0; r < P.K.rows(); ++r)
+    for (long c = 0; c < P.K.cols(); ++c) out.km.push_back(P.K(r, c));
+  out.groups = P.Gj;
+  return out;
 }
 
 int CvodeDriver::precSolve(double, void*, void*, void* rv, void* zv, double gamma, double, int, void* user) {
@@ -230,7 +395,19 @@ int CvodeDriver::precSolve(double, void*, void*, void* rv, void* zv, double gamm
   const long m = static_cast<long>(P.m);
   P.rhs = Eigen::Map<const Eigen::VectorXd>(r, m);
   std::copy(r + P.m, r + self->n_, z + P.m);
-  Eigen::Map<Eigen::VectorXd>(z, m) = P.lu.solve(P.rhs);
+  Eigen::Map<Eigen::VectorXd> zm(z, m);
+  zm = P.lu.solve(P.rhs);
+  // Structured: I − γJ is block lower-triangular, so each group follows from the mechanics:
+  // (I − γ·J_gg) z_g = r_g + γ·J_gm z_m, with the γ of the factorisation.
+  for (const auto& s : P.slabs) {
+    const std::size_t gs = s.group_size;
+    for (std::size_t b = 0; b < s.size / gs; ++b) {
+      const std::size_t first = s.offset + b * gs, row = s.k_row + b * gs;
+      for (std::size_t i = 0; i < gs; ++i) P.x[i] = r[first + i] + P.gamma * P.K.row(static_cast<long>(row + i)).dot(zm);
+      luSolve(P.G.data() + s.g_base + b * gs * gs, P.piv.data() + row, gs, P.x.data());
+      std::copy(P.x.begin(), P.x.begin() + static_cast<long>(gs), z + first);
+    }
+  }
   return 0;
 }
 
@@ -292,9 +469,13 @@ void CvodeDriver::reinit(double t0, const double* y0) {
         if (!h_->LS) throw SolverError("SUNLinSol_Dense returned NULL", -1, t0);
       } else {
         const bool precondition = options_.precondition_block > 0 && options_.precondition_block <= n_;
-        if (options_.linear_solver == LinearSolver::Block) {
+        const bool direct =
+            options_.linear_solver == LinearSolver::Block || options_.linear_solver == LinearSolver::Structured;
+        if (direct) {
           if (!precondition)
-            throw std::invalid_argument("CvodeDriver: the block linear solver needs a block (precondition_block) of 1.." +
+            throw std::invalid_argument(std::string("CvodeDriver: the ") +
+                                        (options_.linear_solver == LinearSolver::Block ? "block" : "structured") +
+                                        " linear solver needs a block (precondition_block) of 1.." +
                                         std::to_string(n_) + " states");
           h_->LS = makeBlockSolver(h_->ctx);
           if (!h_->LS) throw SolverError("SUNLinSolNewEmpty returned NULL", -1, t0);
@@ -304,7 +485,10 @@ void CvodeDriver::reinit(double t0, const double* y0) {
         }
         if (precondition) {
           prec_ = std::make_unique<Preconditioner>(options_.precondition_block);
-          prec_->refactor_on_gamma = options_.linear_solver == LinearSolver::Block;
+          prec_->refactor_on_gamma = direct;
+          if (options_.linear_solver == LinearSolver::Structured ||
+              (options_.linear_solver == LinearSolver::Spgmr && options_.structured_preconditioner))
+            prec_->setGroups(options_.jacobian_groups, n_);
           prec_->y.assign(n_, 0.0);
           prec_->f.assign(n_, 0.0);
         }
@@ -398,7 +582,7 @@ SolverStats CvodeDriver::stats() const {
   s += currentSegmentStats();
   if (prec_) {
     s.rhs_evals += prec_->rhs_evals;
-    s.jac_evals += prec_->setups;
+    s.jac_evals += prec_->jac_evals;
   }
   return s;
 }

@@ -28,8 +28,18 @@ enum class Method { Adams, Bdf, RkMerson, CpodesBdf, CpodesAdams, SemiImplicitEu
 /// Jacobian of the whole state. Spgmr: matrix-free GMRES, preconditioned by the mechanics
 /// block (precondition_block). Block: a direct solve with that block alone: (I − γ·J_B)⁻¹ on
 /// the leading states (the dense LU of the preconditioner), the identity on the rest (their
-/// Jacobian taken as 0): a modified Newton iteration, no Krylov iterations.
-enum class LinearSolver { Dense, Spgmr, Block };
+/// Jacobian taken as 0): a modified Newton iteration, no Krylov iterations. Structured: a
+/// direct solve with the structured Jacobian (SolverOptions::jacobian_groups): the mechanics
+/// block's rows and columns, plus the diagonal blocks of the grouped states; see
+/// docs/integrators.md.
+enum class LinearSolver { Dense, Spgmr, Block, Structured };
+
+/// States [offset, offset + size) whose Jacobian splits into groups of group_size consecutive
+/// states, each coupled within an RHS evaluation only to itself and to the mechanics block
+/// (the leading precondition_block states). See Engine::jacobianGroups.
+struct StateGroups {
+  std::size_t offset = 0, size = 0, group_size = 0;
+};
 
 enum class Iteration { Auto, FixedPoint, Newton };
 
@@ -48,6 +58,14 @@ struct SolverOptions {
   /// `precondition_block` states (the mechanics: q and u), by finite differences at each
   /// preconditioner setup; identity for the rest. 0: no preconditioner.
   std::size_t precondition_block = 0;
+  /// The structured Jacobian (LinearSolver::Structured, or SPGMR with structured_preconditioner):
+  /// J ≈ [J_mm 0; J_km J_kk] with m = the leading precondition_block states (their columns by
+  /// finite differences, every row kept), J_kk block diagonal over these groups (by coloured
+  /// finite differences: as many RHS evaluations as the largest group), 0 for states in no
+  /// group. I − γJ is then block lower-triangular: an LU of the mechanics, then small LUs.
+  std::vector<StateGroups> jacobian_groups;
+  /// SPGMR: precondition with the structured P instead of the mechanics block alone.
+  bool structured_preconditioner = false;
   /// The corrector's iteration. Auto: fixed point for Adams, Newton for BDF. Newton for
   /// Adams (with the linear solver above) converges however stiff the problem is, but
   /// Adams-Moulton's own stability region still bounds the step above order 2.
@@ -66,7 +84,7 @@ struct SolverStats {
   long nonlin_conv_fails = 0;
   long lin_iters = 0;
   long lin_conv_fails = 0;
-  long jac_evals = 0;
+  long jac_evals = 0;  ///< Jacobian (or preconditioner Jacobian) evaluations, not refactorisations
   long reinits = 0;
   SolverStats& operator+=(const SolverStats& o);
 };
@@ -118,6 +136,16 @@ class CvodeDriver : public Integrator {
   double lastStep() const override;
   int lastOrder() const override;
 
+  /// The structured Jacobian at (t, y), by the finite differences the structured solve uses
+  /// (SolverOptions::jacobian_groups), for tests and diagnostics: J_mm (m × m), J_km (every
+  /// grouped state's row × m, the groups' states in order) and the groups' diagonal blocks
+  /// (group after group), each row-major. Touches none of the integration's data. Throws
+  /// std::logic_error if the driver has no structured solve or preconditioner.
+  struct StructuredJacobian {
+    std::vector<double> mm, km, groups;
+  };
+  StructuredJacobian structuredJacobian(double t, const double* y) const;
+
  private:
   static int rhsCallback(double t, void* y, void* ydot, void* user);
   static int precSetup(double t, void* y, void* fy, int jok, int* jcur, double gamma, void* user);
@@ -125,6 +153,10 @@ class CvodeDriver : public Integrator {
                        void* user);
   struct Preconditioner;
   std::unique_ptr<Preconditioner> prec_;
+  // The finite-difference Jacobian into P at (t, y), fy = f(t, y): 0, or the RHS's code
+  // (an exception is stored in *pending and -1 returned).
+  static int formJacobian(Preconditioner& P, const RhsFunction& rhs, std::size_t n, double t, const double* y,
+                          const double* fy, std::exception_ptr* pending);
   void check(int flag, const char* call) const;
   SolverStats currentSegmentStats() const;
 

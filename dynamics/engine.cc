@@ -234,6 +234,19 @@ void Engine::finalize() {
   finalized_ = true;
 }
 
+std::vector<GroupedSlice> Engine::jacobianGroups() const {
+  std::vector<GroupedSlice> out;
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const std::size_t g = blocks_[b]->jacobianGroupSize(), size = block_slices_[b].size;
+    if (g == 0 || size == 0 || size % g != 0) continue;
+    bool immediate = false;
+    for (std::size_t r = block_read_offset_[b]; r < block_read_offset_[b + 1]; ++r)
+      if (reads_[r].immediate && reads_[r].signal >= mb_signals_) immediate = true;
+    if (!immediate) out.push_back({block_slices_[b], g});
+  }
+  return out;
+}
+
 Workspace Engine::makeWorkspace() const {
   Workspace ws;
   const std::size_t nb = body_ ? body_->segments() : 0;

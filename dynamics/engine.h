@@ -26,6 +26,13 @@ struct Slice {
   std::size_t size = 0;
 };
 
+/// A block's states whose Jacobian splits into groups of `group_size` consecutive states
+/// (OdeBlock::jacobianGroupSize), coupled within an evaluation only to each other and to q, u.
+struct GroupedSlice {
+  Slice slice;
+  std::size_t group_size = 0;
+};
+
 /// A time series the engine can sample: q, u, energy, one block's states, or one block's
 /// discrete parameters (learned weights).
 ///
@@ -126,6 +133,11 @@ class Engine {
   const std::vector<double>& delays() const { return delays_; }
   double minDelay() const { return delays_.empty() ? 0.0 : delays_.front(); }
   double maxDelay() const { return delays_.empty() ? 0.0 : delays_.back(); }
+  /// The blocks whose states have a declared Jacobian group structure, in state order: each
+  /// block whose jacobianGroupSize() divides its size and which reads no block's signal
+  /// without a delay (such a read couples it at once to that block's states). For Newton's
+  /// structured linear solve; the states of other blocks are in none.
+  std::vector<GroupedSlice> jacobianGroups() const;
 
   // --- run data --------------------------------------------------------------------------------
   Workspace makeWorkspace() const;

@@ -56,6 +56,9 @@ class MuscleBankBlock : public OdeBlock {
   std::size_t stateSize() const override { return kStates * p_.muscles.size(); }
   std::vector<std::string> stateNames() const override;
   void stateScales(double* scale) const override;
+  /// One muscle's 9 states couple within an evaluation only to each other and to q, u (its
+  /// path); the circuit's α and γ reach them through the efferent delay.
+  std::size_t jacobianGroupSize() const override { return kStates; }
   void initialState(std::mt19937_64&, double* y0) const override;
   std::size_t scratchSize() const override { return 4 * p_.muscles.size(); }
   void sense(const EvalContext& ctx, const double* y) const override;

@@ -115,6 +115,13 @@ class OdeBlock {
     for (std::size_t i = 0; i < stateSize(); ++i) scale[i] = 1.0;
   }
 
+  /// The block's Jacobian structure (Newton's structured linear solve, docs/integrators.md):
+  /// a size g > 0 declares that within one RHS evaluation (not through delayed reads) each
+  /// state's derivative depends only on the states of its own group of g consecutive states
+  /// (the block's states split into stateSize()/g such groups) and on q and u. 0 (the
+  /// default): nothing declared (the structured solve takes the block's Jacobian as 0).
+  virtual std::size_t jacobianGroupSize() const { return 0; }
+
   /// Scratch doubles the block needs per evaluation (filled by sense()).
   virtual std::size_t scratchSize() const { return 0; }
   /// The block's typed workspace, sized for the model (default: none). The engine makes one

@@ -45,6 +45,9 @@ class SpinalCircuitBlock : public OdeBlock {
   std::size_t stateSize() const override { return kStates * p_.units; }
   std::vector<std::string> stateNames() const override;
   void stateScales(double* scale) const override;
+  /// One unit's 8 states couple within an evaluation only to each other: the other units,
+  /// the muscles and the skin reach them through delays.
+  std::size_t jacobianGroupSize() const override { return kStates; }
   void initialState(std::mt19937_64& rng, double* y0) const override;
   /// 6 per unit from sense(); then the learning's current sample (update(), no allocation).
   std::size_t scratchSize() const override { return 6 * p_.units + (learning_ ? learning_->sampleSize() : 0); }

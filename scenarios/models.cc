@@ -3,6 +3,8 @@
 #include "scenarios/input_files.h"
 
 #include <algorithm>
+#include <initializer_list>
+#include <utility>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -495,20 +497,37 @@ std::vector<double> absoluteTolerances(const Scenario& sc, const Engine& engine)
   return atol;
 }
 
+// A choice key's value as its enum: every name the schema allows has its entry here, and a
+// name without one is refused (naming the key), never mapped to a default.
+template <class E>
+E choiceOf(const Scenario& sc, const std::string& key, std::initializer_list<std::pair<const char*, E>> names) {
+  const std::string& v = sc.text(key);
+  std::string known;
+  for (const auto& [name, e] : names) {
+    if (v == name) return e;
+    known += (known.empty() ? "" : ", ") + std::string(name);
+  }
+  throw InputError(sc.origin() + ": key '" + key + "' = \"" + v + "\" is not one of " + known);
+}
+
 SolverOptions solverOptions(const Scenario& sc) {
   SolverOptions o;
-  const std::string m = sc.text("solver.method");
-  o.method = m == "bdf"                   ? Method::Bdf
-             : m == "rk_merson"           ? Method::RkMerson
-             : m == "cpodes_bdf"          ? Method::CpodesBdf
-             : m == "cpodes_adams"        ? Method::CpodesAdams
-             : m == "semi_implicit_euler" ? Method::SemiImplicitEuler
-                                          : Method::Adams;
+  o.method = choiceOf<Method>(sc, "solver.method",
+                              {{"adams", Method::Adams},
+                               {"bdf", Method::Bdf},
+                               {"rk_merson", Method::RkMerson},
+                               {"cpodes_bdf", Method::CpodesBdf},
+                               {"cpodes_adams", Method::CpodesAdams},
+                               {"semi_implicit_euler", Method::SemiImplicitEuler}});
   o.fixed_step = sc.number("solver.fixed_step");
-  const std::string& ls = sc.text("solver.linear_solver");
-  o.linear_solver = ls == "spgmr" ? LinearSolver::Spgmr : ls == "block" ? LinearSolver::Block : LinearSolver::Dense;
-  const std::string it = sc.text("solver.iteration");
-  o.iteration = it == "newton" ? Iteration::Newton : it == "fixed_point" ? Iteration::FixedPoint : Iteration::Auto;
+  o.linear_solver = choiceOf<LinearSolver>(sc, "solver.linear_solver",
+                                           {{"dense", LinearSolver::Dense},
+                                            {"spgmr", LinearSolver::Spgmr},
+                                            {"block", LinearSolver::Block},
+                                            {"structured", LinearSolver::Structured}});
+  o.iteration = choiceOf<Iteration>(
+      sc, "solver.iteration",
+      {{"auto", Iteration::Auto}, {"fixed_point", Iteration::FixedPoint}, {"newton", Iteration::Newton}});
   o.rtol = sc.number("solver.rtol");
   o.atol = sc.number("solver.atol");
   o.max_step = sc.number("solver.max_step");
@@ -588,14 +607,30 @@ CompiledModel compileModel(const Scenario& sc) {
   rs.checkpoint_interval = sc.number("output.checkpoint_interval");
   rs.breakpoint_order = static_cast<int>(sc.integer("solver.breakpoint_order"));
   rs.reinit_after_update = sc.flag("learning.reinit");
-  if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr &&
-      sc.text("solver.preconditioner") == "mechanics" && cm.engine->hasMultibody())
+  enum class Prec { Mechanics, Structured, None };
+  const Prec prec = choiceOf<Prec>(sc, "solver.preconditioner",
+                                   {{"mechanics", Prec::Mechanics}, {"structured", Prec::Structured}, {"none", Prec::None}});
+  auto structure = [&] {
+    for (const GroupedSlice& g : cm.engine->jacobianGroups())
+      rs.solver.jacobian_groups.push_back({g.slice.offset, g.slice.size, g.group_size});
+  };
+  if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Spgmr && prec != Prec::None &&
+      cm.engine->hasMultibody()) {
     rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
-  if (rs.solver.newton() && rs.solver.linear_solver == LinearSolver::Block) {
+    if (prec == Prec::Structured) {
+      rs.solver.structured_preconditioner = true;
+      structure();
+    }
+  }
+  const LinearSolver ls = rs.solver.linear_solver;
+  if (rs.solver.newton() && (ls == LinearSolver::Block || ls == LinearSolver::Structured)) {
+    const char* name = ls == LinearSolver::Block ? "block" : "structured";
     if (!cm.engine->hasMultibody())
-      throw InputError(sc.origin() + ": key 'solver.linear_solver' = \"block\" needs a model with a body (its "
-                       "block is the mechanics, q and u); this model has none: use dense or spgmr");
+      throw InputError(sc.origin() + ": key 'solver.linear_solver' = \"" + name +
+                       "\" needs a model with a body (its block is the mechanics, q and u); this model has none: "
+                       "use dense or spgmr");
     rs.solver.precondition_block = cm.engine->qSlice().size + cm.engine->uSlice().size;
+    if (ls == LinearSolver::Structured) structure();
   }
   // Sampling: each group at the rate its owner declares unless the scenario sets one; a key
   // that names a group the model does not have is refused.

@@ -82,13 +82,16 @@ std::vector<KeySpec> buildSchema() {
                      "semi-implicit Euler at solver.fixed_step"));
   s.push_back(choice("solver.iteration", "auto", {"auto", "fixed_point", "newton"},
                      "the corrector's iteration: auto = fixed point for Adams, Newton for BDF"));
-  s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr", "block"},
+  s.push_back(choice("solver.linear_solver", "dense", {"dense", "spgmr", "block", "structured"},
                      "Newton's linear solver: dense direct on the whole state (small models), matrix-free "
-                     "SPGMR (preconditioned by solver.preconditioner), or block: a direct solve with the "
+                     "SPGMR (preconditioned by solver.preconditioner), block: a direct solve with the "
                      "mechanics block's Jacobian (q, u; by finite differences), the rest taken as "
-                     "non-stiff (docs/integrators.md)"));
-  s.push_back(choice("solver.preconditioner", "mechanics", {"mechanics", "none"},
-                     "SPGMR's preconditioner: I - γ·J of the mechanical states (q, u) by finite differences, or none"));
+                     "non-stiff, or structured: block plus the mechanics' effect on the muscles and each "
+                     "muscle's and circuit unit's own 9×9 / 8×8 block (coloured finite differences; "
+                     "docs/integrators.md)"));
+  s.push_back(choice("solver.preconditioner", "mechanics", {"mechanics", "structured", "none"},
+                     "SPGMR's preconditioner: I - γ·J of the mechanical states (q, u) by finite differences, "
+                     "structured (the structured solver's Jacobian, see solver.linear_solver), or none"));
   s.push_back(num("solver.rtol", 1e-8, 1e-14, 0.1, "", "relative tolerance"));
   s.push_back(num("solver.atol", 1e-10, 1e-16, 1.0, "", "absolute tolerance (every state, unless solver.atol_scale > 0)"));
   s.push_back(num("solver.atol_scale", 0.0, 0.0, 1.0, "",

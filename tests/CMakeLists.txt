@@ -13,6 +13,7 @@ add_executable(fetalsim_tests
   dynamics/test_nvector_ops.cc
   dynamics/test_simulation.cc
   dynamics/test_simple_model.cc
+  dynamics/test_structured_solver.cc
   dynamics/test_sensors_between_steps.cc
   scenarios/test_hdf5_sink.cc
   scenarios/test_integrator_study.cc

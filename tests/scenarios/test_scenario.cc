@@ -265,3 +265,28 @@ TEST_CASE("solver.linear_solver = block needs a body") {
     CHECK(contains(e.what(), "'solver.linear_solver'"));
   }
 }
+
+TEST_CASE("solver.linear_solver = structured: needs a body, and a bad solver name is refused naming the key") {
+  for (const char* ls : {"block", "structured"}) {
+    CAPTURE(ls);
+    try {
+      compile(Scenario::fromString(std::string("[model]\nkind = \"delay_equation\"\n[solver]\nmethod = \"bdf\"\n"
+                                               "linear_solver = \"") + ls + "\"\n", "d.toml"));
+      FAIL("no error");
+    } catch (const InputError& e) {
+      CHECK(contains(e.what(), "'solver.linear_solver'"));
+      CHECK(contains(e.what(), ls));
+    }
+  }
+  for (const char* key : {"linear_solver", "preconditioner"}) {
+    CAPTURE(key);
+    try {
+      Scenario::fromString(std::string("[model]\nkind = \"delay_equation\"\n[solver]\n") + key + " = \"structurd\"\n",
+                           "d.toml");
+      FAIL("no error");
+    } catch (const InputError& e) {
+      CHECK(contains(e.what(), std::string("'solver.") + key + "'"));
+      CHECK(contains(e.what(), "structured"));  // the message lists the choices
+    }
+  }
+}
