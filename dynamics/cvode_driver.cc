@@ -494,6 +494,8 @@ void CvodeDriver::reinit(double t0, const double* y0) {
         }
       }
       check(CVodeSetLinearSolver(h_->mem, h_->LS, h_->A), "CVodeSetLinearSolver");
+      if (options_.jacobian_max_age > 0)
+        check(CVodeSetJacEvalFrequency(h_->mem, options_.jacobian_max_age), "CVodeSetJacEvalFrequency");
       if (prec_) {
         auto setup = [](sunrealtype t, N_Vector y, N_Vector fy, sunbooleantype jok, sunbooleantype* jcur,
                         sunrealtype gamma, void* u) -> int {

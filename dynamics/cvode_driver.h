@@ -54,6 +54,8 @@ struct SolverOptions {
   double fixed_step = 1e-4;   ///< s, semi-implicit Euler's step (> 0, below the smallest delay)
   long max_num_steps = 10000000;  ///< most steps between two stops (enforced by Simulation)
   int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
+  /// Newton: most steps between Jacobian evaluations (CVodeSetJacEvalFrequency); 0: CVODE's 51.
+  long jacobian_max_age = 0;
   /// BDF + SPGMR: precondition with P = I − γ·J_B, J_B the dense Jacobian of the leading
   /// `precondition_block` states (the mechanics: q and u), by finite differences at each
   /// preconditioner setup; identity for the rest. 0: no preconditioner.

@@ -108,6 +108,9 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("solver.initial_step", 0.0, 0.0, 1e3, "s", "first step; 0 = CVODE's estimate"));
   s.push_back(integer("solver.max_steps", 10000000, 10, 1e12, "most integrator steps between two stops (checkpoints, breakpoints, the end) before the run fails"));
   s.push_back(integer("solver.max_order", 0, 0, 12, "largest method order; 0 = method default (Adams 12, BDF 5)"));
+  s.push_back(integer("solver.jacobian_max_age", 0, 0, 1000000,
+                      "Newton: most steps between two Jacobian evaluations (the block and structured solves' "
+                      "and SPGMR's preconditioner); 0 = CVODE's default, 51"));
   s.push_back(integer("solver.breakpoint_order", 3, 0, 20,
                       "restart the integrator at t = k·D for k = 1..this and every delay D"));
   // --- output

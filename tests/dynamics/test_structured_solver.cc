@@ -262,6 +262,15 @@ TEST_CASE("structured solve: exact on a stiff problem of its structure, with far
   CHECK(s.stats.nonlin_conv_fails == 0);
   CHECK(s.stats.jac_evals > 0);
   CHECK(gm.stats.lin_iters <= 2 * gm.stats.nonlin_iters);
+  // The problem is linear, so an old Jacobian is as good as a new one: allowed to age over
+  // 1,000 steps (solver.jacobian_max_age) it is evaluated less often, for the same answer.
+  SolverOptions aged = o;
+  aged.jacobian_max_age = 1000;
+  const Run a = stiffStructured(aged, LinearSolver::Structured, true);
+  CAPTURE(s.stats.jac_evals);
+  CAPTURE(a.stats.jac_evals);
+  CHECK(a.stats.jac_evals < s.stats.jac_evals);
+  for (std::size_t i = 0; i < 9; ++i) CHECK(std::abs(a.y[i] - reference.y[i]) < 1e-6 * std::max(std::abs(reference.y[i]), 1e-3));
 }
 
 TEST_CASE("structured solve: a run resumes from a checkpoint bit for bit") {
