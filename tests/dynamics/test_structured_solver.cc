@@ -252,7 +252,8 @@ TEST_CASE("structured solve: exact on a stiff problem of its structure, with far
   CAPTURE(blk.stats.steps);
   CAPTURE(s.stats.rhs_evals);
   CAPTURE(blk.stats.rhs_evals);
-  // Fixed point is bound by h·|λ| < 1 (λ down to −1e4: some 20,000 steps over 2 s).
+  // Fixed point's steps are bound by the stiff modes (λ down to −1e4; measured: 205,836 steps
+  // over 2 s against the structured solve's 395).
   CHECK(s.stats.steps * 10 < fp.stats.steps);
   // The block solve leaves the groups' stiffness to fixed point: more steps or evaluations.
   CHECK(s.stats.rhs_evals < blk.stats.rhs_evals);
@@ -304,4 +305,49 @@ TEST_CASE("structured solve: a run resumes from a checkpoint bit for bit") {
   CHECK(full.stats().steps == second.stats().steps);
   CHECK(full.stats().rhs_evals == second.stats().rhs_evals);
   CHECK(full.stats().jac_evals == second.stats().jac_evals);
+}
+
+namespace {
+// A block of `n` states, x' = −x, declaring groups of `group` and exporting its first state;
+// it reads `reads` (signal, delay) pairs.
+class GroupedBlock : public OdeBlock {
+ public:
+  GroupedBlock(std::string name, std::size_t n, std::size_t group, std::vector<DelayedRead> reads)
+      : name_(std::move(name)), n_(n), group_(group), reads_(std::move(reads)) {}
+  std::string name() const override { return name_; }
+  std::size_t stateSize() const override { return n_; }
+  std::vector<std::string> stateNames() const override { return std::vector<std::string>(n_, "x"); }
+  void initialState(std::mt19937_64&, double* y0) const override { std::fill(y0, y0 + n_, 1.0); }
+  std::size_t jacobianGroupSize() const override { return group_; }
+  std::vector<std::string> signalNames() const override { return {"x"}; }
+  void signals(const EvalContext&, const double* y, const double*, double* values, double* slopes) const override {
+    values[0] = y[0];
+    if (slopes) slopes[0] = -y[0];
+  }
+  std::vector<DelayedRead> delayedReads() const override { return reads_; }
+  void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override {
+    for (std::size_t i = 0; i < n_; ++i) ydot[i] = -y[i] + (reads_.empty() ? 0.0 : ctx.delayed[0]);
+  }
+
+ private:
+  std::string name_;
+  std::size_t n_, group_;
+  std::vector<DelayedRead> reads_;
+};
+}  // namespace
+
+TEST_CASE("structured solve: a block's declaration holds only if it divides its size and reads nothing without delay") {
+  Engine e(nullptr);
+  e.addBlock(std::make_unique<GroupedBlock>("a", 4, 2, std::vector<DelayedRead>{}));
+  e.addBlock(std::make_unique<GroupedBlock>("b", 4, 2, std::vector<DelayedRead>{{"a.x", 0.0}}));   // immediate
+  e.addBlock(std::make_unique<GroupedBlock>("c", 4, 2, std::vector<DelayedRead>{{"a.x", 0.01}}));  // delayed
+  e.addBlock(std::make_unique<GroupedBlock>("d", 4, 3, std::vector<DelayedRead>{}));  // 3 does not divide 4
+  e.addBlock(std::make_unique<GroupedBlock>("f", 4, 0, std::vector<DelayedRead>{}));  // nothing declared
+  e.finalize();
+  const std::vector<GroupedSlice> g = e.jacobianGroups();
+  REQUIRE(g.size() == 2);
+  CHECK(g[0].slice.offset == e.blockSlice(0).offset);
+  CHECK(g[0].group_size == 2);
+  CHECK(g[1].slice.offset == e.blockSlice(2).offset);
+  CHECK(g[1].slice.size == 4);
 }
