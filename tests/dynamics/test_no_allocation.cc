@@ -167,10 +167,16 @@ TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8"
   // when the steps get shorter than before (the delay lines, the list of due samples: a few
   // times in a run). The count must stay within that bound: one allocation more per step (in
   // the delay recording, the sampling, the skin or CVODE's step) exceeds it.
+  // Twice: with the model's default solver (Adams, fixed point) and with Newton's structured
+  // solve (its Jacobian's RHS evaluations count among the evaluations).
   using namespace fetalsim;
+  for (const char* solver : {"solver.iteration=auto", "solver.linear_solver=structured"}) {
+  CAPTURE(solver);
   auto sc = scenarios::Scenario::fromString(
       "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n", "test");
   sc.set("run.duration=0.5");
+  sc.set(solver);
+  if (std::string(solver) != "solver.iteration=auto") sc.set("solver.iteration=newton");
   auto cm = scenarios::compile(sc);
   const dynamics::Engine& e = *cm.engine;
   // Stage 8's allocations per full evaluation, at a state of the run.
@@ -218,4 +224,5 @@ TEST_CASE("the step loop of a one-joint run allocates only in Simbody's stage 8"
                 << static_cast<double>(allocations) / static_cast<double>(steps) << " per step)");
   REQUIRE(steps > 100);
   CHECK(allocations <= per_evaluation * (rhs + site_samples + updates) + growth);
+  }
 }
