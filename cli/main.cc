@@ -117,6 +117,20 @@ void printInfo(const Scenario& sc) {
   for (double d : e.delays()) std::printf(" %g s", d);
   std::printf("\n");
   const auto& s = cm.settings;
+  if (e.numDelayedSignals() > 0) {
+    // The history as Simulation sizes it: samples at least history_step apart (and at stops).
+    const dynamics::DelayBank bank = e.makeDelayBank(
+        s.history_step > 0 ? s.history_step : s.solver.max_step > 0 ? s.solver.max_step : 0.5 * e.minDelay());
+    const double mb = 1e-6 * static_cast<double>(bank.capacity()) * (1 + 2 * bank.signals()) * sizeof(double);
+    if (s.history_step > 0)
+      std::printf("delay history: %zu columns over %g s, a sample at least every %g s (solver.history_step) and at "
+                  "stops: capacity %zu samples, %.1f MB\n",
+                  bank.signals(), e.maxDelay(), s.history_step, bank.capacity(), mb);
+    else
+      std::printf("delay history: %zu columns over %g s, a sample at every accepted step (solver.history_step = 0): "
+                  "%zu samples allocated (%.1f MB), grown as the steps need\n",
+                  bank.signals(), e.maxDelay(), bank.capacity(), mb);
+  }
   double max_step = s.solver.max_step > 0 ? s.solver.max_step : 0.5 * e.minDelay();
   using dynamics::Method;
   const Method sm = s.solver.method;
