@@ -136,10 +136,19 @@ void Simulation::recordHistory(bool first, bool at_stop) {
     engine_.acceptStep(t_, y_.data(), nullptr, bank_, d_.data(), ws_, nullptr, nullptr, &interp_);
     return;
   }
+  recordSample(false);
+}
+
+// The delayed signals at (t_, y_) with the interpolant's slopes, into the history: a new
+// sample, or (jump) a second one at the last sample's time.
+void Simulation::recordSample(bool jump) {
   driver_->interpolate(t_, 1, ydot_.data());
   engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
                      hist_slopes_.data(), &interp_);
-  bank_.push(t_, hist_values_.data(), hist_slopes_.data());
+  if (jump)
+    bank_.pushJump(t_, hist_values_.data(), hist_slopes_.data());
+  else
+    bank_.push(t_, hist_values_.data(), hist_slopes_.data());
 }
 
 void Simulation::start() {
@@ -342,12 +351,7 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     const bool updated = runUpdates(t_);
     // Recorded signals may depend on the parameters the update changed: record them again,
     // as a jump in the history at t_ (DelayBank::pushJump).
-    if (updated && engine_.hasRecordedSignals() && engine_.numDelayedSignals() > 0) {
-      driver_->interpolate(t_, 1, ydot_.data());
-      engine_.acceptStep(t_, y_.data(), ydot_.data(), bank_, d_.data(), ws_, hist_values_.data(),
-                         hist_slopes_.data(), &interp_);
-      bank_.pushJump(t_, hist_values_.data(), hist_slopes_.data());
-    }
+    if (updated && engine_.hasRecordedSignals() && engine_.numDelayedSignals() > 0) recordSample(true);
     const bool at_end = reached(t_, settings_.duration);
     const bool ck_due = settings_.checkpoint_interval > 0 &&
                         reached(t_, static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval);

@@ -132,6 +132,7 @@ class Simulation {
   };
   void reduce(std::size_t g, double ts, const double* row, OutputSink& sink);
   void recordHistory(bool first, bool at_stop = false);
+  void recordSample(bool jump);
   void takeSamples(OutputSink& sink, double t_to);
   double nextStop() const;
   bool atBreakpoint(double t) const;  // within the stop tolerance of a breakpoint

@@ -15,6 +15,7 @@
 
 #include "dynamics/cvode_driver.h"
 #include "dynamics/engine.h"
+#include "resume_support.h"
 #include "dynamics/integrator.h"
 #include "dynamics/memory_sink.h"
 #include "dynamics/multibody.h"
@@ -341,23 +342,14 @@ TEST_CASE("each new method: a run resumed from a checkpoint equals the uninterru
       INFO(std::string(m) << " on " << kind);
       const std::string method = std::string("solver.method=") + m;
       auto cm = model(kind, {"run.duration=1", "output.checkpoint_interval=0.5", method});
-      Simulation full(*cm.engine, cm.settings, cm.seed);
-      MemorySink sink_full(cm.engine->outputGroups());
-      full.start();
-      full.run(sink_full, "");
       auto cm1 = model(kind, {"run.duration=0.5", "output.checkpoint_interval=0.5", method});
-      Simulation first(*cm1.engine, cm1.settings, cm1.seed);
-      MemorySink sink_part(cm1.engine->outputGroups());
-      first.start();
-      first.run(sink_part, "");
-      const std::string payload = first.checkpoint(sink_part);
-      Simulation second(*cm.engine, cm.settings, cm.seed);
-      second.restore(payload, sink_part);
-      CHECK(second.t() == 0.5);
-      second.run(sink_part, "");
-      CHECK(sameBits(full.y(), second.y()));
-      CHECK(full.stats().steps == second.stats().steps);
-      CHECK(full.stats().rhs_evals == second.stats().rhs_evals);
+      const auto run = testing::runAndResume(cm, cm1);
+      const MemorySink& sink_full = *run.sink_full;
+      const MemorySink& sink_part = *run.sink_part;
+      CHECK(run.t_restored == 0.5);
+      CHECK(sameBits(run.full->y(), run.resumed->y()));
+      CHECK(run.full->stats().steps == run.resumed->stats().steps);
+      CHECK(run.full->stats().rhs_evals == run.resumed->stats().rhs_evals);
       for (std::size_t g = 0; g < cm.engine->outputGroups().size(); ++g) {
         CHECK(sameBits(sink_full.times(g), sink_part.times(g)));
         std::vector<double> a, b;

@@ -14,6 +14,7 @@
 #include "dynamics/checkpoint.h"
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
+#include "resume_support.h"
 #include "scenarios/models.h"
 
 using namespace fetalsim;
@@ -65,27 +66,16 @@ TEST_CASE("restoring a checkpoint continues exactly as the uninterrupted run") {
     INFO(kind);
     const std::vector<std::string> sets = {"run.duration=3", "output.checkpoint_interval=1"};
     auto cm = model(kind, sets);
-    // Uninterrupted.
-    Simulation full(*cm.engine, cm.settings, cm.seed);
-    MemorySink sink_full(cm.engine->outputGroups());
-    full.start();
-    full.run(sink_full, "");
-    // Stopped at t = 1 (checkpoint payload taken there), restored into a new simulation.
+    // Uninterrupted, and stopped at t = 1 (checkpoint payload taken there), restored into a
+    // new simulation.
     auto cm1 = model(kind, {"run.duration=1", "output.checkpoint_interval=1"});
-    Simulation first(*cm1.engine, cm1.settings, cm1.seed);
-    MemorySink sink_part(cm1.engine->outputGroups());
-    first.start();
-    first.run(sink_part, "");
-    const std::string payload = first.checkpoint(sink_part);
-    Simulation second(*cm.engine, cm.settings, cm.seed);
-    second.restore(payload, sink_part);
-    CHECK(second.t() == 1.0);
-    second.run(sink_part, "");
-    CHECK(sameBits(full.y(), second.y()));
-    CHECK(full.stats().steps == second.stats().steps);
-    CHECK(full.stats().rhs_evals == second.stats().rhs_evals);
+    const auto r = testing::runAndResume(cm, cm1);
+    CHECK(r.t_restored == 1.0);
+    CHECK(sameBits(r.full->y(), r.resumed->y()));
+    CHECK(r.full->stats().steps == r.resumed->stats().steps);
+    CHECK(r.full->stats().rhs_evals == r.resumed->stats().rhs_evals);
     for (std::size_t g = 0; g < cm.engine->outputGroups().size(); ++g)
-      CHECK(sameBits(sink_full.times(g), sink_part.times(g)));
+      CHECK(sameBits(r.sink_full->times(g), r.sink_part->times(g)));
   }
 }
 

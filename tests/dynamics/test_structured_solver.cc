@@ -14,6 +14,7 @@
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
 #include "scenarios/models.h"
+#include "resume_support.h"
 
 using namespace fetalsim;
 using namespace fetalsim::dynamics;
@@ -283,21 +284,12 @@ TEST_CASE("structured solve: a run resumes from a checkpoint bit for bit") {
   auto cm = with({"run.duration=0.2", "output.checkpoint_interval=0.1"});
   REQUIRE(cm.settings.solver.linear_solver == LinearSolver::Structured);
   REQUIRE(cm.settings.solver.jacobian_groups.size() == 2);
-  Simulation full(*cm.engine, cm.settings, cm.seed);
-  MemorySink sink_full(cm.engine->outputGroups());
-  full.start();
-  full.run(sink_full, "");
-  CHECK(full.stats().jac_evals > 0);
   auto cm1 = with({"run.duration=0.1", "output.checkpoint_interval=0.1"});
-  Simulation first(*cm1.engine, cm1.settings, cm1.seed);
-  MemorySink sink_part(cm1.engine->outputGroups());
-  first.start();
-  first.run(sink_part, "");
-  const std::string payload = first.checkpoint(sink_part);
-  Simulation second(*cm.engine, cm.settings, cm.seed);
-  second.restore(payload, sink_part);
-  CHECK(second.t() == 0.1);
-  second.run(sink_part, "");
+  const auto r = fetalsim::testing::runAndResume(cm, cm1);
+  const Simulation& full = *r.full;
+  const Simulation& second = *r.resumed;
+  CHECK(full.stats().jac_evals > 0);
+  CHECK(r.t_restored == 0.1);
   const std::vector<double>& a = full.y();
   const std::vector<double>& b = second.y();
   REQUIRE(a.size() == b.size());
