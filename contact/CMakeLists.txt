@@ -1,6 +1,6 @@
-# Leaf: skin pressure field (wall, fluid), tactile sampling, Merkel cells, skin meshes and tactile points.
+# Leaf: skin pressure field (wall, fluid), tactile probes, Merkel cells, skin meshes and tactile points.
 add_library(fetalsim_contact STATIC skin.cc mesh_io.cc shapes.cc mass_properties.cc tactile_placement.cc
-  pressure_field.cc tactile_sampling.cc mesh_query.cc self_contact.cc)
+  pressure_field.cc mesh_query.cc self_contact.cc)
 target_include_directories(fetalsim_contact PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(fetalsim_contact PUBLIC Eigen3::Eigen)
 # The face loops: -O3 vectorises them, -fopenmp-simd lets the force sums be vectorised as its

@@ -7,15 +7,25 @@
 
 namespace fetalsim::contact {
 
-PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
-  for (const SkinMesh* mesh : parts) {
+namespace {
+std::vector<std::vector<SkinFace>> facesOf(const std::vector<const SkinMesh*>& parts) {
+  std::vector<std::vector<SkinFace>> f;
+  for (const SkinMesh* mesh : parts) f.push_back(mesh->faces);
+  return f;
+}
+}  // namespace
+
+PressureField::PressureField(const std::vector<const SkinMesh*>& parts) : PressureField(facesOf(parts), nullptr) {}
+
+PressureField::PressureField(const std::vector<std::vector<SkinFace>>& parts, std::nullptr_t) {
+  for (const std::vector<SkinFace>& faces : parts) {
     first_face_.push_back(faces_);
-    faces_ += mesh->faces.size();
+    faces_ += faces.size();
     FaceTable t;
-    t.size = mesh->faces.size();
+    t.size = faces.size();
     t.data.resize(10 * t.size);
     for (std::size_t f = 0; f < t.size; ++f) {
-      const SkinFace& face = mesh->faces[f];
+      const SkinFace& face = faces[f];
       const Eigen::Vector3d m = face.centroid.cross(face.normal);
       const double row[10] = {face.centroid.x(), face.centroid.y(), face.centroid.z(), face.normal.x(),
                               face.normal.y(),   face.normal.z(),   m.x(),             m.y(),
@@ -24,18 +34,18 @@ PressureField::PressureField(const std::vector<const SkinMesh*>& parts) {
     }
     for (std::size_t c0 = 0; c0 < t.size; c0 += kChunk) {
       const std::size_t c1 = std::min(t.size, c0 + kChunk);
-      Eigen::Vector3d lo = mesh->faces[c0].centroid, hi = lo;
+      Eigen::Vector3d lo = faces[c0].centroid, hi = lo;
       for (std::size_t f = c0; f < c1; ++f) {
-        lo = lo.cwiseMin(mesh->faces[f].centroid);
-        hi = hi.cwiseMax(mesh->faces[f].centroid);
+        lo = lo.cwiseMin(faces[f].centroid);
+        hi = hi.cwiseMax(faces[f].centroid);
       }
       const Eigen::Vector3d c = 0.5 * (lo + hi);
       double r = 0;
-      for (std::size_t f = c0; f < c1; ++f) r = std::max(r, (mesh->faces[f].centroid - c).norm());
+      for (std::size_t f = c0; f < c1; ++f) r = std::max(r, (faces[f].centroid - c).norm());
       t.chunks.insert(t.chunks.end(), {c.x(), c.y(), c.z(), r});
     }
     double reach = 0;
-    for (const SkinFace& face : mesh->faces) reach = std::max(reach, face.centroid.norm());
+    for (const SkinFace& face : faces) reach = std::max(reach, face.centroid.norm());
     reach_.push_back(reach);
     tables_.push_back(std::move(t));
   }

@@ -34,6 +34,9 @@ class PressureField {
  public:
   /// The parts' meshes, in part order (segment frame; copied into face tables).
   explicit PressureField(const std::vector<const SkinMesh*>& parts);
+  /// The parts' faces, in part order (segment frame): also points as faces of zero area
+  /// (probeFaces, skin.h), whose pressure is the field's at the point.
+  static PressureField ofFaces(const std::vector<std::vector<SkinFace>>& parts) { return PressureField(parts, nullptr); }
 
   std::size_t parts() const { return tables_.size(); }
   std::size_t faces() const { return faces_; }
@@ -64,6 +67,7 @@ class PressureField {
   double reach(std::size_t part) const { return reach_[part]; }
 
  private:
+  PressureField(const std::vector<std::vector<SkinFace>>& parts, std::nullptr_t);
   // Per part, the faces as structure-of-arrays in the segment frame, built once: centroid c,
   // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
   // Faces in runs of kChunk (in face order), each with a bounding sphere of its centroids

@@ -199,18 +199,19 @@ double SdfGrid::query(const double* p, double* grad, int* tri) const {
 // ---------------------------------------------------------------------------------------------
 
 namespace {
-constexpr std::size_t kClusterFaces = 32;
+constexpr std::size_t kClusterPoints = 32;
 
-// Split the faces order[begin, end) by the median centroid along the longest axis of their box
-// until at most kClusterFaces remain; leaves in depth-first order.
+// Split the points order[begin, end) by the median along the longest axis of their box until
+// at most kClusterPoints remain; leaves in depth-first order.
 template <class Leaf>
-void splitFaces(const SkinMesh& m, std::vector<int>& order, std::size_t begin, std::size_t end, Leaf&& leaf) {
-  Eigen::Vector3d lo = m.faces[static_cast<std::size_t>(order[begin])].centroid, hi = lo;
+void splitPoints(const std::vector<Eigen::Vector3d>& x, std::vector<std::size_t>& order, std::size_t begin,
+                 std::size_t end, Leaf&& leaf) {
+  Eigen::Vector3d lo = x[order[begin]], hi = lo;
   for (std::size_t k = begin; k < end; ++k) {
-    lo = lo.cwiseMin(m.faces[static_cast<std::size_t>(order[k])].centroid);
-    hi = hi.cwiseMax(m.faces[static_cast<std::size_t>(order[k])].centroid);
+    lo = lo.cwiseMin(x[order[k]]);
+    hi = hi.cwiseMax(x[order[k]]);
   }
-  if (end - begin <= kClusterFaces) {
+  if (end - begin <= kClusterPoints) {
     leaf(begin, end, lo, hi);
     return;
   }
@@ -218,51 +219,83 @@ void splitFaces(const SkinMesh& m, std::vector<int>& order, std::size_t begin, s
   (hi - lo).maxCoeff(&axis);
   const std::size_t mid = begin + (end - begin) / 2;
   std::nth_element(order.begin() + static_cast<long>(begin), order.begin() + static_cast<long>(mid),
-                   order.begin() + static_cast<long>(end), [&](int a, int b) {
-                     return m.faces[static_cast<std::size_t>(a)].centroid[axis] < m.faces[static_cast<std::size_t>(b)].centroid[axis];
-                   });
-  splitFaces(m, order, begin, mid, leaf);
-  splitFaces(m, order, mid, end, leaf);
+                   order.begin() + static_cast<long>(end),
+                   [&](std::size_t a, std::size_t b) { return x[a][axis] < x[b][axis]; });
+  splitPoints(x, order, begin, mid, leaf);
+  splitPoints(x, order, mid, end, leaf);
 }
 }  // namespace
 
+ContactPointSet::ContactPointSet(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& w) {
+  if (x.size() != w.size()) throw std::invalid_argument("self-contact: one weight per point");
+  size = x.size();
+  rows.resize(4 * size);
+  index.resize(size);
+  for (std::size_t f = 0; f < size; ++f) index[f] = f;
+  if (size > 0)
+    splitPoints(x, index, 0, size, [&](std::size_t b, std::size_t e, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+      Cluster c;
+      for (int r = 0; r < 3; ++r) {
+        c.c[r] = 0.5 * (lo[r] + hi[r]);
+        c.e[r] = 0.5 * (hi[r] - lo[r]);
+      }
+      c.radius = 0.5 * (hi - lo).norm();
+      c.begin = b;
+      c.end = e;
+      clusters.push_back(c);
+    });
+  for (std::size_t k = 0; k < size; ++k) {
+    for (int r = 0; r < 3; ++r) rows[r * size + k] = x[index[k]][r];
+    rows[3 * size + k] = w[index[k]];
+  }
+  if (size > 0) {
+    Eigen::Vector3d lo = x[0], hi = lo;
+    for (const Eigen::Vector3d& p : x) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    for (int r = 0; r < 3; ++r) {
+      box_c[r] = 0.5 * (lo[r] + hi[r]);
+      box_e[r] = 0.5 * (hi[r] - lo[r]);
+    }
+  }
+}
+
 SelfContact::SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
-                         const std::vector<std::pair<int, int>>& ignore, double grid, double margin) {
+                         const std::vector<std::pair<int, int>>& ignore, double grid, double margin,
+                         const std::vector<std::vector<Eigen::Vector3d>>& probes) {
   if (parts.size() != segments.size()) throw std::invalid_argument("self-contact: one segment per skin part");
+  if (!probes.empty() && probes.size() != parts.size())
+    throw std::invalid_argument("self-contact: one list of probe points per skin part");
   for (std::size_t pi = 0; pi < parts.size(); ++pi) {
     const SkinMesh& m = *parts[pi];
     Part p;
     p.sdf = SdfGrid(m, grid, margin);
     p.segment = segments[pi];
     p.first_face = faces_;
-    p.size = m.faces.size();
-    faces_ += p.size;
-    p.face.resize(4 * p.size);
-    p.face_index.resize(p.size);
-    for (std::size_t f = 0; f < p.size; ++f) p.face_index[f] = static_cast<int>(f);
-    if (p.size > 0)
-      splitFaces(m, p.face_index, 0, p.size, [&](std::size_t b, std::size_t e, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-        Cluster c;
-        for (int r = 0; r < 3; ++r) {
-          c.c[r] = 0.5 * (lo[r] + hi[r]);
-          c.e[r] = 0.5 * (hi[r] - lo[r]);
-        }
-        c.radius = 0.5 * (hi - lo).norm();
-        c.begin = b;
-        c.end = e;
-        p.clusters.push_back(c);
-      });
-    for (std::size_t k = 0; k < p.size; ++k) {
-      const SkinFace& sf = m.faces[static_cast<std::size_t>(p.face_index[k])];
-      for (int r = 0; r < 3; ++r) p.face[r * p.size + k] = sf.centroid[r];
-      p.face[3 * p.size + k] = sf.area;
+    std::vector<Eigen::Vector3d> c;
+    std::vector<double> area;
+    for (const SkinFace& f : m.faces) {
+      c.push_back(f.centroid);
+      area.push_back(f.area);
     }
+    p.faces = ContactPointSet(c, area);
+    faces_ += p.faces.size;
     p.face_region.assign(m.triangles.size(), 0);
     for (std::size_t t = 0; t < m.face_region.size() && t < m.triangles.size(); ++t) p.face_region[t] = m.face_region[t];
     p.box_lo = p.box_hi = m.vertices[0];
     for (const auto& v : m.vertices) {
       p.box_lo = p.box_lo.cwiseMin(v);
       p.box_hi = p.box_hi.cwiseMax(v);
+    }
+    if (!probes.empty()) {
+      p.probes = ContactPointSet(probes[pi], std::vector<double>(probes[pi].size(), 0.0));
+      for (std::size_t& i : p.probes.index) i += probes_;
+      probes_ += p.probes.size;
+      for (const auto& v : probes[pi]) {  // the broad phase's box holds the probes too
+        p.box_lo = p.box_lo.cwiseMin(v);
+        p.box_hi = p.box_hi.cwiseMax(v);
+      }
     }
     p.box_c = 0.5 * (p.box_lo + p.box_hi);
     p.box_e = 0.5 * (p.box_hi - p.box_lo);
@@ -352,43 +385,41 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
 // point c (ground), p = E·δ·(1 + d·δ̇)₊, and f = ½·p·A·g on A at c, −f on B at c.
 // B's frame from A's (R_BA row-major, t_BA), and whether A's box, seen in B's frame, overlaps
 // B's box (if not, the pair has nothing to do).
-bool SelfContact::relativePose(const Part& A, const Part& B, const PartMotion& ma, const PartMotion& mb, double* R,
-                               double* t) {
+bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const PartMotion& ma, const PartMotion& mb,
+                               double* R, double* t) {
   const double *RA = ma.R_WB, *RB = mb.R_WB, *pA = ma.p_WB, *pB = mb.p_WB;
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
     t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
   }
   for (int i = 0; i < 3; ++i) {
-    const double c = t[i] + R[3 * i] * A.box_c[0] + R[3 * i + 1] * A.box_c[1] + R[3 * i + 2] * A.box_c[2];
-    const double e = std::fabs(R[3 * i]) * A.box_e[0] + std::fabs(R[3 * i + 1]) * A.box_e[1] +
-                     std::fabs(R[3 * i + 2]) * A.box_e[2];
+    const double c = t[i] + R[3 * i] * S.box_c[0] + R[3 * i + 1] * S.box_c[1] + R[3 * i + 2] * S.box_c[2];
+    const double e = std::fabs(R[3 * i]) * S.box_e[0] + std::fabs(R[3 * i + 1]) * S.box_e[1] +
+                     std::fabs(R[3 * i + 2]) * S.box_e[2];
     if (c - e > B.box_hi[i] || c + e < B.box_lo[i]) return false;
   }
   return true;
 }
 
-void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
-                         const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const {
-  const Part& A = parts_[a];
+// The points of S on A inside B. A cluster is skipped if its box (in B's frame) misses B's box,
+// or if B's distance at its centre exceeds what any of its points can be closer by: the
+// trilinear interpolant is √3-Lipschitz (each gradient component is a mean of node differences
+// ≤ h), plus one spacing for the swept (not exact) node distances away from the surface.
+template <class Visit>
+void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
+                              const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit) const {
   const Part& B = parts_[b];
   const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
   double R[9], t[3];  // R_BA (row-major), t_BA
-  if (!relativePose(A, B, motion[a], motion[b], R, t)) return;
+  if (S.size == 0 || !relativePose(S, B, motion[a], motion[b], R, t)) return;
   const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
-  const double* cx = A.face.data();
-  const double* cy = cx + A.size;
-  const double* cz = cy + A.size;
-  const double* area = cz + A.size;
+  const double* cx = S.rows.data();
+  const double* cy = cx + S.size;
+  const double* cz = cy + S.size;
   const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
                hi2 = B.box_hi[2];
-  double F[3] = {0, 0, 0}, TA[3] = {0, 0, 0}, TB[3] = {0, 0, 0};  // force on A; torques about p_A, p_B
-  // A cluster of A's faces is skipped if its box (in B's frame) misses B's box, or if B's
-  // distance at its centre exceeds what any of its centroids can be closer by: the trilinear
-  // interpolant is √3-Lipschitz (each gradient component is a mean of node differences ≤ h),
-  // plus one spacing for the swept (not exact) node distances away from the surface.
   const double slack = B.sdf.spacing();
-  for (const Cluster& cl : A.clusters) {
+  for (const ContactPointSet::Cluster& cl : S.clusters) {
     const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
                           t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],
                           t[2] + R[6] * cl.c[0] + R[7] * cl.c[1] + R[8] * cl.c[2]};
@@ -401,13 +432,13 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
     double gc[3];
     const double phi_c = B.sdf.query(xc, gc);  // +inf outside B's grid: not a reason to skip
     if (std::isfinite(phi_c) && phi_c > 1.7320508075688772 * cl.radius + slack) continue;
-    tot.tested += cl.end - cl.begin;
+    if (counters) counters->tested += cl.end - cl.begin;
     for (std::size_t f = cl.begin; f < cl.end; ++f) {
       const double x[3] = {t[0] + R[0] * cx[f] + R[1] * cy[f] + R[2] * cz[f],
                            t[1] + R[3] * cx[f] + R[4] * cy[f] + R[5] * cz[f],
                            t[2] + R[6] * cx[f] + R[7] * cy[f] + R[8] * cz[f]};
       if (x[0] < lo0 || x[0] > hi0 || x[1] < lo1 || x[1] > hi1 || x[2] < lo2 || x[2] > hi2) continue;
-      ++tot.in_box;
+      if (counters) ++counters->in_box;
       double g[3];
       int tri;
       const double phi = B.sdf.query(x, g, &tri);
@@ -426,31 +457,48 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
                             vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
       const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
       const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
-      const double Af = area[f];
-      tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
-      if (!(pr > 0)) continue;
-      const std::size_t gf = A.first_face + static_cast<std::size_t>(A.face_index[f]);
-      if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
-        out.other_segment[gf] = B.segment;
-        out.other_region[gf] = B.face_region[static_cast<std::size_t>(tri)];
-      }
-      if (out.p_self[gf] == 0) {
-        ++tot.faces;
-        s.touched[s.n_touched++] = gf;
-      }
-      out.p_self[gf] += pr;
-      tot.force += pr * Af;
-      const double k = 0.5 * pr * Af;
-      const double fw[3] = {k * gw[0], k * gw[1], k * gw[2]};
-      F[0] += fw[0], F[1] += fw[1], F[2] += fw[2];
-      TA[0] += rA[1] * fw[2] - rA[2] * fw[1];
-      TA[1] += rA[2] * fw[0] - rA[0] * fw[2];
-      TA[2] += rA[0] * fw[1] - rA[1] * fw[0];
-      TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
-      TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
-      TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
+      visit(f, delta, pr, gw, rA, rB, tri);
     }
   }
+}
+
+// Faces of A inside B: a face at centroid c (ground) with depth δ gets f = ½·p·A·∇φ_B on A at
+// c and −f on B at c.
+void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
+                         const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const {
+  const Part& A = parts_[a];
+  const Part& B = parts_[b];
+  const double* area = A.faces.rows.data() + 3 * A.faces.size;
+  double F[3] = {0, 0, 0}, TA[3] = {0, 0, 0}, TB[3] = {0, 0, 0};  // force on A; torques about p_A, p_B
+  bool touched_pair = false;
+  narrowPhase(A.faces, a, b, motion, prm, &tot,
+              [&](std::size_t f, double delta, double pr, const double* gw, const double* rA, const double* rB, int tri) {
+                const double Af = area[f];
+                tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
+                if (!(pr > 0)) return;
+                touched_pair = true;
+                const std::size_t gf = A.first_face + A.faces.index[f];
+                if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
+                  out.other_segment[gf] = B.segment;
+                  out.other_region[gf] = B.face_region[static_cast<std::size_t>(tri)];
+                }
+                if (out.p_self[gf] == 0) {
+                  ++tot.faces;
+                  s.touched[s.n_touched++] = gf;
+                }
+                out.p_self[gf] += pr;
+                tot.force += pr * Af;
+                const double k = 0.5 * pr * Af;
+                const double fw[3] = {k * gw[0], k * gw[1], k * gw[2]};
+                F[0] += fw[0], F[1] += fw[1], F[2] += fw[2];
+                TA[0] += rA[1] * fw[2] - rA[2] * fw[1];
+                TA[1] += rA[2] * fw[0] - rA[0] * fw[2];
+                TA[2] += rA[0] * fw[1] - rA[1] * fw[0];
+                TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
+                TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
+                TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
+              });
+  if (!touched_pair) return;
   double* fa = out.part_force + 6 * a;
   double* fb = out.part_force + 6 * b;
   for (int i = 0; i < 3; ++i) {
@@ -462,106 +510,22 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
 }
 
 // ---------------------------------------------------------------------------------------------
-// Some faces alone (the tactile ones): the same computation as calcDepths, restricted to them.
+// Probe points (the tactile points): the pressure law at the points themselves.
 
-SelfContactFaces SelfContact::faceSubset(const std::vector<std::size_t>& faces) const {
-  SelfContactFaces sub;
-  sub.size = faces.size();
-  std::vector<long> entry_of(faces_, -1);  // global face -> its index in `faces`
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    if (faces[i] >= faces_) throw std::invalid_argument("self-contact: face index out of range");
-    if (entry_of[faces[i]] >= 0) throw std::invalid_argument("self-contact: a face given twice");
-    entry_of[faces[i]] = static_cast<long>(i);
-  }
-  sub.part_group.push_back(0);
-  for (const Part& P : parts_) {
-    for (std::size_t ci = 0; ci < P.clusters.size(); ++ci) {
-      const Cluster& cl = P.clusters[ci];
-      SelfContactFaces::Group g;
-      g.cluster = ci;
-      g.begin = sub.entry_face.size();
-      for (std::size_t f = cl.begin; f < cl.end; ++f) {
-        const long e = entry_of[P.first_face + static_cast<std::size_t>(P.face_index[f])];
-        if (e < 0) continue;
-        sub.entry_face.push_back(f);
-        sub.entry_out.push_back(static_cast<std::size_t>(e));
-      }
-      g.end = sub.entry_face.size();
-      if (g.end > g.begin) sub.groups.push_back(g);
-    }
-    sub.part_group.push_back(sub.groups.size());
-  }
-  return sub;
-}
-
-void SelfContact::calcFaces(const PartMotion* motion, const SelfContactParams& p, const SelfContactFaces& sub,
-                            SelfContactScratch& s, double* p_self) const {
-  std::fill(p_self, p_self + sub.size, 0.0);
+void SelfContact::calcProbes(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
+                             double* p_self) const {
+  std::fill(p_self, p_self + probes_, 0.0);
   findCandidates(motion, s);
   for (std::size_t c = 0; c < s.candidates; ++c) {
     const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
-    oneWayFaces(a, b, motion, p, sub, p_self);
-    oneWayFaces(b, a, motion, p, sub, p_self);
-  }
-}
-
-// oneWay's tests and arithmetic, line for line, for the subset's faces of A (the forces, the
-// energy and the other skin's name left out: they do not change p_self).
-void SelfContact::oneWayFaces(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
-                              const SelfContactFaces& sub, double* p_self) const {
-  const std::size_t g0 = sub.part_group[a], g1 = sub.part_group[a + 1];
-  if (g0 == g1) return;
-  const Part& A = parts_[a];
-  const Part& B = parts_[b];
-  const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
-  double R[9], t[3];  // R_BA (row-major), t_BA
-  if (!relativePose(A, B, motion[a], motion[b], R, t)) return;
-  const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
-  const double* cx = A.face.data();
-  const double* cy = cx + A.size;
-  const double* cz = cy + A.size;
-  const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
-               hi2 = B.box_hi[2];
-  const double slack = B.sdf.spacing();
-  for (std::size_t gi = g0; gi < g1; ++gi) {
-    const SelfContactFaces::Group& grp = sub.groups[gi];
-    const Cluster& cl = A.clusters[grp.cluster];
-    const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
-                          t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],
-                          t[2] + R[6] * cl.c[0] + R[7] * cl.c[1] + R[8] * cl.c[2]};
-    bool apart = false;
-    for (int i = 0; i < 3 && !apart; ++i) {
-      const double e = std::fabs(R[3 * i]) * cl.e[0] + std::fabs(R[3 * i + 1]) * cl.e[1] + std::fabs(R[3 * i + 2]) * cl.e[2];
-      apart = xc[i] - e > B.box_hi[i] || xc[i] + e < B.box_lo[i];
-    }
-    if (apart) continue;
-    double gc[3];
-    const double phi_c = B.sdf.query(xc, gc);
-    if (std::isfinite(phi_c) && phi_c > 1.7320508075688772 * cl.radius + slack) continue;
-    for (std::size_t en = grp.begin; en < grp.end; ++en) {
-      const std::size_t f = sub.entry_face[en];
-      const double x[3] = {t[0] + R[0] * cx[f] + R[1] * cy[f] + R[2] * cz[f],
-                           t[1] + R[3] * cx[f] + R[4] * cy[f] + R[5] * cz[f],
-                           t[2] + R[6] * cx[f] + R[7] * cy[f] + R[8] * cz[f]};
-      if (x[0] < lo0 || x[0] > hi0 || x[1] < lo1 || x[1] > hi1 || x[2] < lo2 || x[2] > hi2) continue;
-      double g[3];
-      const double phi = B.sdf.query(x, g);
-      if (!(phi < 0)) continue;
-      const double delta = -phi;
-      double gw[3], c[3], rA[3], rB[3];
-      for (int i = 0; i < 3; ++i) {
-        gw[i] = RB[3 * i] * g[0] + RB[3 * i + 1] * g[1] + RB[3 * i + 2] * g[2];
-        rA[i] = RA[3 * i] * cx[f] + RA[3 * i + 1] * cy[f] + RA[3 * i + 2] * cz[f];
-        c[i] = pA[i] + rA[i];
-        rB[i] = c[i] - pB[i];
-      }
-      const double dv[3] = {vA[0] + wA[1] * rA[2] - wA[2] * rA[1] - (vB[0] + wB[1] * rB[2] - wB[2] * rB[1]),
-                            vA[1] + wA[2] * rA[0] - wA[0] * rA[2] - (vB[1] + wB[2] * rB[0] - wB[0] * rB[2]),
-                            vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
-      const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
-      const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
-      if (!(pr > 0)) continue;
-      p_self[sub.entry_out[en]] += pr;
+    for (int dir = 0; dir < 2; ++dir) {
+      const std::size_t x = dir == 0 ? a : b, y = dir == 0 ? b : a;
+      const ContactPointSet& S = parts_[x].probes;
+      if (S.size == 0) continue;
+      narrowPhase(S, x, y, motion, p, nullptr,
+                  [&](std::size_t f, double, double pr, const double*, const double*, const double*, int) {
+                    if (pr > 0) p_self[S.index[f]] += pr;
+                  });
     }
   }
 }

@@ -101,18 +101,24 @@ struct SelfContactOutput {
   double* part_force = nullptr;
 };
 
-/// Some faces for SelfContact::calcFaces (built once by SelfContact::faceSubset): per part the
-/// clusters holding some of them and, per cluster, those faces (their place in the part's
-/// cluster order and in the caller's list).
-struct SelfContactFaces {
-  struct Group {
-    std::size_t cluster = 0, begin = 0, end = 0;  ///< the cluster; its faces in entries [begin, end)
+/// Points of one skin part grouped for the narrow phase: clusters of at most 32 nearby points
+/// (recursive median splits, built once), each with the box of its points (centre, half
+/// extents, half diagonal) and its range in the set's cluster order; per point its coordinates
+/// and weight (rows x, y, z, w, each `size` long, segment frame; w is the face area for faces,
+/// 0 for probes) and its index in the caller's numbering.
+struct ContactPointSet {
+  struct Cluster {
+    double c[3], e[3], radius;
+    std::size_t begin, end;
   };
-  std::vector<std::size_t> part_group;  ///< per part, its groups [part_group[p], part_group[p + 1])
-  std::vector<Group> groups;
-  std::vector<std::size_t> entry_face;  ///< per entry: the face's index in its part's cluster order
-  std::vector<std::size_t> entry_out;   ///< per entry: its index in the caller's list
-  std::size_t size = 0;                 ///< faces in the caller's list
+  std::size_t size = 0;
+  std::vector<double> rows;
+  std::vector<std::size_t> index;  ///< cluster order -> the caller's index
+  std::vector<Cluster> clusters;
+  double box_c[3] = {0, 0, 0}, box_e[3] = {0, 0, 0};  ///< the box of all the points (centre, half extents)
+  /// Built from the points' positions and weights (segment frame).
+  ContactPointSet(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& w);
+  ContactPointSet() = default;
 };
 
 /// Per-evaluation totals.
@@ -128,9 +134,12 @@ class SelfContact {
   /// parts: the skins in part order (closed meshes, segment frame); segments: each part's
   /// segment index (reported as the other segment); ignore: segment pairs that never collide
   /// (joined, excluded). grid: SDF node spacing (m), margin: grid box beyond each skin (m).
+  /// probes: optional probe points (the tactile points), one list per part in its segment
+  /// frame, numbered part after part, for calcProbes; the broad phase's boxes hold them too.
   /// @throws std::invalid_argument as SdfGrid, or if the sizes disagree.
   SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
-              const std::vector<std::pair<int, int>>& ignore, double grid, double margin);
+              const std::vector<std::pair<int, int>>& ignore, double grid, double margin,
+              const std::vector<std::vector<Eigen::Vector3d>>& probes = {});
 
   std::size_t parts() const { return parts_.size(); }
   std::size_t faces() const { return faces_; }
@@ -154,16 +163,14 @@ class SelfContact {
     *n = s.n_touched;
     return s.touched.data();
   }
-  /// The subset of the faces `faces` (global indices, distinct), for calcFaces.
-  /// @throws std::invalid_argument for an index out of range or given twice.
-  SelfContactFaces faceSubset(const std::vector<std::size_t>& faces) const;
-  /// p_self of the subset's faces alone: p_self[i] for faces[i] of faceSubset(), bit for bit
-  /// what calc() writes into out.p_self there: the same broad phase, the same pair, cluster
-  /// and face tests, the same arithmetic per face, and each face's contributions summed in the
-  /// same order (candidate pairs in order, both directions). Broad-phase scratch from s (its
-  /// boxes and pairs only; calcDepths' reset bookkeeping is not touched).
-  void calcFaces(const PartMotion* motion, const SelfContactParams& p, const SelfContactFaces& sub,
-                 SelfContactScratch& s, double* p_self) const;
+  /// The probe points given to the constructor.
+  std::size_t probes() const { return probes_; }
+  /// The self-contact pressure at each probe point: p_self[i] = Σ over the candidate pairs and
+  /// both directions of E_body·δ·(1 + d_body·δ̇)₊ for the point inside the other skin (δ = −φ at
+  /// the point, δ̇ from both segments' velocities there): the law and arithmetic a face centroid
+  /// at the same point gets in calcDepths, bit for bit. Broad-phase scratch from s (its boxes
+  /// and pairs only; calcDepths' reset bookkeeping is not touched).
+  void calcProbes(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s, double* p_self) const;
   /// Both.
   SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
                          const SelfContactOutput& out) const {
@@ -172,36 +179,33 @@ class SelfContact {
   }
 
  private:
-  // A cluster of nearby faces (at most kClusterFaces, by recursive median splits): the box of
-  // their centroids (centre, half extents, half diagonal) and their range in the part's
-  // cluster-ordered face table.
-  struct Cluster {
-    double c[3], e[3], radius;
-    std::size_t begin, end;
-  };
   struct Part {
     SdfGrid sdf;
     int segment = 0;
-    std::size_t first_face = 0, size = 0;
-    std::vector<double> face;      // rows: cx cy cz area, each `size` long, in cluster order
-    std::vector<int> face_index;   // cluster order -> the part's face (triangle) index
-    std::vector<Cluster> clusters;
+    std::size_t first_face = 0;
+    ContactPointSet faces;         // the face centroids and areas (index: the part's triangle)
+    ContactPointSet probes;        // the probe points (index: the caller's numbering)
     std::vector<int> face_region;  // per triangle: region index
     Eigen::Vector3d box_lo, box_hi, box_c, box_e;  // the skin's bounding box (segment frame)
   };
+  // B's frame from A's (R_BA row-major, t_BA), and whether the box of S (on A), seen in B's
+  // frame, overlaps B's box.
+  static bool relativePose(const ContactPointSet& S, const Part& B, const PartMotion& ma, const PartMotion& mb,
+                           double* R, double* t);
+  // The points of S (riding part a) inside part b: per such point with pressure p ≥ 0 (or any
+  // point inside, for the energy) visit(f, delta, p, gw, rA, rB, tri) with f its place in S's
+  // cluster order, the gradient gw (ground), its offsets from both segments' origins (ground)
+  // and B's closest triangle; counters (optional) count the points transformed and looked up.
+  template <class Visit>
+  void narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
+                   const SelfContactParams& p, SelfContactTotals* counters, Visit&& visit) const;
   // Faces of part a inside part b: adds into out and the totals.
-  static bool relativePose(const Part& A, const Part& B, const PartMotion& ma, const PartMotion& mb, double* R,
-                           double* t);
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
               const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const;
 
-  // calcFaces' one direction: the subset's faces of part a inside part b, added into p_self.
-  void oneWayFaces(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
-                   const SelfContactFaces& sub, double* p_self) const;
-
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;
-  std::size_t faces_ = 0;
+  std::size_t faces_ = 0, probes_ = 0;
 };
 
 }  // namespace fetalsim::contact

@@ -77,7 +77,18 @@ void attachToFaces(const SkinMesh& mesh, std::vector<TactilePoint>& points) {
         p.face = static_cast<int>(f);
       }
     }
+    if (p.face >= 0) {
+      p.normal = mesh.faces[static_cast<std::size_t>(p.face)].normal;
+      p.region = mesh.face_region.empty() ? 0 : mesh.face_region[static_cast<std::size_t>(p.face)];
+    }
   }
+}
+
+std::vector<SkinFace> probeFaces(const std::vector<TactilePoint>& points) {
+  std::vector<SkinFace> faces;
+  faces.reserve(points.size());
+  for (const TactilePoint& p : points) faces.push_back({p.position, p.normal, 0.0});
+  return faces;
 }
 
 }  // namespace fetalsim::contact

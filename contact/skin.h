@@ -34,14 +34,21 @@ struct SkinMesh {
 /// concentric rings on the top disc.
 SkinMesh cylinderSkin(double radius, double length, int around, int along, int rings);
 
-/// A tactile point on a skin: where it is and the face whose pressure it reads.
+/// A tactile point on a skin: where it is and which way its skin faces. It reads the pressure
+/// at its own position (contact/pressure_field.h, contact/self_contact.h), not a face's.
 struct TactilePoint {
-  Eigen::Vector3d position;  ///< segment frame
-  int face = -1;             ///< skin face it lies on (the nearest triangle)
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< segment frame
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();    ///< outward unit normal, segment frame
+  int face = -1;    ///< the face of the mesh it was attached to (attachToFaces)
+  int region = -1;  ///< a region index (of the mesh its owner says; -1: none)
 };
 
-/// Assign each point to the face nearest to it (the least distance to the triangle itself, so a
-/// point on the skin gets the face it lies on).
+/// Attach each point to the face nearest to it (the least distance to the triangle itself, so a
+/// point on the skin gets the face it lies on): its face, that face's outward normal and region.
 void attachToFaces(const SkinMesh& mesh, std::vector<TactilePoint>& points);
+
+/// The points as faces of zero area for a pressure field (contact/pressure_field.h): centroid
+/// the point's position, normal the point's; the field's pressure there is the point's.
+std::vector<SkinFace> probeFaces(const std::vector<TactilePoint>& points);
 
 }  // namespace fetalsim::contact

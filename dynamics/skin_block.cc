@@ -16,42 +16,36 @@ std::vector<const contact::SkinMesh*> meshes(const std::vector<SkinPart>& parts)
   for (const SkinPart& part : parts) m.push_back(&part.mesh);
   return m;
 }
-std::vector<contact::SampledPart> sampled(const std::vector<SkinPart>& parts) {
-  std::vector<contact::SampledPart> s;
-  for (const SkinPart& part : parts) s.push_back({&part.mesh, &part.points});
-  return s;
+std::vector<std::vector<contact::SkinFace>> probeFaces(const std::vector<SkinPart>& parts) {
+  std::vector<std::vector<contact::SkinFace>> f;
+  for (const SkinPart& part : parts) f.push_back(contact::probeFaces(part.points));
+  return f;
 }
 }  // namespace
 
 SkinBlock::SkinBlock(SkinParams p)
-    : p_(std::move(p)), field_(meshes(p_.parts)), sampling_(sampled(p_.parts)) {
-  points_ = sampling_.points();
+    : p_(std::move(p)), field_(meshes(p_.parts)), point_field_(contact::PressureField::ofFaces(probeFaces(p_.parts))) {
+  points_ = point_field_.faces();
   faces_ = field_.faces();
+  for (const SkinPart& part : p_.parts)
+    for (const contact::TactilePoint& pt : part.points)
+      if (!(std::abs(pt.normal.norm() - 1.0) < 1e-6))
+        throw std::invalid_argument("skin: a tactile point has no unit normal (attach it to its skin's faces)");
   field_params_.wall = p_.wall;
   field_params_.wall_centre = p_.wall_centre;
   field_params_.fluid = p_.fluid;
   setUpMeasures();  // also each face's area, for the force totals
   if (p_.self_contact) {
     std::vector<int> segments;
-    for (const SkinPart& part : p_.parts) segments.push_back(static_cast<int>(part.segment));
+    std::vector<std::vector<Eigen::Vector3d>> probes;
+    for (const SkinPart& part : p_.parts) {
+      segments.push_back(static_cast<int>(part.segment));
+      probes.emplace_back();
+      for (const contact::TactilePoint& pt : part.points) probes.back().push_back(pt.position);
+    }
     self_ = std::make_unique<contact::SelfContact>(meshes(p_.parts), segments, p_.self_contact_ignore,
-                                                   p_.self_contact_grid, p_.self_contact_margin);
+                                                   p_.self_contact_grid, p_.self_contact_margin, probes);
   }
-  // The faces carrying points, in face order (so part by part), each once.
-  std::vector<std::size_t> faces;
-  for (std::size_t k = 0; k < points_; ++k) faces.push_back(sampling_.face(k));
-  std::sort(faces.begin(), faces.end());
-  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-  for (std::size_t k = 0; k < points_; ++k)
-    point_slot_.push_back(static_cast<std::size_t>(std::lower_bound(faces.begin(), faces.end(), sampling_.face(k)) - faces.begin()));
-  std::size_t i = 0;
-  for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
-    tactile_part_.push_back(i);
-    const std::size_t f0 = field_.firstFace(pi), f1 = f0 + p_.parts[pi].mesh.faces.size();
-    for (; i < faces.size() && faces[i] < f1; ++i) tactile_local_.push_back(faces[i] - f0);
-  }
-  tactile_part_.push_back(i);
-  if (self_) self_tactile_ = self_->faceSubset(faces);
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
@@ -85,8 +79,10 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->motion.assign(p_.parts.size(), contact::PartMotion{});
   ws->wall_zero = std::make_unique<bool[]>(p_.parts.size());  // false: not yet written
   if (self_) ws->self_scratch = self_->makeScratch();
-  ws->p_tactile.assign(tactile_local_.size(), 0.0);
-  ws->p_tactile_self.assign(tactile_local_.size(), 0.0);
+  ws->p_point_wall.assign(points_, 0.0);
+  ws->point_force.assign(6, 0.0);
+  ws->p_point_self.assign(points_, 0.0);
+  ws->point_wall_zero = std::make_unique<bool[]>(p_.parts.size());
   if (self_) ws->tactile_scratch = self_->makeScratch();
   if (betweenSteps()) {
     ws->held_states.assign(kStates * points_, 0.0);
@@ -101,7 +97,7 @@ void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
 
 // Stages 4-5: the pressure field of every part on its segment's current motion (wall and
 // fluid, then self-contact between the parts, added to the faces' pressures and the parts'
-// forces), the force totals, then the tactile samples.
+// forces), the force totals, then (sensors in the solver) the points' pressures.
 void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   const BodyKinematics& kin = *ctx.kinematics;
   SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
@@ -128,35 +124,32 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
     ws.self_force = tot.force;
     ws.self_energy = tot.energy;
   }
-  sampling_.sample(p_face, ws.p_point.data());
+  if (!betweenSteps()) sensePoints(ctx);
 }
 
-// The tactile faces alone: per part the wall and fluid at its faces carrying points
-// (PressureField::calcFaces), plus the self-contact there (SelfContact::calcFaces, from every
-// part's motion), then the points' samples. sense() gives each such face
-// (p_fluid + p_wall) + p_self (the last added only where p_self > 0; adding +0 to a pressure,
-// which is never −0, changes nothing), so these are its values bit for bit.
-void SkinBlock::senseStepState(const EvalContext& ctx, const double*) const {
+// Each point as a face of zero area in the probe field (wall and fluid at the point), plus the
+// self-contact pressure at the point (zero but where it lies inside another segment's skin).
+void SkinBlock::sensePoints(const EvalContext& ctx) const {
+  if (points_ == 0) return;
   const BodyKinematics& kin = *ctx.kinematics;
   SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
-  double* pt = ws.p_tactile.data();
+  double* pp = ws.p_point.data();
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
-  }
-  for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
-    const std::size_t i0 = tactile_part_[pi], i1 = tactile_part_[pi + 1];
-    if (i1 > i0) field_.calcFaces(pi, ws.motion[pi], field_params_, tactile_local_.data() + i0, i1 - i0, pt + i0);
+    if (p_.parts[pi].points.empty()) continue;
+    point_field_.calcPart(pi, ws.motion[pi], field_params_, pp, ws.p_point_wall.data(), ws.point_force.data(),
+                          &ws.point_wall_zero[pi]);
   }
   if (self_) {
-    double* ps = ws.p_tactile_self.data();
-    self_->calcFaces(ws.motion.data(), p_.self_contact_params, self_tactile_, ws.tactile_scratch, ps);
-    for (std::size_t i = 0; i < ws.p_tactile.size(); ++i)
-      if (ps[i] > 0) pt[i] += ps[i];
+    double* ps = ws.p_point_self.data();
+    self_->calcProbes(ws.motion.data(), p_.self_contact_params, ws.tactile_scratch, ps);
+    for (std::size_t k = 0; k < points_; ++k)
+      if (ps[k] > 0) pp[k] += ps[k];
   }
-  double* pp = ws.p_point.data();
-  for (std::size_t k = 0; k < points_; ++k) pp[k] = pt[point_slot_[k]];
 }
+
+void SkinBlock::senseStepState(const EvalContext& ctx, const double*) const { sensePoints(ctx); }
 
 std::vector<std::string> SkinBlock::signalNames() const {
   std::vector<std::string> n;

@@ -1,11 +1,15 @@
 #pragma once
 // Skin and touch as one ODE block (MODEL.md §2-3), the adapter of contact::PressureField and
-// contact::TactileSampling: per RHS evaluation each skin face gets a pressure from the uterine
-// wall and the amniotic fluid and its force −p·A·n (the field, in contact/); each tactile point
-// reads the pressure of the face it lies on and drives its Merkel cell (1 state) and tactile
+// contact::SelfContact: per RHS evaluation each face of the physics skin (SkinPart::mesh, a
+// resolution chosen for the forces' accuracy) gets a pressure from the uterine wall and the
+// amniotic fluid and its force −p·A·n (the field, in contact/); each tactile point reads the
+// pressure at its own position, by the same laws (its depth into the wall and its normal speed
+// into the fluid, a second field over the points as faces of zero area; its depth into the
+// other segments' signed distance grids), and drives its Merkel cell (1 state) and tactile
 // interneuron (the spinal-neuron filter, 2 states). The physics does not depend on where the
-// sensors are: forces come from every face, sensors only sample. This block maps the segments'
-// kinematics onto the field and its 3 states per point onto the Merkel and IN kernels.
+// sensors are: forces come from the physics faces only, sensors only probe. This block maps the
+// segments' kinematics onto the fields and its 3 states per point onto the Merkel and IN
+// kernels.
 //
 // Exports merkel_k (exact slope) and in_k (biproper; slope estimated by the delay line).
 // Self-contact (contact::SelfContact, optional) joins the field: each face's pressure is
@@ -36,15 +40,14 @@
 #include "contact/pressure_field.h"
 #include "contact/self_contact.h"
 #include "contact/skin.h"
-#include "contact/tactile_sampling.h"
 #include "dynamics/ode_block.h"
 
 namespace fetalsim::dynamics {
 
 struct SkinPart {
   std::size_t segment = 0;
-  contact::SkinMesh mesh;
-  std::vector<contact::TactilePoint> points;
+  contact::SkinMesh mesh;                     ///< the physics skin: wall, fluid and self-contact forces
+  std::vector<contact::TactilePoint> points;  ///< position, outward normal, region (of mesh.regions)
 };
 
 /// What the skin's measures (skin_measures.cc) look for: the hand-face contact of MODEL.md
@@ -88,7 +91,8 @@ struct SkinParams {
 };
 
 /// The skin's per-evaluation data: pressure per face (Pa; fluid + wall + self-contact), wall
-/// pressure per face (Pa), pressure per tactile point (Pa), and per skin part the summed
+/// pressure per face (Pa), pressure per tactile point (Pa; written by sense() only where the
+/// sensors are in the solver, else by the step-state sense and the touch measures), and per skin part the summed
 /// spatial force of its faces (torque about the segment origin, force; ground; 6 values).
 /// Self-contact, per face (zero / −1 without it): its pressure p_self (Pa), the other
 /// segment's index (−1: none) and the other skin's region at the contact point (an index into
@@ -104,9 +108,10 @@ struct SkinWorkspace : BlockWorkspace {
   std::unique_ptr<bool[]> wall_zero;        // per part: its p_wall holds zeros (PressureField::calcPart)
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
-  // senseStepState: the pressure of each face carrying points (SkinBlock's tactile faces),
-  // its self-contact part, and the self-contact's broad-phase scratch.
-  std::vector<double> p_tactile, p_tactile_self;
+  // The points' sense: their wall pressure and the probe field's (zero) force, the probe field's
+  // wall flags per part, their self-contact pressure and its broad-phase scratch.
+  std::vector<double> p_point_wall, point_force, p_point_self;
+  std::unique_ptr<bool[]> point_wall_zero;
   contact::SelfContactScratch tactile_scratch;
 };
 
@@ -129,10 +134,11 @@ class SkinBlock : public OdeBlock {
   void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
   void initialState(std::mt19937_64&, double* y0) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
+  /// The physics faces' pressures and forces and, where the sensors are in the solver, the
+  /// points' pressures.
   void sense(const EvalContext& ctx, const double* y) const override;
-  /// For the between-step states: only the pressures of the faces carrying tactile points
-  /// (wall and fluid of their parts, self-contact at them) and the points' samples (p_point),
-  /// bit for bit what sense() gives them; the workspace's other fields are left as they were.
+  /// For the between-step states: only the points' pressures (p_point); the workspace's other
+  /// fields are left as they were.
   void senseStepState(const EvalContext& ctx, const double* y) const override;
   bool signalsNeedSense() const override { return false; }  // Merkel and IN outputs are states
   std::vector<std::string> signalNames() const override;
@@ -155,6 +161,7 @@ class SkinBlock : public OdeBlock {
 
   std::size_t points() const { return points_; }
   bool betweenSteps() const { return p_.sensors == SensorIntegration::BetweenSteps && points_ > 0; }
+  /// Faces of the physics skin.
   std::size_t faces() const { return field_.faces(); }
   const SkinParams& params() const { return p_; }
   /// The self-contact bank (null without self-contact).
@@ -163,8 +170,8 @@ class SkinBlock : public OdeBlock {
  private:
   SkinParams p_;
   std::size_t points_ = 0, faces_ = 0;
-  contact::PressureField field_;
-  contact::TactileSampling sampling_;
+  contact::PressureField field_;        // the physics faces
+  contact::PressureField point_field_;  // the tactile points as faces of zero area
   contact::PressureFieldParams field_params_;
   // Measures: each face's part, area and region; each point's (segment, region) group.
   std::vector<std::size_t> face_part_;
@@ -175,11 +182,8 @@ class SkinBlock : public OdeBlock {
   std::vector<std::string> point_group_names_;
   void setUpMeasures();
   std::unique_ptr<contact::SelfContact> self_;
-  // The faces carrying points (global, ascending, each once): per part its range
-  // [tactile_part_[p], tactile_part_[p + 1]) of tactile_local_ (indices into the part's faces);
-  // per point its face's index in that list; the same faces for the self-contact.
-  std::vector<std::size_t> tactile_part_, tactile_local_, point_slot_;
-  contact::SelfContactFaces self_tactile_;
+  // The points' pressures into ws.p_point: wall and fluid at each point, plus self-contact.
+  void sensePoints(const EvalContext& ctx) const;
 
   static constexpr std::size_t kHeld = kStates + 1;  // per point between steps: x, w1, w2, drive
   std::vector<std::string> sensorStateNames() const;

@@ -12,8 +12,8 @@
 namespace fetalsim::dynamics {
 
 namespace {
-// Columns of "contact": always the first three, then two per hand.
-constexpr std::size_t kContactFixed = 3;
+// Columns of "contact": always the first five, then two per hand.
+constexpr std::size_t kContactFixed = 5;
 }  // namespace
 
 void SkinBlock::setUpMeasures() {
@@ -35,7 +35,7 @@ void SkinBlock::setUpMeasures() {
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const SkinPart& part = p_.parts[pi];
     for (const contact::TactilePoint& pt : part.points) {
-      const int region = part.mesh.face_region.empty() ? 0 : part.mesh.face_region[static_cast<std::size_t>(pt.face)];
+      const int region = pt.region < 0 ? 0 : pt.region;
       const auto key = std::make_pair(part.segment, region);
       auto it = groups.find(key);
       if (it == groups.end()) {
@@ -57,7 +57,7 @@ std::vector<MeasureGroup> SkinBlock::measureGroups() const {
   const SkinMeasureParams& mp = p_.measures;
   std::vector<MeasureGroup> g;
   // 0. contact: per sample.
-  MeasureGroup c{"contact", {"wall_force", "self_force", "wall_contact"}, mp.contact_rate};
+  MeasureGroup c{"contact", {"wall_force", "self_force", "wall_contact", "wall_area", "self_area"}, mp.contact_rate};
   if (mp.head >= 0)
     for (const auto& [name, seg] : mp.hands) {
       c.columns.push_back("hfc_" + name);
@@ -139,16 +139,20 @@ void SkinBlock::measure(std::size_t m, const EvalContext& ctx, const double* y, 
   if (m == 0) {
     // Forces: Σ p·A over the faces (wall), and half of it for self-contact (both skins of a
     // contact feel its pressure: half is the force one side exerts on the other).
-    double wall = 0, self = 0;
-    bool wall_contact = false;
+    // Areas: the faces pressed above the threshold (self-contact: half of both skins' faces,
+    // the patch once).
+    double wall = 0, self = 0, wall_area = 0, self_area = 0;
     for (std::size_t f = 0; f < faces_; ++f) {
       wall += ws.p_wall[f] * face_area_[f];
       self += ws.p_self[f] * face_area_[f];
-      wall_contact = wall_contact || ws.p_wall[f] > mp.threshold;
+      if (ws.p_wall[f] > mp.threshold) wall_area += face_area_[f];
+      if (ws.p_self[f] > mp.threshold) self_area += face_area_[f];
     }
     row[0] = wall;
     row[1] = 0.5 * self;
-    row[2] = wall_contact ? 1.0 : 0.0;
+    row[2] = wall_area > 0 ? 1.0 : 0.0;
+    row[3] = wall_area;
+    row[4] = 0.5 * self_area;
     if (mp.head < 0) return;
     // Hand-face contact (MODEL.md §1.3): a hand face pressed by the head's face region above
     // the threshold, or a face-region face of the head pressed by the hand. Its force: Σ p·A
@@ -195,6 +199,7 @@ void SkinBlock::measure(std::size_t m, const EvalContext& ctx, const double* y, 
   // states.
   const bool merkel_in_y = stateSize() == kStates * points_;
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  if ((m == 4 || m == 6) && betweenSteps()) sensePoints(ctx);  // sense() left the points alone
   if (m == 4) {
     for (std::size_t k = 0; k < points_; ++k) {
       row[k] = ws.p_point[k];

@@ -31,7 +31,9 @@ struct SiteDesc {
 /// (contact::SkinMesh::face_region indexes contact::SkinMesh::regions).
 struct SkinDesc {
   int segment = 0;
-  contact::SkinMesh mesh;
+  contact::SkinMesh mesh;     ///< the skin: tactile points, mass properties, drawing
+  contact::SkinMesh physics;  ///< the physics skin (wall, fluid, self-contact); empty: the skin itself
+  const contact::SkinMesh& physicsMesh() const { return physics.triangles.empty() ? mesh : physics; }
 };
 
 /// One tactile point on a segment's skin.

@@ -735,7 +735,10 @@ void applyRegionRules(Entry& e, contact::SkinMesh& m, double scale) {
 // [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
 // position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
 // region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
-// groups name a mesh's regions.
+// groups name a mesh's regions. `physics = { ... }` gives the physics skin (wall, fluid and
+// self-contact forces) another resolution (around, along, rings, cap_rings, divisions) or, for
+// a mesh, another file: the same shape, placement and region rules; the skin itself carries
+// the tactile points, the mass properties and the drawing.
 void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir) {
   SkinDesc sk;
   sk.segment = names.find(e, "segment", e.requiredText("segment"));
@@ -745,76 +748,102 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
   const std::string shape =
       e.requiredText("shape", {"cylinder", "capsule", "ellipsoid", "superellipsoid", "box", "mesh"});
   const std::string region = e.text("region", "skin");
-  auto res = [&](const char* key, long def, long lo) { return static_cast<int>(e.integer(key, def, lo, 100000)); };
-  // A generated skin of at most kMaxSkinFaces triangles (around = along = 100000 asked for 2e10
-  // and ran out of memory); `faces` is an upper estimate of the shape's count.
-  auto budget = [&](double faces) {
-    if (faces > kMaxSkinFaces) {
-      std::ostringstream os;
-      os << "asks for about " << static_cast<long long>(faces) << " triangles, more than the limit of "
-         << static_cast<long long>(kMaxSkinFaces)
-         << " (lower around, along, rings or divisions)";
-      e.fail("", os.str());
-    }
-  };
-  auto length = [&](const char* key) { return e.required(key, 0, 1e3, true, "m"); };
-  try {
-    if (shape == "cylinder") {
-      // Side and one end disc of a cylinder along +z from z = 0 to length (open at z = 0, where
-      // the segment joins its parent).
-      const double r = length("radius"), l = length("length");
-      const int around = res("around", 24, 3), along = res("along", 6, 1), rings = res("rings", 4, 1);
-      budget(2.0 * around * (along + rings));
-      const std::string end_region = e.text("end_region", "top");
-      sk.mesh = contact::cylinderSkin(r, l, around, along, rings);
-      const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
-      sk.mesh.regions = {region, end_region};
-      sk.mesh.face_region.assign(sk.mesh.triangles.size(), 1);
-      std::fill(sk.mesh.face_region.begin(), sk.mesh.face_region.begin() + static_cast<long>(side_faces), 0);
-    } else if (shape == "capsule") {
-      const double radius = length("radius"), len = length("length");
-      const int around = res("around", 24, 3), along = res("along", 4, 1), cap_rings = res("cap_rings", 6, 1);
-      budget(2.0 * around * (along + 2.0 * cap_rings));
-      sk.mesh = contact::capsuleSkin(radius, len, around, along, cap_rings, region);
-    } else if (shape == "ellipsoid" || shape == "superellipsoid") {
-      const auto a = e.numbers("semi_axes", 3, 0, 1e3);
-      if (a.empty()) e.fail("semi_axes", "is required");
-      const int around = res("around", 32, 3), along = res("along", 16, 2);
-      budget(2.0 * around * along);
-      sk.mesh = shape == "ellipsoid"
-                    ? contact::ellipsoidSkin(a[0], a[1], a[2], around, along, region)
-                    : contact::superellipsoidSkin(a[0], a[1], a[2], e.required("e1", 0, 10, true), e.required("e2", 0, 10, true),
-                                                  around, along, region);
-    } else if (shape == "box") {
-      const auto h = e.numbers("half_sizes", 3, 0, 1e3);
-      if (h.empty()) e.fail("half_sizes", "is required");
-      const int divisions = res("divisions", 4, 1);
-      budget(12.0 * divisions * divisions);
-      sk.mesh = contact::boxSkin(h[0], h[1], h[2], divisions, region);
-    } else {
-      const std::string file = e.requiredText("file");
-      const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
-      recordInputFile(path.string());
-      checkMeshFile(e, path.string());
-      sk.mesh = contact::loadMesh(path.string());
-      if (e.has("region")) {  // one region for the whole mesh, whatever its groups
-        sk.mesh.regions = {region};
-        sk.mesh.face_region.assign(sk.mesh.triangles.size(), 0);
+  // The skin from its own keys (res: e) or the physics skin (res: the physics table, then e).
+  auto build = [&](Entry* phys) {
+    auto res = [&](const char* key, long def, long lo) {
+      if (phys && phys->has(key)) return static_cast<int>(phys->integer(key, def, lo, 100000));
+      return static_cast<int>(e.integer(key, def, lo, 100000));
+    };
+    Entry& where = phys ? *phys : e;
+    // A generated skin of at most kMaxSkinFaces triangles (around = along = 100000 asked for 2e10
+    // and ran out of memory); `faces` is an upper estimate of the shape's count.
+    auto budget = [&](double faces) {
+      if (faces > kMaxSkinFaces) {
+        std::ostringstream os;
+        os << "asks for about " << static_cast<long long>(faces) << " triangles, more than the limit of "
+           << static_cast<long long>(kMaxSkinFaces) << " (lower around, along, rings or divisions)";
+        where.fail("", os.str());
       }
+    };
+    auto length = [&](const char* key) { return e.required(key, 0, 1e3, true, "m"); };
+    contact::SkinMesh mesh;
+    try {
+      if (shape == "cylinder") {
+        // Side and one end disc of a cylinder along +z from z = 0 to length (open at z = 0, where
+        // the segment joins its parent).
+        const double r = length("radius"), l = length("length");
+        const int around = res("around", 24, 3), along = res("along", 6, 1), rings = res("rings", 4, 1);
+        budget(2.0 * around * (along + rings));
+        const std::string end_region = e.text("end_region", "top");
+        mesh = contact::cylinderSkin(r, l, around, along, rings);
+        const std::size_t side_faces = 2 * static_cast<std::size_t>(around) * static_cast<std::size_t>(along);
+        mesh.regions = {region, end_region};
+        mesh.face_region.assign(mesh.triangles.size(), 1);
+        std::fill(mesh.face_region.begin(), mesh.face_region.begin() + static_cast<long>(side_faces), 0);
+      } else if (shape == "capsule") {
+        const double radius = length("radius"), len = length("length");
+        const int around = res("around", 24, 3), along = res("along", 4, 1), cap_rings = res("cap_rings", 6, 1);
+        budget(2.0 * around * (along + 2.0 * cap_rings));
+        mesh = contact::capsuleSkin(radius, len, around, along, cap_rings, region);
+      } else if (shape == "ellipsoid" || shape == "superellipsoid") {
+        const auto a = e.numbers("semi_axes", 3, 0, 1e3);
+        if (a.empty()) e.fail("semi_axes", "is required");
+        const int around = res("around", 32, 3), along = res("along", 16, 2);
+        budget(2.0 * around * along);
+        mesh = shape == "ellipsoid"
+                   ? contact::ellipsoidSkin(a[0], a[1], a[2], around, along, region)
+                   : contact::superellipsoidSkin(a[0], a[1], a[2], e.required("e1", 0, 10, true), e.required("e2", 0, 10, true),
+                                                 around, along, region);
+      } else if (shape == "box") {
+        const auto h = e.numbers("half_sizes", 3, 0, 1e3);
+        if (h.empty()) e.fail("half_sizes", "is required");
+        const int divisions = res("divisions", 4, 1);
+        budget(12.0 * divisions * divisions);
+        mesh = contact::boxSkin(h[0], h[1], h[2], divisions, region);
+      } else {
+        const std::string file = phys ? phys->requiredText("file") : e.requiredText("file");
+        const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
+        recordInputFile(path.string());
+        checkMeshFile(where, path.string());
+        mesh = contact::loadMesh(path.string());
+        if (e.has("region")) {  // one region for the whole mesh, whatever its groups
+          mesh.regions = {region};
+          mesh.face_region.assign(mesh.triangles.size(), 0);
+        }
+      }
+      const double scale = shape == "mesh" ? e.number("scale", 1.0, 0, 1e6, true) : 1.0;
+      if (mesh.regions.empty()) mesh.regions = {region};
+      applyRegionRules(e, mesh, scale);
+      const Eigen::Matrix3d R = rotationOf(e).toRotationMatrix();
+      const Eigen::Vector3d p = e.vec3("position");
+      if (scale != 1.0 || p.squaredNorm() > 0 || !R.isIdentity(0)) contact::transformMesh(mesh, R, p, scale);
+    } catch (const contact::MeshError& err) {
+      where.fail("file", std::string("cannot be used: ") + err.what());
+    } catch (const std::invalid_argument& err) {
+      where.fail("", std::string("cannot be built: ") + err.what());
     }
-    const double scale = shape == "mesh" ? e.number("scale", 1.0, 0, 1e6, true) : 1.0;
-    if (sk.mesh.regions.empty()) sk.mesh.regions = {region};
-    applyRegionRules(e, sk.mesh, scale);
-    const Eigen::Matrix3d R = rotationOf(e).toRotationMatrix();
-    const Eigen::Vector3d p = e.vec3("position");
-    if (scale != 1.0 || p.squaredNorm() > 0 || !R.isIdentity(0)) contact::transformMesh(sk.mesh, R, p, scale);
-  } catch (const contact::MeshError& err) {
-    e.fail("file", std::string("cannot be used: ") + err.what());
-  } catch (const std::invalid_argument& err) {
-    e.fail("", std::string("cannot be built: ") + err.what());
+    if (mesh.face_region.empty()) mesh.face_region.assign(mesh.triangles.size(), 0);
+    if (mesh.regions.empty()) mesh.regions = {region};
+    return mesh;
+  };
+  sk.mesh = build(nullptr);
+  if (e.has("physics")) {
+    Entry phys = e.sub(*e.table("physics"), e.where() + ".physics");
+    static const std::map<std::string, std::vector<std::string>> keys = {
+        {"cylinder", {"around", "along", "rings"}}, {"capsule", {"around", "along", "cap_rings"}},
+        {"ellipsoid", {"around", "along"}},         {"superellipsoid", {"around", "along"}},
+        {"box", {"divisions"}},                     {"mesh", {"file"}}};
+    const std::vector<std::string>& allowed = keys.at(shape);
+    bool any = false;
+    for (const std::string& k : allowed) any = any || phys.has(k);
+    if (!any) {
+      std::string list;
+      for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
+      phys.fail("", "must give the physics skin's " + list + " (a " + shape + " skin)");
+    }
+    sk.physics = build(&phys);
+    phys.finish();
   }
-  if (sk.mesh.face_region.empty()) sk.mesh.face_region.assign(sk.mesh.triangles.size(), 0);
-  if (sk.mesh.regions.empty()) sk.mesh.regions = {region};
   e.finish();
   md.skins.push_back(std::move(sk));
 }
@@ -990,10 +1019,10 @@ void readSelfContact(Entry& e, ModelDescription& md, const Names& names) {
   // The depth inside a skin is its signed distance: every skin must be closed.
   if (c.enabled)
     for (const SkinDesc& sk : md.skins) {
-      const std::string problem = contact::closedMeshProblem(sk.mesh);
+      std::string problem = contact::closedMeshProblem(sk.physicsMesh());
       if (!problem.empty())
         e.fail("", "needs closed skins, and segment '" + md.body.segments[static_cast<std::size_t>(sk.segment)].name +
-                       "''s is not: " + problem);
+                       "''s " + (sk.physics.triangles.empty() ? "" : "physics skin ") + "is not: " + problem);
     }
   e.finish();
 }

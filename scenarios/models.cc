@@ -64,8 +64,9 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
     os << line;
   }
   for (const auto& sk : md.skins) {
-    os << "skin of " << segmentName(md, sk.segment) << ": " << sk.mesh.triangles.size() << " faces, "
-       << sk.mesh.area() * 1e4 << " cm^2; regions";
+    os << "skin of " << segmentName(md, sk.segment) << ": " << sk.mesh.triangles.size() << " faces";
+    if (!sk.physics.triangles.empty()) os << " (physics skin " << sk.physics.triangles.size() << " faces)";
+    os << ", " << sk.mesh.area() * 1e4 << " cm^2; regions";
     for (std::size_t r = 0; r < sk.mesh.regions.size(); ++r) {
       std::size_t faces = 0;
       int points = 0;
@@ -78,23 +79,28 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
   // Per segment: joint DOF, skin faces, tactile points; per region: tactile points.
   {
     static const int dof[] = {0, 1, 2, 3, 6};
-    os << "per segment:    segment          joint      DOF  skin faces  tactile points\n";
-    std::size_t tot_dof = 0, tot_faces = 0, tot_points = 0;
+    os << "per segment:    segment          joint      DOF  skin faces  physics faces  tactile points\n";
+    std::size_t tot_dof = 0, tot_faces = 0, tot_physics = 0, tot_points = 0;
     for (std::size_t i = 0; i < md.body.segments.size(); ++i) {
       const auto& sgm = md.body.segments[i];
-      std::size_t faces = 0, points = 0;
+      std::size_t faces = 0, physics = 0, points = 0;
       for (const auto& sk : md.skins)
-        if (sk.segment == static_cast<int>(i)) faces += sk.mesh.triangles.size();
+        if (sk.segment == static_cast<int>(i)) {
+          faces += sk.mesh.triangles.size();
+          physics += sk.physicsMesh().triangles.size();
+        }
       for (const auto& t : md.tactile) points += t.segment == static_cast<int>(i) ? 1 : 0;
       const int d = dof[static_cast<int>(sgm.joint)];
       tot_dof += static_cast<std::size_t>(d);
       tot_faces += faces;
+      tot_physics += physics;
       tot_points += points;
-      std::snprintf(line, sizeof line, "                %-16s %-9s %4d  %10zu  %14zu\n", sgm.name.c_str(),
-                    joints[static_cast<int>(sgm.joint)], d, faces, points);
+      std::snprintf(line, sizeof line, "                %-16s %-9s %4d  %10zu  %13zu  %14zu\n", sgm.name.c_str(),
+                    joints[static_cast<int>(sgm.joint)], d, faces, physics, points);
       os << line;
     }
-    std::snprintf(line, sizeof line, "                %-16s %-9s %4zu  %10zu  %14zu\n", "total", "", tot_dof, tot_faces, tot_points);
+    std::snprintf(line, sizeof line, "                %-16s %-9s %4zu  %10zu  %13zu  %14zu\n", "total", "", tot_dof, tot_faces,
+                  tot_physics, tot_points);
     os << line;
     if (!md.tactile.empty()) {
       std::vector<std::string> names;
@@ -151,7 +157,7 @@ void measureParams(const ModelDescription& md, const Scenario& sc, SkinMeasurePa
   const long h = segment(head);
   const SkinDesc* hs = h >= 0 ? skinOf(h) : nullptr;
   if (!hs) return off("measures.head", "the model has no skinned segment '" + head + "'");
-  const auto& regions = hs->mesh.regions;
+  const auto& regions = hs->physicsMesh().regions;
   const auto r = std::find(regions.begin(), regions.end(), face);
   if (r == regions.end()) return off("measures.face_region", "the skin of '" + head + "' has no region '" + face + "'");
   std::vector<std::pair<std::string, std::size_t>> hands;
@@ -296,24 +302,22 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   for (const SkinDesc& sk : md.skins) {
     SkinPart part;
     part.segment = static_cast<std::size_t>(sk.segment);
-    part.mesh = sk.mesh;
+    part.mesh = sk.physicsMesh();
     for (const TactileDesc& t : md.tactile) {
       if (t.segment != sk.segment) continue;
       contact::TactilePoint pt;
       pt.position = t.position;
       part.points.push_back(pt);
     }
-    contact::attachToFaces(part.mesh, part.points);
-    // Each point reads the pressure of its own face: two points on one face would be one
-    // sensor twice. The skin's resolution must separate them (checked here, once).
-    std::vector<long> owner(part.mesh.faces.size(), -1);
-    for (std::size_t i = 0; i < part.points.size(); ++i) {
-      long& o = owner[static_cast<std::size_t>(part.points[i].face)];
-      if (o >= 0)
-        throw InputError(md.origin + ": [tactile] points " + std::to_string(o) + " and " + std::to_string(i) + " on segment '" +
-                         md.body.segments[part.segment].name + "' fall on the same skin face " + std::to_string(part.points[i].face) +
-                         ": refine that segment's [[skin]] so that every tactile point has a face of its own");
-      o = static_cast<long>(i);
+    // Each point reads the pressure at its own position, with the normal of the skin face it
+    // lies on; its region is that face's, as a region of the physics skin (added there, without
+    // faces, if the physics skin has none of it).
+    contact::attachToFaces(sk.mesh, part.points);
+    for (contact::TactilePoint& pt : part.points) {
+      const std::string& name = sk.mesh.regions[static_cast<std::size_t>(pt.region)];
+      auto it = std::find(part.mesh.regions.begin(), part.mesh.regions.end(), name);
+      if (it == part.mesh.regions.end()) it = part.mesh.regions.insert(part.mesh.regions.end(), name);
+      pt.region = static_cast<int>(it - part.mesh.regions.begin());
     }
     std::size_t k = 0;
     for (const TactileDesc& t : md.tactile) {
@@ -438,7 +442,8 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   if (md.uterus.enabled && !md.skins.empty())
     cm.report += describePostureCheck(md, checkInitialPosture(md, cm.engine->multibody(), false));
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
-       << " muscles, " << md.skins.size() << " skins, " << n_tactile << " tactile points, " << md.sites.size() << " sites";
+       << " muscles, " << md.skins.size() << " skins (" << (skin ? skin->faces() : 0) << " physics faces), " << n_tactile
+       << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)
     desc << "; I_tonic " << cp.oscillator.i_tonic << ", Ib in " << sc.text("neuro.tendon_organ_units") << ", learning "
          << (cp.learn ? "on" : "frozen") << (md.circuit.muscle_to_alpha ? "" : ", no muscle-to-alpha paths (M10 III-D)");

@@ -101,19 +101,19 @@ TEST_CASE("hand-face contact: a hand face pressed by the head's face region, or 
   SkinBlock block(p);
   const auto groups = block.measureGroups();
   REQUIRE(groups[0].name == "contact");
-  REQUIRE(groups[0].columns.size() == 7);
-  CHECK(groups[0].columns[3] == "hfc_hand_left");
-  CHECK(groups[0].columns[6] == "hfc_hand_right_force");
+  REQUIRE(groups[0].columns.size() == 9);
+  CHECK(groups[0].columns[5] == "hfc_hand_left");
+  CHECK(groups[0].columns[8] == "hfc_hand_right_force");
   auto wsb = block.makeWorkspace();
   auto& ws = static_cast<SkinWorkspace&>(*wsb);
   EvalContext ctx;
   ctx.workspace = wsb.get();
-  std::vector<double> row(7);
+  std::vector<double> row(9);
   auto eval = [&] {
     block.measure(0, ctx, nullptr, row.data());
     return row;
   };
-  CHECK(eval() == std::vector<double>(7, 0.0));
+  CHECK(eval() == std::vector<double>(9, 0.0));
   // A left-hand face pressed by the head's face region at 5 Pa: the left hand touches, with
   // force p·A; the threshold is 1 Pa, so 0.5 Pa would not count.
   const std::size_t f_left = nh + 3;
@@ -121,31 +121,33 @@ TEST_CASE("hand-face contact: a hand face pressed by the head's face region, or 
   ws.self_other[f_left] = 0;
   ws.self_other_region[f_left] = 0;
   eval();
-  CHECK(row[3] == 1.0);
-  CHECK(row[4] == doctest::Approx(5.0 * p.parts[1].mesh.faces[3].area));
-  CHECK(row[5] == 0.0);
+  CHECK(row[5] == 1.0);
+  CHECK(row[6] == doctest::Approx(5.0 * p.parts[1].mesh.faces[3].area));
+  CHECK(row[7] == 0.0);
   CHECK(row[1] == doctest::Approx(0.5 * 5.0 * p.parts[1].mesh.faces[3].area));
+  CHECK(row[3] == 0.0);                                                  // no wall contact area
+  CHECK(row[4] == doctest::Approx(0.5 * p.parts[1].mesh.faces[3].area));  // the patch once
   // The same face pressed by the scalp instead: no hand-face contact (self-contact force stays).
   ws.self_other_region[f_left] = 1;
   eval();
-  CHECK(row[3] == 0.0);
-  CHECK(row[4] == 0.0);
+  CHECK(row[5] == 0.0);
+  CHECK(row[6] == 0.0);
   ws.p_self[f_left] = 0.5;
   ws.self_other_region[f_left] = 0;
   eval();
-  CHECK(row[3] == 0.0);
+  CHECK(row[5] == 0.0);
   ws.p_self[f_left] = 0;
   // A face-region face of the head pressed by the right hand; a scalp face pressed by it does
   // not count.
   ws.p_self[nh - 1] = 3.0;  // a scalp face
   ws.self_other[nh - 1] = 2;
   eval();
-  CHECK(row[5] == 0.0);
+  CHECK(row[7] == 0.0);
   ws.p_self[0] = 3.0;  // a face-region face
   ws.self_other[0] = 2;
   eval();
-  CHECK(row[5] == 1.0);
-  CHECK(row[3] == 0.0);
-  CHECK(row[6] == 0.0);  // the force is counted on the hand's faces
+  CHECK(row[7] == 1.0);
+  CHECK(row[5] == 0.0);
+  CHECK(row[8] == 0.0);  // the force is counted on the hand's faces
   (void)nl;
 }

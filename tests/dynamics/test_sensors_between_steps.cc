@@ -150,7 +150,9 @@ SkinParams onePointSkin(int refine) {
   SkinPart part;
   part.segment = 0;
   part.mesh = contact::cylinderSkin(0.025, 0.1, 12, 5, 3);
-  part.points.push_back({Eigen::Vector3d(0.025, 0.0, 0.05), -1});
+  contact::TactilePoint tp;
+  tp.position = Eigen::Vector3d(0.025, 0.0, 0.05);
+  part.points.push_back(tp);
   contact::attachToFaces(part.mesh, part.points);
   p.parts.push_back(part);
   return p;
@@ -316,10 +318,14 @@ TEST_CASE("sensors between steps: read only through a delay") {
 }
 
 namespace {
-// The tactile-only sense (SkinBlock::senseStepState, what the between-step advance reads)
-// against the full sense() over random postures and speeds around the initial state of the
-// model of scenario text `text`: the points' pressures equal bit for bit. Counts the postures'
-// points with wall, fluid and self-contact pressure (so that the comparison is not vacuous).
+// The points' sense (SkinBlock::senseStepState, what the between-step advance reads) over
+// random postures and speeds around the initial state of the model of scenario text `text`,
+// against the pressure laws evaluated at each point in ground, term by term: the wall
+// (Hunt-Crossley at the point's depth and radial speed), the fluid (the point's normal speed)
+// and the self-contact (every other segment's signed distance grid that may touch it, brute
+// force, no broad phase). The RHS's sense() never writes the points' pressures. Counts the
+// postures' points with wall, fluid and self-contact pressure (so that the comparison is not
+// vacuous).
 struct TactileCounts {
   long compared = 0, wall = 0, fluid = 0, self = 0;
 };
@@ -339,18 +345,11 @@ TactileCounts compareTactileSense(const std::string& text, int trials, double q_
   REQUIRE(b < e.numBlocks());
   const auto& skin = static_cast<const SkinBlock&>(e.block(b));
   REQUIRE(skin.betweenSteps());
+  const SkinParams& sp = skin.params();
   auto& sws = static_cast<SkinWorkspace&>(*ws.blocks[b]);
-  std::vector<std::size_t> point_face;
-  {
-    std::size_t k = 0;
-    for (std::size_t pi = 0, f0 = 0; pi < skin.params().parts.size(); ++pi) {
-      for (const auto& pt : skin.params().parts[pi].points) point_face.push_back(f0 + static_cast<std::size_t>(pt.face)), ++k;
-      f0 += skin.params().parts[pi].mesh.faces.size();
-    }
-    REQUIRE(k == skin.points());
-  }
   std::normal_distribution<double> n01(0.0, 1.0);
   const Slice qs = e.qSlice(), us = e.uSlice();
+  const BodyKinematics& kin = ws.kinematics;
   TactileCounts c;
   for (int trial = 0; trial < trials; ++trial) {
     y = y0;
@@ -358,33 +357,54 @@ TactileCounts compareTactileSense(const std::string& text, int trials, double q_
     for (std::size_t i = 0; i < qs.size; ++i) y[qs.offset + i] += s * q_amp * n01(rng);
     for (std::size_t i = 0; i < us.size; ++i) y[us.offset + i] += s * u_amp * n01(rng);
     e.normalize(y.data());
-    e.evaluate(0.0, y.data(), bank, d.data(), ws, ydot.data());  // kinematics and the full sense
-    const std::vector<double> full = sws.p_point;
-    const std::vector<double> face = sws.p_face, wall = sws.p_wall, self = sws.p_self;
     std::fill(sws.p_point.begin(), sws.p_point.end(), -1.0);
+    e.evaluate(0.0, y.data(), bank, d.data(), ws, ydot.data());  // kinematics and the RHS's sense
+    for (double v : sws.p_point) REQUIRE(v == -1.0);  // the RHS left the points alone
     EvalContext ctx;
     ctx.t = 0.0;
     ctx.kinematics = &ws.kinematics;
     ctx.workspace = ws.blocks[b].get();
     skin.senseStepState(ctx, y.data() + e.blockSlice(b).offset);
-    CHECK(sameBits(sws.p_point, full));
-    // The full sense's other outputs are left as they were.
-    CHECK(sameBits(sws.p_face, face));
-    CHECK(sameBits(sws.p_wall, wall));
-    CHECK(sameBits(sws.p_self, self));
-    for (std::size_t k = 0; k < skin.points(); ++k) {
-      const std::size_t f = point_face[k];
-      c.wall += wall[f] > 0;
-      c.self += self[f] > 0;
-      c.fluid += face[f] - wall[f] - self[f] > 0;
+    std::size_t k = 0;
+    for (std::size_t pa = 0; pa < sp.parts.size(); ++pa) {
+      const std::size_t sa = sp.parts[pa].segment;
+      for (const contact::TactilePoint& pt : sp.parts[pa].points) {
+        const Eigen::Vector3d x = kin.p_WB(sa) + kin.R_WB(sa) * pt.position, n = kin.R_WB(sa) * pt.normal;
+        const Eigen::Vector3d vx = kin.pointVelocity(sa, x);
+        const Eigen::Vector3d r = x - sp.wall_centre;
+        const double wall = contact::wallPressure(sp.wall, r.norm(), r.dot(vx) / r.norm());
+        const double fluid = contact::fluidPressure(sp.fluid, vx.dot(n));
+        double self = 0;
+        if (const contact::SelfContact* scn = skin.selfContact()) {
+          for (const auto& [i, j] : scn->allowedPairs()) {
+            if (static_cast<std::size_t>(i) != pa && static_cast<std::size_t>(j) != pa) continue;
+            const std::size_t pb = static_cast<std::size_t>(i) == pa ? static_cast<std::size_t>(j) : static_cast<std::size_t>(i);
+            const std::size_t sb = sp.parts[pb].segment;
+            const Eigen::Vector3d xb = kin.R_WB(sb).transpose() * (x - kin.p_WB(sb));
+            double g[3];
+            const double phi = scn->grid(pb).query(xb.data(), g);
+            if (!(phi < 0)) continue;
+            const Eigen::Vector3d gw = kin.R_WB(sb) * Eigen::Vector3d(g[0], g[1], g[2]);
+            const double delta_dot = -gw.dot(vx - kin.pointVelocity(sb, x));
+            self += sp.self_contact_params.stiffness * -phi * std::max(0.0, 1.0 + sp.self_contact_params.damping * delta_dot);
+          }
+        }
+        const double expect = fluid + wall + self;
+        CHECK(sws.p_point[k] == doctest::Approx(expect).epsilon(1e-9).scale(1e-6));
+        c.wall += wall > 0;
+        c.fluid += fluid > 0;
+        c.self += self > 0;
+        ++k;
+      }
     }
+    REQUIRE(k == skin.points());
     ++c.compared;
   }
   return c;
 }
 }  // namespace
 
-TEST_CASE("sensors between steps: the tactile-only sense gives the full sense's pressures bit for bit, fetus") {
+TEST_CASE("sensors between steps: each point reads the wall, fluid and self-contact at its own position, fetus") {
   const TactileCounts c = compareTactileSense(
       "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/fetus/tpd.toml\"\n[skin]\nsensors = \"between_steps\"\n", 24,
       0.5, 3.0);
@@ -395,7 +415,7 @@ TEST_CASE("sensors between steps: the tactile-only sense gives the full sense's 
   CHECK(c.self > 0);
 }
 
-TEST_CASE("sensors between steps: the tactile-only sense gives the full sense's pressures bit for bit, one joint") {
+TEST_CASE("sensors between steps: each point reads the wall and fluid at its own position, one joint") {
   const TactileCounts c = compareTactileSense(
       "[model]\nfile = \"" + std::string(FETALSIM_MODEL_DIR) + "/simple/uneven.toml\"\n[skin]\nsensors = \"between_steps\"\n",
       200, 1.5, 20.0);

@@ -15,6 +15,7 @@
 #include "dynamics/memory_sink.h"
 #include "dynamics/multibody.h"
 #include "dynamics/simulation.h"
+#include "dynamics/skin_block.h"
 #include "scenarios/model_file.h"
 #include "scenarios/models.h"
 
@@ -287,25 +288,52 @@ TEST_CASE("the one-joint model from its files: 12 muscles, 109 points, the skin 
   for (std::size_t j = 0; j < het.muscles.size(); ++j) CHECK(het.muscles[j].l0 == (j % 4 == 0 ? 0.07 : 0.0));
 }
 
-TEST_CASE("two tactile points on one skin face are refused, the one-joint skins give each its own") {
+TEST_CASE("a skin's physics table gives the forces their own mesh, and the tactile points stay where they were") {
   TempDir dir;
-  // The one-joint model's former skin (24 x 6 x 4 facets) put the uneven layout's 109 points on 81 faces.
+  // The one-joint model's former skin (24 x 6 x 4 facets) as its physics skin: the uneven
+  // layout's 109 points then share 81 of its faces, which is no longer refused (each point
+  // reads the pressure at its own position).
   const std::string coarse = dir.write("coarse.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n"
-                                                      "[[skin]]\nsegment = \"upper\"\naround = 24\nalong = 6\nrings = 4\n");
+                                                      "[[skin]]\nsegment = \"upper\"\nphysics = { around = 24, along = 6, rings = 4 }\n");
   auto compileModel = [](const std::string& file) {
     auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
     return scenarios::compile(sc);
   };
-  CHECK_THROWS_WITH_AS(compileModel(coarse), doctest::Contains("fall on the same skin face"), InputError);
-  for (const char* layout : {"uniform", "uneven"}) {
-    CAPTURE(layout);
-    const auto cm = compileModel(kModels + "/simple/" + layout + ".toml");
-    const auto& tp = cm.statics.at(1);
-    REQUIRE(tp.name == "tactile_points");
-    std::set<double> faces;
-    for (std::size_t r = 0; r < 109; ++r) faces.insert(tp.data[r * tp.columns.size() + 5]);
-    CHECK(faces.size() == 109);
+  auto skinOf = [](const scenarios::CompiledModel& cm) -> const dynamics::SkinBlock& {
+    for (std::size_t i = 0; i < cm.engine->numBlocks(); ++i)
+      if (auto* s = dynamic_cast<const dynamics::SkinBlock*>(&cm.engine->block(i))) return *s;
+    throw std::runtime_error("no skin block");
+  };
+  const auto fine = compileModel(kModels + "/simple/uneven.toml"), cm = compileModel(coarse);
+  CHECK(skinOf(fine).faces() == 2 * 48 * 6 + 48 * (2 * 6 - 1));  // side, then the top disc (one triangle per sector at the centre)
+  CHECK(skinOf(cm).faces() == 2 * 24 * 6 + 24 * (2 * 4 - 1));
+  // The points, their normals and the drawn skin are the skin's, not the physics skin's.
+  for (const char* table : {"tactile_points", "skin_vertices", "skin_faces"}) {
+    CAPTURE(table);
+    auto find = [&](const scenarios::CompiledModel& m) {
+      for (const auto& st : m.statics)
+        if (st.name == table) return st.data;
+      throw std::runtime_error("no table");
+    };
+    CHECK(find(cm) == find(fine));
   }
+  const auto& pa = skinOf(cm).params().parts.at(0).points;
+  const auto& pb = skinOf(fine).params().parts.at(0).points;
+  REQUIRE(pa.size() == 109);
+  for (std::size_t k = 0; k < pa.size(); ++k) {
+    CHECK(pa[k].position == pb[k].position);
+    CHECK(pa[k].normal == pb[k].normal);
+  }
+  // Keys: the shape's resolution keys only, at least one; the usual ranges.
+  auto variant = [&](const std::string& phys) {
+    return dir.write("v.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n[[skin]]\nsegment = \"upper\"\nphysics = " +
+                                   phys + "\n");
+  };
+  CHECK_THROWS_WITH_AS(compileModel(variant("{ divisions = 3 }")), doctest::Contains("physics"), InputError);
+  CHECK_THROWS_WITH_AS(compileModel(variant("{ divisions = 3 }")), doctest::Contains("around, along, rings"), InputError);
+  CHECK_THROWS_WITH_AS(compileModel(variant("{ }")), doctest::Contains("around, along, rings"), InputError);
+  CHECK_THROWS_WITH_AS(compileModel(variant("{ around = 2 }")), doctest::Contains("around"), InputError);
+  CHECK_THROWS_WITH_AS(compileModel(variant("3")), doctest::Contains("must be a table"), InputError);
 }
 
 TEST_CASE("skins from shapes and mesh files, mass from the skin, tactile points placed by rule") {
