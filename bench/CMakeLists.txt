@@ -34,3 +34,7 @@ if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
 else()
   message(STATUS "MuJoCo not found: bench_mujoco_chain (the chain against MuJoCo's RK4) is not built")
 endif()
+# The skin's forces at a stored run's states (the physics-skin convergence study).
+add_executable(skin_forces skin_forces.cc)
+target_link_libraries(skin_forces PRIVATE fetalsim_scenarios)
+fetalsim_link_engine(skin_forces)

@@ -21,6 +21,8 @@ PressureField::PressureField(const std::vector<std::vector<SkinFace>>& parts, st
   for (const std::vector<SkinFace>& faces : parts) {
     first_face_.push_back(faces_);
     faces_ += faces.size();
+    first_chunk_.push_back(chunks_);
+    chunks_ += (faces.size() + kChunk - 1) / kChunk;
     FaceTable t;
     t.size = faces.size();
     t.data.resize(10 * t.size);
@@ -184,6 +186,102 @@ void PressureField::calcPart(std::size_t part, const PartMotion& mo, const Press
       Tz += k * mz[f];
     }
   }
+  for (int i = 0; i < 3; ++i) {
+    force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
+    force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
+  }
+}
+
+void PressureField::calcFluid(std::size_t part, const PartMotion& mo, const PressureFieldParams& p, double* p_fluid,
+                              double* force) const {
+  const FaceTable& t = tables_[part];
+  const double q = 0.5 * p.fluid.density * p.fluid.drag;
+  const double* R = mo.R_WB;
+  double vb[3], wb[3], eb[3];
+  segmentFrame(mo, p, vb, wb, eb);
+  const std::size_t n = t.size;
+  const double *nx = t.row(3), *ny = t.row(4), *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8),
+               *area = t.row(9);
+  double* __restrict pf = p_fluid + first_face_[part];
+  const double v0 = vb[0], v1 = vb[1], v2 = vb[2], w0 = wb[0], w1 = wb[1], w2 = wb[2];
+  double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;  // segment frame
+#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
+  for (std::size_t f = 0; f < n; ++f) {
+    const double vn = v0 * nx[f] + v1 * ny[f] + v2 * nz[f] + w0 * mx[f] + w1 * my[f] + w2 * mz[f];
+    const double vp = std::max(vn, 0.0);
+    const double pr = q * vp * vp;
+    pf[f] = pr;
+    const double k = -pr * area[f];
+    Fx += k * nx[f];
+    Fy += k * ny[f];
+    Fz += k * nz[f];
+    Tx += k * mx[f];
+    Ty += k * my[f];
+    Tz += k * mz[f];
+  }
+  for (int i = 0; i < 3; ++i) {
+    force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
+    force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
+  }
+}
+
+// The wall pass of calcPart alone: a chunk whose bounding sphere lies inside the wall's sphere
+// (the same exact test) has no wall pressure and adds nothing; in the others, the faces outside
+// the sphere get E·δ·(1 + d·δ̇)₊ and their forces are summed (in face order).
+void PressureField::calcWall(std::size_t part, const PartMotion& mo, const PressureFieldParams& p, double* p_wall,
+                             double* force, unsigned char* chunk_zero, double* wall_force) const {
+  const FaceTable& t = tables_[part];
+  const double radius2 = p.wall.radius * p.wall.radius;
+  const double* R = mo.R_WB;
+  double vb[3], wb[3], eb[3];
+  segmentFrame(mo, p, vb, wb, eb);
+  const std::size_t n = t.size;
+  const double *cx = t.row(0), *cy = t.row(1), *cz = t.row(2), *nx = t.row(3), *ny = t.row(4),
+               *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8), *area = t.row(9);
+  double* __restrict d2 = p_wall + first_face_[part];  // squared distances first, wall pressures after
+  double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;
+  const double e0 = eb[0], e1 = eb[1], e2 = eb[2];
+  const double e = std::sqrt(e0 * e0 + e1 * e1 + e2 * e2);
+  const bool inside = (e + reach_[part]) * (1.0 + 1e-9) <= p.wall.radius;
+  double wf = wall_force ? *wall_force : 0.0;
+  for (std::size_t c0 = 0, ci = 0; c0 < n; c0 += kChunk, ++ci) {
+    const std::size_t c1 = std::min(n, c0 + kChunk);
+    const double* ch = &t.chunks[4 * ci];
+    const double gx = ch[0] + e0, gy = ch[1] + e1, gz = ch[2] + e2;
+    if (inside || (std::sqrt(gx * gx + gy * gy + gz * gz) + ch[3]) * (1.0 + 1e-9) <= p.wall.radius) {
+      if (!chunk_zero[ci]) std::fill(d2 + c0, d2 + c1, 0.0);
+      chunk_zero[ci] = 1;
+      continue;
+    }
+    chunk_zero[ci] = 0;
+#pragma omp simd
+    for (std::size_t f = c0; f < c1; ++f) {
+      const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
+      d2[f] = dx * dx + dy * dy + dz * dz;
+    }
+    for (std::size_t f = c0; f < c1; ++f) {
+      if (d2[f] <= radius2) {
+        d2[f] = 0.0;
+        continue;
+      }
+      const double c[3] = {cx[f], cy[f], cz[f]};
+      const double d[3] = {c[0] + e0, c[1] + e1, c[2] + e2};
+      const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
+                           vb[2] + wb[0] * c[1] - wb[1] * c[0]};
+      const double dist = std::sqrt(d2[f]);
+      const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
+      d2[f] = wall;
+      wf += wall * area[f];
+      const double k = -wall * area[f];
+      Fx += k * nx[f];
+      Fy += k * ny[f];
+      Fz += k * nz[f];
+      Tx += k * mx[f];
+      Ty += k * my[f];
+      Tz += k * mz[f];
+    }
+  }
+  if (wall_force) *wall_force = wf;
   for (int i = 0; i < 3; ++i) {
     force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
     force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;

@@ -57,6 +57,22 @@ class PressureField {
   /// all faces of p_wall·A gives, bit for bit, since the others add zero).
   void calcPart(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_face,
                 double* p_wall, double* force, bool* wall_zero = nullptr, double* wall_force = nullptr) const;
+  /// The fluid alone (as calcPart without the wall): each face's fluid pressure into
+  /// p_fluid (from the part's first face on) and the part's summed force into force[6].
+  void calcFluid(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_fluid,
+                 double* force) const;
+  /// The wall alone (as calcPart without the fluid), at the cost of the faces near the wall:
+  /// each face's wall pressure into p_wall (from the part's first face on), the part's summed
+  /// force into force[6] (over the faces outside the wall's sphere only), and p_wall·A of those
+  /// faces added to *wall_force (optional). chunk_zero: the caller's flags, one per chunk of the
+  /// part (chunks(part), from firstChunk(part) in a buffer of totalChunks()), true where the
+  /// chunk's p_wall holds zeros from the caller's last call (then not rewritten); all false at
+  /// first.
+  void calcWall(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_wall, double* force,
+                unsigned char* chunk_zero, double* wall_force = nullptr) const;
+  std::size_t chunks(std::size_t part) const { return (tables_[part].size + kChunk - 1) / kChunk; }
+  std::size_t firstChunk(std::size_t part) const { return first_chunk_[part]; }
+  std::size_t totalChunks() const { return chunks_; }
   /// The pressure p_fluid + p_wall of some faces of one part moving with `m`: out[i] for the
   /// part's face faces[i] (an index into the part's faces), bit for bit what calcPart writes
   /// into p_face there (the same arithmetic per face), without the other faces or the forces.
@@ -81,8 +97,8 @@ class PressureField {
   };
   std::vector<FaceTable> tables_;
   std::vector<double> reach_;  // per part: max |centroid|
-  std::vector<std::size_t> first_face_;
-  std::size_t faces_ = 0;
+  std::vector<std::size_t> first_face_, first_chunk_;
+  std::size_t faces_ = 0, chunks_ = 0;
 };
 
 }  // namespace fetalsim::contact

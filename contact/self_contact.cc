@@ -263,14 +263,18 @@ ContactPointSet::ContactPointSet(const std::vector<Eigen::Vector3d>& x, const st
 
 SelfContact::SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
                          const std::vector<std::pair<int, int>>& ignore, double grid, double margin,
-                         const std::vector<std::vector<Eigen::Vector3d>>& probes) {
+                         const std::vector<std::vector<Eigen::Vector3d>>& probes,
+                         const std::vector<const SkinMesh*>& surfaces) {
   if (parts.size() != segments.size()) throw std::invalid_argument("self-contact: one segment per skin part");
   if (!probes.empty() && probes.size() != parts.size())
     throw std::invalid_argument("self-contact: one list of probe points per skin part");
+  if (!surfaces.empty() && surfaces.size() != parts.size())
+    throw std::invalid_argument("self-contact: one surface mesh per skin part");
   for (std::size_t pi = 0; pi < parts.size(); ++pi) {
     const SkinMesh& m = *parts[pi];
+    const SkinMesh& surface = surfaces.empty() ? m : *surfaces[pi];
     Part p;
-    p.sdf = SdfGrid(m, grid, margin);
+    p.sdf = SdfGrid(surface, grid, margin);
     p.segment = segments[pi];
     p.first_face = faces_;
     std::vector<Eigen::Vector3d> c;
@@ -281,12 +285,27 @@ SelfContact::SelfContact(const std::vector<const SkinMesh*>& parts, const std::v
     }
     p.faces = ContactPointSet(c, area);
     faces_ += p.faces.size;
-    p.face_region.assign(m.triangles.size(), 0);
-    for (std::size_t t = 0; t < m.face_region.size() && t < m.triangles.size(); ++t) p.face_region[t] = m.face_region[t];
+    // The region of each of the grid's triangles (the surface mesh's), as an index into the
+    // part's own regions (by name; −1 for a region the part's mesh does not have).
+    p.face_region.assign(surface.triangles.size(), 0);
+    for (std::size_t t = 0; t < surface.face_region.size() && t < surface.triangles.size(); ++t) {
+      const int r = surface.face_region[t];
+      if (&surface == &m || r < 0 || static_cast<std::size_t>(r) >= surface.regions.size()) {
+        p.face_region[t] = r;
+        continue;
+      }
+      const auto it = std::find(m.regions.begin(), m.regions.end(), surface.regions[static_cast<std::size_t>(r)]);
+      p.face_region[t] = it == m.regions.end() ? -1 : static_cast<int>(it - m.regions.begin());
+    }
     p.box_lo = p.box_hi = m.vertices[0];
-    for (const auto& v : m.vertices) {
-      p.box_lo = p.box_lo.cwiseMin(v);
-      p.box_hi = p.box_hi.cwiseMax(v);
+    for (const SkinMesh* mesh : {&m, &surface})
+      for (const auto& v : mesh->vertices) {
+        p.box_lo = p.box_lo.cwiseMin(v);
+        p.box_hi = p.box_hi.cwiseMax(v);
+      }
+    for (const SkinFace& f : m.faces) {  // the faces' quadrature points may lie outside the vertices' box
+      p.box_lo = p.box_lo.cwiseMin(f.centroid);
+      p.box_hi = p.box_hi.cwiseMax(f.centroid);
     }
     if (!probes.empty()) {
       p.probes = ContactPointSet(probes[pi], std::vector<double>(probes[pi].size(), 0.0));
@@ -480,7 +499,9 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
                 const std::size_t gf = A.first_face + A.faces.index[f];
                 if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
                   out.other_segment[gf] = B.segment;
-                  out.other_region[gf] = B.face_region[static_cast<std::size_t>(tri)];
+                  out.other_region[gf] = tri >= 0 && static_cast<std::size_t>(tri) < B.face_region.size()
+                                             ? B.face_region[static_cast<std::size_t>(tri)]
+                                             : -1;
                 }
                 if (out.p_self[gf] == 0) {
                   ++tot.faces;

@@ -136,10 +136,14 @@ class SelfContact {
   /// (joined, excluded). grid: SDF node spacing (m), margin: grid box beyond each skin (m).
   /// probes: optional probe points (the tactile points), one list per part in its segment
   /// frame, numbered part after part, for calcProbes; the broad phase's boxes hold them too.
+  /// surfaces: optional, per part the closed mesh whose signed distance the grid holds (a finer
+  /// mesh of the same skin, so that the depth is measured to a surface closer to the smooth
+  /// one); by default the part's own mesh.
   /// @throws std::invalid_argument as SdfGrid, or if the sizes disagree.
   SelfContact(const std::vector<const SkinMesh*>& parts, const std::vector<int>& segments,
               const std::vector<std::pair<int, int>>& ignore, double grid, double margin,
-              const std::vector<std::vector<Eigen::Vector3d>>& probes = {});
+              const std::vector<std::vector<Eigen::Vector3d>>& probes = {},
+              const std::vector<const SkinMesh*>& surfaces = {});
 
   std::size_t parts() const { return parts_.size(); }
   std::size_t faces() const { return faces_; }
@@ -185,7 +189,7 @@ class SelfContact {
     std::size_t first_face = 0;
     ContactPointSet faces;         // the face centroids and areas (index: the part's triangle)
     ContactPointSet probes;        // the probe points (index: the caller's numbering)
-    std::vector<int> face_region;  // per triangle: region index
+    std::vector<int> face_region;  // per triangle of the grid's mesh: region index (of the part's mesh)
     Eigen::Vector3d box_lo, box_hi, box_c, box_e;  // the skin's bounding box (segment frame)
   };
   // B's frame from A's (R_BA row-major, t_BA), and whether the box of S (on A), seen in B's

@@ -70,7 +70,11 @@ SkinMesh superquadric(const char* shape, double a, double b, double c, double e1
     return Eigen::Vector3d(a * cb * signedPower(std::cos(w), e2), b * cb * signedPower(std::sin(w), e2),
                            c * signedPower(std::sin(beta), e1));
   };
-  return latLongSkin(around, along - 1, ring_vertex, {0, 0, -c}, {0, 0, c}, region);
+  SkinMesh m = latLongSkin(around, along - 1, ring_vertex, {0, 0, -c}, {0, 0, c}, region);
+  m.surface.kind = SmoothSurface::Kind::Superellipsoid;
+  m.surface.a = a, m.surface.b = b, m.surface.c = c, m.surface.e1 = e1, m.surface.e2 = e2;
+  m.computeFaces();
+  return m;
 }
 
 }  // namespace
@@ -100,7 +104,11 @@ SkinMesh capsuleSkin(double radius, double length, int around, int along, int ca
     return Eigen::Vector3d(rho * std::cos(w), rho * std::sin(w), z);
   };
   const double zp = 0.5 * length + radius;
-  return latLongSkin(around, rings, ring_vertex, {0, 0, -zp}, {0, 0, zp}, region);
+  SkinMesh m = latLongSkin(around, rings, ring_vertex, {0, 0, -zp}, {0, 0, zp}, region);
+  m.surface.kind = SmoothSurface::Kind::Capsule;
+  m.surface.radius = radius, m.surface.half_length = 0.5 * length;
+  m.computeFaces();
+  return m;
 }
 
 SkinMesh closedCylinderSkin(double radius, double length, int around, int along, int disc_rings,
@@ -124,7 +132,11 @@ SkinMesh closedCylinderSkin(double radius, double length, int around, int along,
     const double w = 2 * M_PI * k / around;
     return Eigen::Vector3d(rho * std::cos(w), rho * std::sin(w), z);
   };
-  return latLongSkin(around, rings, ring_vertex, {0, 0, -h}, {0, 0, h}, region);
+  SkinMesh m = latLongSkin(around, rings, ring_vertex, {0, 0, -h}, {0, 0, h}, region);
+  m.surface.kind = SmoothSurface::Kind::CylinderSide;
+  m.surface.radius = radius, m.surface.half_length = h;
+  m.computeFaces();
+  return m;
 }
 
 SkinMesh superellipsoidSkin(double a, double b, double c, double e1, double e2, int around, int along,
@@ -185,6 +197,9 @@ void transformMesh(SkinMesh& m, const Eigen::Matrix3d& R, const Eigen::Vector3d&
   if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-9) || !(R.determinant() > 0))
     throw std::invalid_argument("transformMesh: R is not a rotation (orthonormal with determinant +1)");
   for (auto& v : m.vertices) v = R * (scale * v) + p;
+  m.surface.R = R * m.surface.R;
+  m.surface.p = R * (scale * m.surface.p) + p;
+  m.surface.scale *= scale;
   m.computeFaces();
 }
 

@@ -18,8 +18,44 @@ void SkinMesh::computeFaces() {
     f.centroid = (a + b + c) / 3.0;
     f.area = 0.5 * n.norm();
     f.normal = n.normalized();
+    surface.project(f.centroid, f.normal);
     faces.push_back(f);
   }
+}
+
+bool SmoothSurface::project(Eigen::Vector3d& x_mesh, Eigen::Vector3d& n_mesh) const {
+  if (kind == Kind::None) return false;
+  const Eigen::Vector3d x = R.transpose() * (x_mesh - p) / scale, n_flat = R.transpose() * n_mesh;
+  Eigen::Vector3d y, n;
+  if (kind == Kind::Superellipsoid) {
+    // Barr's inside-outside function F = (|x/a|^(2/e2) + |y/b|^(2/e2))^(e2/e1) + |z/c|^(2/e1)
+    // is homogeneous of degree 2/e1, so x·F(x)^(−e1/2) lies on F = 1; n ∥ ∇F there.
+    const double ax = std::abs(x.x() / a), ay = std::abs(x.y() / b), az = std::abs(x.z() / c);
+    const double A = std::pow(ax, 2 / e2) + std::pow(ay, 2 / e2);
+    const double F = std::pow(A, e2 / e1) + std::pow(az, 2 / e1);
+    if (!(F > 0) || !std::isfinite(F)) return false;
+    y = x * std::pow(F, -0.5 * e1);
+    const double by = std::abs(y.x() / a), bY = std::abs(y.y() / b), bz = std::abs(y.z() / c);
+    const double Ay = std::pow(by, 2 / e2) + std::pow(bY, 2 / e2);
+    const double k = Ay > 0 ? std::pow(Ay, e2 / e1 - 1) : 0.0;
+    n = Eigen::Vector3d(k * std::pow(by, 2 / e2 - 1) * std::copysign(1.0, y.x()) / a,
+                        k * std::pow(bY, 2 / e2 - 1) * std::copysign(1.0, y.y()) / b,
+                        std::pow(bz, 2 / e1 - 1) * std::copysign(1.0, y.z()) / c);
+  } else {
+    const bool side = kind == Kind::CylinderSide || std::abs(x.z()) <= half_length;
+    if (kind == Kind::CylinderSide && std::abs(n_flat.z()) > 0.5) return false;  // an end disc: flat
+    const Eigen::Vector3d centre = side ? Eigen::Vector3d(0, 0, x.z()) : Eigen::Vector3d(0, 0, std::copysign(half_length, x.z()));
+    const Eigen::Vector3d d = x - centre;
+    const double r = d.norm();
+    if (!(r > 0)) return false;
+    n = d / r;
+    y = centre + radius * n;
+  }
+  const double nn = n.norm();
+  if (!(nn > 0) || !std::isfinite(nn) || !y.allFinite()) return false;
+  x_mesh = R * (scale * y) + p;
+  n_mesh = R * (n / nn);
+  return true;
 }
 
 double SkinMesh::area() const {
@@ -62,6 +98,10 @@ SkinMesh cylinderSkin(double radius, double length, int around, int along, int r
     }
   for (int k = 0; k < around; ++k)
     m.triangles.emplace_back(ring_start.back() + k, ring_start.back() + (k + 1) % around, centre);
+  m.surface.kind = SmoothSurface::Kind::CylinderSide;  // the side; the top disc is flat
+  m.surface.radius = radius;
+  m.surface.half_length = 0.5 * length;
+  m.surface.p = Eigen::Vector3d(0, 0, 0.5 * length);
   m.computeFaces();
   return m;
 }

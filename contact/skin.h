@@ -16,6 +16,29 @@ struct SkinFace {
   double area = 0;           ///< m²
 };
 
+/// The smooth surface a generated skin discretises (its vertices lie on it; its flat faces lie
+/// inside it by up to their sagitta): Barr's superellipsoid (the ellipsoid at e1 = e2 = 1),
+/// a capsule along z (cap centres at z = ±half_length) or a cylinder's side about z, in its own
+/// frame, placed in the mesh frame by x_mesh = R·(scale·x) + p. Kind None: the mesh is the
+/// surface (mesh files, boxes, merged meshes).
+struct SmoothSurface {
+  enum class Kind { None, Superellipsoid, Capsule, CylinderSide };
+  Kind kind = Kind::None;
+  double a = 0, b = 0, c = 0, e1 = 1, e2 = 1;  ///< superellipsoid
+  double radius = 0, half_length = 0;          ///< capsule, cylinder side
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double scale = 1;
+  /// Move x (mesh frame) onto the surface along the shape's own projection (from the centre for
+  /// a superellipsoid, whose inside-outside function is homogeneous; from the axis on a
+  /// capsule's or cylinder's side, from a cap's centre on a cap) and set n to the surface's
+  /// outward unit normal there. `n` on entry is the flat face's normal: a cylinder's end-disc
+  /// faces (|n·axis| > 0.5) are flat and stay. Returns false (x, n unchanged) for Kind None, at
+  /// the shape's centre or axis, or where the normal is not finite (a superellipsoid's edge at
+  /// exponents above 2).
+  bool project(Eigen::Vector3d& x, Eigen::Vector3d& n) const;
+};
+
 struct SkinMesh {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Eigen::Vector3i> triangles;  ///< counter-clockwise seen from outside
@@ -24,7 +47,11 @@ struct SkinMesh {
   /// empty face_region means every face is in regions[0] (or unlabelled if regions is empty).
   std::vector<std::string> regions;
   std::vector<int> face_region;
-  /// Fill faces from vertices and triangles.
+  /// The smooth surface the mesh discretises (None: the mesh itself).
+  SmoothSurface surface;
+  /// Fill faces from vertices and triangles: area from the flat triangle; centroid and normal
+  /// the flat triangle's, or with a smooth surface the centroid moved onto it and its normal
+  /// there (each face's pressure is then read on the skin itself, not up to a sagitta inside).
   void computeFaces();
   double area() const;
 };

@@ -16,6 +16,11 @@ std::vector<const contact::SkinMesh*> meshes(const std::vector<SkinPart>& parts)
   for (const SkinPart& part : parts) m.push_back(&part.mesh);
   return m;
 }
+std::vector<const contact::SkinMesh*> fluidMeshes(const std::vector<SkinPart>& parts) {
+  std::vector<const contact::SkinMesh*> m;
+  for (const SkinPart& part : parts) m.push_back(&part.fluidMesh());
+  return m;
+}
 std::vector<std::vector<contact::SkinFace>> probeFaces(const std::vector<SkinPart>& parts) {
   std::vector<std::vector<contact::SkinFace>> f;
   for (const SkinPart& part : parts) f.push_back(contact::probeFaces(part.points));
@@ -24,7 +29,7 @@ std::vector<std::vector<contact::SkinFace>> probeFaces(const std::vector<SkinPar
 }  // namespace
 
 SkinBlock::SkinBlock(SkinParams p)
-    : p_(std::move(p)), field_(meshes(p_.parts)), point_field_(contact::PressureField::ofFaces(probeFaces(p_.parts))) {
+    : p_(std::move(p)), field_(meshes(p_.parts)), fluid_field_(fluidMeshes(p_.parts)), point_field_(contact::PressureField::ofFaces(probeFaces(p_.parts))) {
   points_ = point_field_.faces();
   faces_ = field_.faces();
   for (const SkinPart& part : p_.parts)
@@ -38,14 +43,17 @@ SkinBlock::SkinBlock(SkinParams p)
   if (p_.self_contact) {
     std::vector<int> segments;
     std::vector<std::vector<Eigen::Vector3d>> probes;
+    std::vector<const contact::SkinMesh*> surfaces;
     for (const SkinPart& part : p_.parts) {
       segments.push_back(static_cast<int>(part.segment));
+      surfaces.push_back(part.surface.triangles.empty() ? &part.mesh : &part.surface);
       probes.emplace_back();
       for (const contact::TactilePoint& pt : part.points) probes.back().push_back(pt.position);
     }
     self_ = std::make_unique<contact::SelfContact>(meshes(p_.parts), segments, p_.self_contact_ignore,
-                                                   p_.self_contact_grid, p_.self_contact_margin, probes);
+                                                   p_.self_contact_grid, p_.self_contact_margin, probes, surfaces);
   }
+  for (SkinPart& part : p_.parts) part.surface = contact::SkinMesh{};  // held by the grids now
 }
 
 std::vector<std::string> SkinBlock::stateNames() const {
@@ -69,15 +77,16 @@ std::vector<std::string> SkinBlock::sensorStateNames() const {
 
 std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   auto ws = std::make_unique<SkinWorkspace>();
-  ws->p_face.assign(faces_, 0.0);
   ws->p_wall.assign(faces_, 0.0);
+  ws->p_fluid.assign(fluid_field_.faces(), 0.0);
+  ws->fluid_force.assign(6, 0.0);
+  ws->wall_chunk_zero.assign(field_.totalChunks(), 0);
   ws->p_point.assign(points_, 0.0);
   ws->part_force.assign(6 * p_.parts.size(), 0.0);
   ws->p_self.assign(faces_, 0.0);
   ws->self_other.assign(faces_, -1);
   ws->self_other_region.assign(faces_, -1);
   ws->motion.assign(p_.parts.size(), contact::PartMotion{});
-  ws->wall_zero = std::make_unique<bool[]>(p_.parts.size());  // false: not yet written
   if (self_) ws->self_scratch = self_->makeScratch();
   ws->p_point_wall.assign(points_, 0.0);
   ws->point_force.assign(6, 0.0);
@@ -95,32 +104,30 @@ void SkinBlock::initialState(std::mt19937_64&, double* y0) const {
   for (std::size_t i = 0; i < stateSize(); ++i) y0[i] = 0.0;
 }
 
-// Stages 4-5: the pressure field of every part on its segment's current motion (wall and
-// fluid, then self-contact between the parts, added to the faces' pressures and the parts'
-// forces), the force totals, then (sensors in the solver) the points' pressures.
+// Stages 4-5: per part on its segment's current motion the wall over the physics faces near it
+// and the fluid over the fluid faces, then self-contact between the parts (its forces added to
+// the parts'), the force totals, then (sensors in the solver) the points' pressures.
 void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   const BodyKinematics& kin = *ctx.kinematics;
   SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
-  double* p_face = ws.p_face.data();
   double* p_wall = ws.p_wall.data();
   double* part_force = ws.part_force.data();
-  // The wall force Σ p_wall·A over all faces, summed in face order by the field over the faces
-  // outside the wall's sphere (the others add exact zeros).
+  double* ff = ws.fluid_force.data();
+  // The wall force Σ p_wall·A over the faces outside the wall's sphere (the others add zeros).
   double wall_force = 0;
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
-    field_.calcPart(pi, ws.motion[pi], field_params_, p_face, p_wall, part_force + 6 * pi, &ws.wall_zero[pi],
+    double* f = part_force + 6 * pi;
+    field_.calcWall(pi, ws.motion[pi], field_params_, p_wall, f, ws.wall_chunk_zero.data() + field_.firstChunk(pi),
                     &wall_force);
+    fluid_field_.calcFluid(pi, ws.motion[pi], field_params_, ws.p_fluid.data(), ff);
+    for (int i = 0; i < 6; ++i) f[i] += ff[i];
   }
   ws.wall_force = wall_force;
   if (self_) {
     const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};
     const contact::SelfContactTotals tot = self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out);
-    // p_self is zero but on the faces in contact (adding +0 changes no pressure).
-    std::size_t n_touched = 0;
-    const std::size_t* touched = contact::SelfContact::touchedFaces(ws.self_scratch, &n_touched);
-    for (std::size_t i = 0; i < n_touched; ++i) p_face[touched[i]] += ws.p_self[touched[i]];
     ws.self_force = tot.force;
     ws.self_energy = tot.energy;
   }

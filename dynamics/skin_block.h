@@ -46,8 +46,15 @@ namespace fetalsim::dynamics {
 
 struct SkinPart {
   std::size_t segment = 0;
-  contact::SkinMesh mesh;                     ///< the physics skin: wall, fluid and self-contact forces
+  contact::SkinMesh mesh;                     ///< the physics skin: wall and self-contact forces (and the fluid's)
   std::vector<contact::TactilePoint> points;  ///< position, outward normal, region (of mesh.regions)
+  /// The fluid's drag is integrated over this mesh (a coarser one of the same skin: the drag is
+  /// smooth over the skin, contact is not); empty: over mesh.
+  contact::SkinMesh fluid_mesh;
+  const contact::SkinMesh& fluidMesh() const { return fluid_mesh.triangles.empty() ? mesh : fluid_mesh; }
+  /// The self-contact's depth into this skin is measured to this mesh (its signed distance
+  /// grid; a finer mesh of the same shape); empty: to mesh.
+  contact::SkinMesh surface;
 };
 
 /// What the skin's measures (skin_measures.cc) look for: the hand-face contact of MODEL.md
@@ -90,9 +97,9 @@ struct SkinParams {
   std::vector<std::pair<int, int>> self_contact_ignore;
 };
 
-/// The skin's per-evaluation data: pressure per face (Pa; fluid + wall + self-contact), wall
-/// pressure per face (Pa), pressure per tactile point (Pa; written by sense() only where the
-/// sensors are in the solver, else by the step-state sense and the touch measures), and per skin part the summed
+/// The skin's per-evaluation data: wall pressure per physics face (Pa), fluid pressure per fluid
+/// face (Pa), pressure per tactile point (Pa; written by sense() only where the sensors are in
+/// the solver, else by the step-state sense and the touch measures), and per skin part the summed
 /// spatial force of its faces (torque about the segment origin, force; ground; 6 values).
 /// Self-contact, per face (zero / −1 without it): its pressure p_self (Pa), the other
 /// segment's index (−1: none) and the other skin's region at the contact point (an index into
@@ -100,12 +107,12 @@ struct SkinParams {
 /// self_force = Σ|p_self·A| over the faces (N), self_energy the self-contact's elastic
 /// potential (J).
 struct SkinWorkspace : BlockWorkspace {
-  std::vector<double> p_face, p_wall, p_point, part_force;
+  std::vector<double> p_wall, p_fluid, p_point, part_force, fluid_force;
+  std::vector<unsigned char> wall_chunk_zero;  // PressureField::calcWall's flags
   std::vector<double> p_self;
   std::vector<int> self_other, self_other_region;
   double wall_force = 0, self_force = 0, self_energy = 0;
   std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
-  std::unique_ptr<bool[]> wall_zero;        // per part: its p_wall holds zeros (PressureField::calcPart)
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
   // The points' sense: their wall pressure and the probe field's (zero) force, the probe field's
@@ -161,8 +168,9 @@ class SkinBlock : public OdeBlock {
 
   std::size_t points() const { return points_; }
   bool betweenSteps() const { return p_.sensors == SensorIntegration::BetweenSteps && points_ > 0; }
-  /// Faces of the physics skin.
+  /// Faces of the physics skin (the wall, self-contact and the measures), and of the fluid's.
   std::size_t faces() const { return field_.faces(); }
+  std::size_t fluidFaces() const { return fluid_field_.faces(); }
   const SkinParams& params() const { return p_; }
   /// The self-contact bank (null without self-contact).
   const contact::SelfContact* selfContact() const { return self_.get(); }
@@ -170,7 +178,8 @@ class SkinBlock : public OdeBlock {
  private:
   SkinParams p_;
   std::size_t points_ = 0, faces_ = 0;
-  contact::PressureField field_;        // the physics faces
+  contact::PressureField field_;        // the physics faces: the wall
+  contact::PressureField fluid_field_;  // the fluid faces: the drag
   contact::PressureField point_field_;  // the tactile points as faces of zero area
   contact::PressureFieldParams field_params_;
   // Measures: each face's part, area and region; each point's (segment, region) group.

@@ -32,8 +32,11 @@ struct SiteDesc {
 struct SkinDesc {
   int segment = 0;
   contact::SkinMesh mesh;     ///< the skin: tactile points, mass properties, drawing
-  contact::SkinMesh physics;  ///< the physics skin (wall, fluid, self-contact); empty: the skin itself
+  contact::SkinMesh physics;  ///< the physics skin (wall, self-contact); empty: the skin itself
+  contact::SkinMesh fluid;    ///< the fluid's drag; empty: the physics skin
+  contact::SkinMesh surface;  ///< what the self-contact measures depths to (a fine mesh of the shape); empty: the physics skin
   const contact::SkinMesh& physicsMesh() const { return physics.triangles.empty() ? mesh : physics; }
+  const contact::SkinMesh& fluidMesh() const { return fluid.triangles.empty() ? physicsMesh() : fluid; }
 };
 
 /// One tactile point on a segment's skin.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -732,13 +733,68 @@ void applyRegionRules(Entry& e, contact::SkinMesh& m, double scale) {
   m.regions = kept;
 }
 
+// Face size of the self-contact's surface meshes (SkinDesc::surface): 0.7 of the default SDF
+// spacing (1 mm), at most kMaxSurfaceFaces triangles per skin (a larger shape gets larger faces).
+constexpr double kSurfaceFace = 0.0007;
+constexpr double kMaxSurfaceFaces = 1e6;
+
+// Resolution counts of a generated shape for faces about kSurfaceFace across: around from its
+// equator's length, along from its meridian's (numerically, 2,000 chords each), rings from
+// its radius. Reads only the shape's size keys (already checked by the skin's own build).
+std::map<std::string, int> surfaceCounts(Entry& e, const std::string& shape) {
+  auto length = [](const std::function<Eigen::Vector2d(double)>& curve) {
+    double s = 0;
+    Eigen::Vector2d prev = curve(0);
+    for (int i = 1; i <= 2000; ++i) {
+      const Eigen::Vector2d x = curve(i / 2000.0);
+      s += (x - prev).norm();
+      prev = x;
+    }
+    return s;
+  };
+  auto sp = [](double t, double ex) { return std::copysign(std::pow(std::abs(t), ex), t); };
+  double around_len = 0, along_len = 0, ring_len = 0;
+  if (shape == "cylinder" || shape == "capsule") {
+    const double r = e.number("radius", 0, 0, 1e3), l = e.number("length", 0, 0, 1e3);
+    around_len = 2 * M_PI * r;
+    along_len = l;
+    ring_len = shape == "capsule" ? 0.5 * M_PI * r : r;
+  } else if (shape == "box") {
+    const auto h = e.numbers("half_sizes", 3, 0, 1e3);
+    around_len = 2 * std::max({h[0], h[1], h[2]});
+  } else {
+    const auto a = e.numbers("semi_axes", 3, 0, 1e3);
+    const double e1 = shape == "ellipsoid" ? 1.0 : e.number("e1", 1, 0, 10, true);
+    const double e2 = shape == "ellipsoid" ? 1.0 : e.number("e2", 1, 0, 10, true);
+    around_len = length([&](double s) {
+      return Eigen::Vector2d(a[0] * sp(std::cos(2 * M_PI * s), e2), a[1] * sp(std::sin(2 * M_PI * s), e2));
+    });
+    for (double q : {a[0], a[1]})
+      along_len = std::max(along_len, length([&](double s) {
+                             const double b = -0.5 * M_PI + M_PI * s;
+                             return Eigen::Vector2d(q * sp(std::cos(b), e1), a[2] * sp(std::sin(b), e1));
+                           }));
+  }
+  double h = kSurfaceFace;
+  auto count = [&](double len) { return static_cast<int>(std::ceil(len / h)); };
+  auto faces = [&] {
+    if (shape == "box") return 12.0 * count(around_len) * count(around_len);
+    return 2.0 * count(around_len) * (count(along_len) + 2.0 * count(ring_len) + 1);
+  };
+  while (faces() > kMaxSurfaceFaces) h *= 1.25;
+  if (shape == "box") return {{"divisions", count(around_len)}};
+  return {{"around", count(around_len)}, {"along", count(along_len)}, {"rings", count(ring_len)},
+          {"cap_rings", count(ring_len)}};
+}
+
 // [[skin]]: a generated shape or a mesh file (OBJ, STL) in the segment frame, placed by
 // position and rotation keys (and `scale` for meshes); generated shapes are closed and have one
 // region (`region`), except the open cylinder (side `region`, end disc `end_region`); OBJ
-// groups name a mesh's regions. `physics = { ... }` gives the physics skin (wall, fluid and
-// self-contact forces) another resolution (around, along, rings, cap_rings, divisions) or, for
-// a mesh, another file: the same shape, placement and region rules; the skin itself carries
-// the tactile points, the mass properties and the drawing.
+// groups name a mesh's regions. `physics = { ... }` gives the physics skin (wall and
+// self-contact forces, and the contact measures) another resolution (around, along, rings,
+// cap_rings, divisions) or, for a mesh, another file: the same shape, placement and region
+// rules; `fluid = { ... }` likewise the mesh the fluid's drag is integrated over (default: the
+// physics skin). The skin itself carries the tactile points, the mass properties and the drawing.
 void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir) {
   SkinDesc sk;
   sk.segment = names.find(e, "segment", e.requiredText("segment"));
@@ -748,9 +804,15 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
   const std::string shape =
       e.requiredText("shape", {"cylinder", "capsule", "ellipsoid", "superellipsoid", "box", "mesh"});
   const std::string region = e.text("region", "skin");
-  // The skin from its own keys (res: e) or the physics skin (res: the physics table, then e).
-  auto build = [&](Entry* phys) {
+  // Where each face's pressure is read: on the smooth shape the mesh discretises (its centroid
+  // moved onto it, with the shape's normal), or on the flat facets (their centroids, inside the
+  // shape by up to their sagitta). A mesh file is its own surface.
+  const bool facets = e.text("quadrature", "surface", {"surface", "facets"}) == "facets";
+  // The skin from its own keys (res: e), the physics or fluid skin (res: that table, then e),
+  // or the self-contact's surface mesh (res: `fixed`, counts for a face size).
+  auto build = [&](Entry* phys, const std::map<std::string, int>* fixed = nullptr) {
     auto res = [&](const char* key, long def, long lo) {
+      if (fixed && fixed->count(key)) return std::max(static_cast<int>(lo), fixed->at(key));
       if (phys && phys->has(key)) return static_cast<int>(phys->integer(key, def, lo, 100000));
       return static_cast<int>(e.integer(key, def, lo, 100000));
     };
@@ -801,6 +863,7 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
         budget(12.0 * divisions * divisions);
         mesh = contact::boxSkin(h[0], h[1], h[2], divisions, region);
       } else {
+        if (e.has("quadrature") && !facets) e.fail("quadrature", "= \"surface\" needs a generated shape: a mesh file is its own surface");
         const std::string file = phys ? phys->requiredText("file") : e.requiredText("file");
         const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(base_dir) / file;
         recordInputFile(path.string());
@@ -810,6 +873,10 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
           mesh.regions = {region};
           mesh.face_region.assign(mesh.triangles.size(), 0);
         }
+      }
+      if (facets) {
+        mesh.surface = contact::SmoothSurface{};
+        mesh.computeFaces();
       }
       const double scale = shape == "mesh" ? e.number("scale", 1.0, 0, 1e6, true) : 1.0;
       if (mesh.regions.empty()) mesh.regions = {region};
@@ -827,22 +894,33 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     return mesh;
   };
   sk.mesh = build(nullptr);
-  if (e.has("physics")) {
-    Entry phys = e.sub(*e.table("physics"), e.where() + ".physics");
-    static const std::map<std::string, std::vector<std::string>> keys = {
-        {"cylinder", {"around", "along", "rings"}}, {"capsule", {"around", "along", "cap_rings"}},
-        {"ellipsoid", {"around", "along"}},         {"superellipsoid", {"around", "along"}},
-        {"box", {"divisions"}},                     {"mesh", {"file"}}};
-    const std::vector<std::string>& allowed = keys.at(shape);
+  // physics = { ... } and fluid = { ... }: the same shape at other resolutions (or, for a mesh,
+  // from other files).
+  static const std::map<std::string, std::vector<std::string>> resolution_keys = {
+      {"cylinder", {"around", "along", "rings"}}, {"capsule", {"around", "along", "cap_rings"}},
+      {"ellipsoid", {"around", "along"}},         {"superellipsoid", {"around", "along"}},
+      {"box", {"divisions"}},                     {"mesh", {"file"}}};
+  for (const char* which : {"physics", "fluid"}) {
+    if (!e.has(which)) continue;
+    Entry sub = e.sub(*e.table(which), e.where() + "." + which);
+    const std::vector<std::string>& allowed = resolution_keys.at(shape);
     bool any = false;
-    for (const std::string& k : allowed) any = any || phys.has(k);
+    for (const std::string& k : allowed) any = any || sub.has(k);
     if (!any) {
       std::string list;
       for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
-      phys.fail("", "must give the physics skin's " + list + " (a " + shape + " skin)");
+      sub.fail("", std::string("must give the ") + which + " skin's " + list + " (a " + shape + " skin)");
     }
-    sk.physics = build(&phys);
-    phys.finish();
+    (std::string(which) == "physics" ? sk.physics : sk.fluid) = build(&sub);
+    sub.finish();
+  }
+  // The surface the self-contact measures depths to (its signed distance grid, built once): a
+  // generated shape at faces about kSurfaceFace across, whatever the skin's and the physics
+  // skin's resolutions, so that the grid holds the smooth shape's distance to well below the
+  // contact depths (a coarse mesh's facets lie inside the shape by their sagitta).
+  if (shape != "mesh" && !facets) {
+    const std::map<std::string, int> counts = surfaceCounts(e, shape);
+    sk.surface = build(nullptr, &counts);
   }
   e.finish();
   md.skins.push_back(std::move(sk));

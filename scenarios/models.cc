@@ -66,6 +66,7 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
   for (const auto& sk : md.skins) {
     os << "skin of " << segmentName(md, sk.segment) << ": " << sk.mesh.triangles.size() << " faces";
     if (!sk.physics.triangles.empty()) os << " (physics skin " << sk.physics.triangles.size() << " faces)";
+    if (!sk.fluid.triangles.empty()) os << " (fluid " << sk.fluid.triangles.size() << " faces)";
     os << ", " << sk.mesh.area() * 1e4 << " cm^2; regions";
     for (std::size_t r = 0; r < sk.mesh.regions.size(); ++r) {
       std::size_t faces = 0;
@@ -79,28 +80,30 @@ std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp
   // Per segment: joint DOF, skin faces, tactile points; per region: tactile points.
   {
     static const int dof[] = {0, 1, 2, 3, 6};
-    os << "per segment:    segment          joint      DOF  skin faces  physics faces  tactile points\n";
-    std::size_t tot_dof = 0, tot_faces = 0, tot_physics = 0, tot_points = 0;
+    os << "per segment:    segment          joint      DOF  skin faces  physics faces  fluid faces  tactile points\n";
+    std::size_t tot_dof = 0, tot_faces = 0, tot_physics = 0, tot_fluid = 0, tot_points = 0;
     for (std::size_t i = 0; i < md.body.segments.size(); ++i) {
       const auto& sgm = md.body.segments[i];
-      std::size_t faces = 0, physics = 0, points = 0;
+      std::size_t faces = 0, physics = 0, fluid = 0, points = 0;
       for (const auto& sk : md.skins)
         if (sk.segment == static_cast<int>(i)) {
           faces += sk.mesh.triangles.size();
           physics += sk.physicsMesh().triangles.size();
+          fluid += sk.fluidMesh().triangles.size();
         }
       for (const auto& t : md.tactile) points += t.segment == static_cast<int>(i) ? 1 : 0;
       const int d = dof[static_cast<int>(sgm.joint)];
       tot_dof += static_cast<std::size_t>(d);
       tot_faces += faces;
       tot_physics += physics;
+      tot_fluid += fluid;
       tot_points += points;
-      std::snprintf(line, sizeof line, "                %-16s %-9s %4d  %10zu  %13zu  %14zu\n", sgm.name.c_str(),
-                    joints[static_cast<int>(sgm.joint)], d, faces, physics, points);
+      std::snprintf(line, sizeof line, "                %-16s %-9s %4d  %10zu  %13zu  %11zu  %14zu\n", sgm.name.c_str(),
+                    joints[static_cast<int>(sgm.joint)], d, faces, physics, fluid, points);
       os << line;
     }
-    std::snprintf(line, sizeof line, "                %-16s %-9s %4zu  %10zu  %13zu  %14zu\n", "total", "", tot_dof, tot_faces,
-                  tot_physics, tot_points);
+    std::snprintf(line, sizeof line, "                %-16s %-9s %4zu  %10zu  %13zu  %11zu  %14zu\n", "total", "", tot_dof, tot_faces,
+                  tot_physics, tot_fluid, tot_points);
     os << line;
     if (!md.tactile.empty()) {
       std::vector<std::string> names;
@@ -313,7 +316,10 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     // lies on; its region is that face's, as a region of the physics skin (added there, without
     // faces, if the physics skin has none of it).
     contact::attachToFaces(sk.mesh, part.points);
+    part.fluid_mesh = sk.fluid;
+    if (md.self_contact.enabled) part.surface = sk.surface;
     for (contact::TactilePoint& pt : part.points) {
+      sk.mesh.surface.project(pt.position, pt.normal);  // onto the smooth skin, as the faces' quadrature points
       const std::string& name = sk.mesh.regions[static_cast<std::size_t>(pt.region)];
       auto it = std::find(part.mesh.regions.begin(), part.mesh.regions.end(), name);
       if (it == part.mesh.regions.end()) it = part.mesh.regions.insert(part.mesh.regions.end(), name);
@@ -442,7 +448,8 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
   if (md.uterus.enabled && !md.skins.empty())
     cm.report += describePostureCheck(md, checkInitialPosture(md, cm.engine->multibody(), false));
   desc << "model '" << md.name << "' (" << md.origin << "): " << md.body.segments.size() << " segments, " << n_muscles
-       << " muscles, " << md.skins.size() << " skins (" << (skin ? skin->faces() : 0) << " physics faces), " << n_tactile
+       << " muscles, " << md.skins.size() << " skins (" << (skin ? skin->faces() : 0) << " physics faces, "
+       << (skin ? skin->fluidFaces() : 0) << " fluid faces), " << n_tactile
        << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)
     desc << "; I_tonic " << cp.oscillator.i_tonic << ", Ib in " << sc.text("neuro.tendon_organ_units") << ", learning "

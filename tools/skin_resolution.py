@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The physics skin's convergence table (tools/skin_resolution.sh): each run against the first.
 
-usage: skin_resolution.py OUT REF RUN...
+usage: skin_resolution.py runs OUT REF RUN...     the runs against the reference run
+       skin_resolution.py states OUT REF          the reference run's states (t q u per line)
+       skin_resolution.py forces OUT REF NAME...   forces_NAME.txt (bench/skin_forces) against forces_REF.txt
 
 Per run: physics faces, steps, CPU s (user time of the run), the end sites' largest distance
 from the reference's over the run (mm), the wall and self-contact force and contact area (RMS
@@ -21,7 +23,8 @@ def load(out, run):
         for g in ("sites", "contact", "segment_forces"):
             cols = [c.decode() if isinstance(c, bytes) else str(c) for c in f[g].attrs["columns"]]
             d[g] = (cols, f[g + "/data"][()], f[g + "/time"][()])
-        d["steps"] = int(f["solver/stats"][-1, 0])
+        cols = [c.decode() if isinstance(c, bytes) else str(c) for c in f["solver"].attrs["columns"]]
+        d["steps"] = int(f["solver/stats"][-1, cols.index("steps")])
     with open(f"{out}/{run}.time") as t:
         d["cpu"], d["rss"] = (float(x) for x in t.read().split()[:2])
     with open(f"{out}/{run}.log") as log:
@@ -41,8 +44,44 @@ def rel_rms(a, b):
     return 100.0 * np.sqrt(np.mean((a - b) ** 2)) / ref if ref > 0 else float("nan")
 
 
+def states(out, run):
+    with h5py.File(f"{out}/{run}/results.h5", "r") as f:
+        tq, q = f["q/time"][()], f["q/data"][()]
+        tu, u = f["u/time"][()], f["u/data"][()]
+    if len(tq) != len(tu) or np.abs(tq - tu).max() > 0:
+        sys.exit("skin_resolution.py: q and u are not sampled at the same times")
+    for i in range(len(tq)):
+        print(" ".join([f"{tq[i]:.17g}"] + [f"{x:.17g}" for x in q[i]] + [f"{x:.17g}" for x in u[i]]))
+
+
+def forces(out, ref_name, names):
+    """Per physics skin at the same states: the totals' and areas' RMS difference relative to
+    the reference's RMS (%), the segments' force vectors' RMS difference relative to their RMS
+    magnitude (%), and the largest segment force difference (mN)."""
+    def load_f(name):
+        with open(f"{out}/forces_{name}.txt") as f:
+            head = f.readline()
+            faces = int(head.split(";")[-1].split()[0])
+        return faces, np.loadtxt(f"{out}/forces_{name}.txt", comments="#")
+    rf, R = load_f(ref_name)
+    print(f"at the reference run's {R.shape[0]} states, against {ref_name} ({rf} physics faces):")
+    print("skin | faces | wall F % | self F % | wall A % | self A % | segment F % | largest segment dF mN")
+    for name in [ref_name] + names:
+        faces, D = load_f(name)
+        cells = [rel_rms(R[:, k], D[:, k]) for k in (1, 2, 3, 4)]
+        seg_r = R[:, 5:].reshape(R.shape[0], -1, 3)
+        seg_d = D[:, 5:].reshape(D.shape[0], -1, 3)
+        dn = np.linalg.norm(seg_d - seg_r, axis=2)
+        seg = 100.0 * np.sqrt(np.mean(dn ** 2)) / np.sqrt(np.mean(np.linalg.norm(seg_r, axis=2) ** 2))
+        print(" | ".join([name, str(faces)] + [f"{x:.3g}" for x in cells] + [f"{seg:.3g}", f"{1e3 * dn.max():.3g}"]))
+
+
 def main():
-    out, ref_name, runs = sys.argv[1], sys.argv[2], sys.argv[3:]
+    if sys.argv[1] == "states":
+        return states(sys.argv[2], sys.argv[3])
+    if sys.argv[1] == "forces":
+        return forces(sys.argv[2], sys.argv[3], sys.argv[4:])
+    out, ref_name, runs = sys.argv[2], sys.argv[3], sys.argv[4:]
     ref = load(out, ref_name)
     with h5py.File(f"{out}/{ref_name}/results.h5", "r") as f:
         period = float(np.diff(f["contact/time"][()][:2])[0])

@@ -8,7 +8,7 @@ FETALSIM="$1"; SRC="$2"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$FETALSIM" info "$SRC/scenarios/example_arm.toml" > "$tmp/info.txt"
-for want in "segments, 2 muscles, 2 skins (1536 physics faces), 29 tactile points, 1 sites" "muscle biceps" "site wrist" "no muscle-to-alpha"; do
+for want in "segments, 2 muscles, 2 skins (1536 physics faces, 1536 fluid faces), 29 tactile points, 1 sites" "muscle biceps" "site wrist" "no muscle-to-alpha"; do
   grep -q "$want" "$tmp/info.txt" || { echo "FAIL: info lacks '$want'"; cat "$tmp/info.txt"; exit 1; }
 done
 "$FETALSIM" run "$SRC/scenarios/example_arm.toml" --out "$tmp/r" --duration 0.5 --quiet --set output.sites.rate=4000 > /dev/null

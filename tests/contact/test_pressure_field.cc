@@ -132,3 +132,98 @@ TEST_CASE("tactile probes: each point reads the wall and fluid pressure at its o
   CHECK(wall_points > 0);
   CHECK(off_centroid_differs > 0);  // the points off the centroids read their own pressure
 }
+
+TEST_CASE("pressure field: a sphere pressed into the wall converges to the exact force, faster on the smooth surface") {
+  // A sphere of radius ρ centred at (D, 0, 0), the wall's sphere of radius R at the origin: it
+  // pokes out by δ = D + ρ − R. At rest and without fluid the force on it is
+  // F_x = −2πρ² ∫ E·(r(θ) − R)₊ cos θ sin θ dθ, r(θ)² = D² + ρ² + 2Dρ cos θ (θ from +x): a 1-D
+  // integral, here by Simpson's rule on 200,000 intervals of the contact cap (error < 1e-9).
+  const double rho = 0.02, R = 0.075, D = R - rho + 0.002, E = 7e5;
+  const double theta_max = std::acos((R * R - D * D - rho * rho) / (2 * D * rho));
+  const int n = 200000;
+  double integral = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double th = theta_max * i / n;
+    const double r = std::sqrt(D * D + rho * rho + 2 * D * rho * std::cos(th));
+    const double w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+    integral += w * E * std::max(0.0, r - R) * std::cos(th) * std::sin(th);
+  }
+  const double exact = -2 * M_PI * rho * rho * integral * theta_max / (3.0 * n);
+  PressureFieldParams p;
+  p.wall.radius = R;
+  p.wall.stiffness = E;
+  p.fluid.density = 0;
+  const Eigen::Matrix3d Rm = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();  // poles off the cap
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = Rm;
+  const Eigen::Vector3d o(D, 0, 0), zero = Eigen::Vector3d::Zero();
+  const PartMotion m{Rr.data(), o.data(), zero.data(), zero.data()};
+  auto force = [&](int around, bool smooth) {
+    SkinMesh mesh = ellipsoidSkin(rho, rho, rho, around, around / 2, "ball");
+    if (!smooth) {
+      mesh.surface = SmoothSurface{};
+      mesh.computeFaces();
+    }
+    PressureField field({&mesh});
+    std::vector<double> pf(field.faces()), pw(field.faces());
+    double f[6];
+    field.calcPart(0, m, p, pf.data(), pw.data(), f);
+    return f[3];
+  };
+  double err_smooth[3], err_flat[3];
+  const int res[3] = {48, 96, 192};
+  for (int k = 0; k < 3; ++k) {
+    err_smooth[k] = std::abs(force(res[k], true) / exact - 1);
+    err_flat[k] = std::abs(force(res[k], false) / exact - 1);
+    MESSAGE("around ", res[k], ": relative error ", err_smooth[k], " on the smooth surface, ", err_flat[k], " on the facets");
+  }
+  // Both converge at second order (the error quarters as the faces halve); on the facets the
+  // centroids sit inside the sphere by about a third of the sagitta, which shortens δ: measured
+  // 3.6 %, 0.90 %, 0.23 %, against 0.37 %, 0.092 %, 0.021 % on the smooth surface.
+  for (int k = 0; k < 3; ++k) CHECK(err_smooth[k] < 0.2 * err_flat[k]);
+  for (int k = 0; k < 2; ++k) {
+    CHECK(err_smooth[k + 1] < 0.35 * err_smooth[k]);
+    CHECK(err_flat[k + 1] < 0.35 * err_flat[k]);
+  }
+  CHECK(err_smooth[0] < 0.005);
+}
+
+TEST_CASE("pressure field: the wall alone plus the fluid alone are the field, and the wall's flags keep its zeros") {
+  // calcWall + calcFluid against calcPart over random motions in and out of the wall: the same
+  // per-face wall and fluid pressures (bit for bit: the same arithmetic per face) and the same
+  // force to rounding (the sums are split in two); a part moved inside the wall after touching
+  // it reads zeros again, through the chunk flags.
+  const SkinMesh mesh = ellipsoidSkin(0.03, 0.02, 0.05, 40, 20, "limb");
+  PressureField field({&mesh});
+  REQUIRE(field.chunks(0) == (mesh.faces.size() + 127) / 128);
+  PressureFieldParams p;
+  p.wall.radius = 0.075;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<unsigned char> flags(field.totalChunks(), 0);
+  std::vector<double> pw_split(field.faces(), -1.0), pf_split(field.faces());
+  int touched = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                                  .toRotationMatrix();
+    const Eigen::Vector3d o(trial % 3 == 2 ? 0.0 : 0.06, 0.02 * u(rng), 0.01 * u(rng));  // every third inside
+    const Eigen::Vector3d w(2 * u(rng), 2 * u(rng), 2 * u(rng)), v(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = R;
+    const PartMotion m{Rr.data(), o.data(), w.data(), v.data()};
+    std::vector<double> pf(field.faces()), pw(field.faces());
+    double force[6], fw[6], ff[6], wall_total = 0, wall_split = 0;
+    field.calcPart(0, m, p, pf.data(), pw.data(), force, nullptr, &wall_total);
+    field.calcWall(0, m, p, pw_split.data(), fw, flags.data() + field.firstChunk(0), &wall_split);
+    field.calcFluid(0, m, p, pf_split.data(), ff);
+    int outside = 0;
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      CHECK(pw_split[f] == pw[f]);
+      CHECK(pf_split[f] + pw_split[f] == pf[f]);
+      outside += pw[f] > 0;
+    }
+    touched += outside > 0;
+    CHECK(wall_split == doctest::Approx(wall_total).epsilon(1e-12));
+    const double scale = std::abs(force[3]) + std::abs(force[4]) + std::abs(force[5]) + 1e-12;
+    for (int i = 0; i < 6; ++i) CHECK(std::abs(fw[i] + ff[i] - force[i]) <= 1e-12 * scale * (i < 3 ? 0.1 : 1.0));
+  }
+  CHECK(touched >= 4);
+}

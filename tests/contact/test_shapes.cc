@@ -160,3 +160,62 @@ TEST_CASE("shapes: the closed cylinder is closed, outward, and its volume and in
   CHECK(mp.com.norm() < 1e-15);
   CHECK_THROWS_AS(closedCylinderSkin(r, l, 2, 5, 3, "arm"), std::invalid_argument);
 }
+
+TEST_CASE("shapes: the faces' quadrature points lie on the smooth surface, with its normal, also after a move") {
+  // Each face's centroid is moved onto the shape the mesh discretises (the flat centroid lies
+  // inside it by up to the sagitta), and its normal is the shape's there; moved with the mesh.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  const Eigen::Vector3d p(0.01, -0.02, 0.03);
+  const double s = 1.5;
+  auto back = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return R.transpose() * (x - p) / s; };
+  const double e1 = 0.5, e2 = 0.7, a = 0.02, b = 0.03, c = 0.05;
+  SkinMesh se = superellipsoidSkin(a, b, c, e1, e2, 24, 12, "a");
+  SkinMesh cap = capsuleSkin(0.01, 0.04, 16, 4, 4, "a");
+  SkinMesh cyl = cylinderSkin(0.01, 0.05, 16, 4, 3);
+  const SkinMesh se_flat = [&] {
+    SkinMesh m = se;
+    m.surface = SmoothSurface{};
+    m.computeFaces();
+    return m;
+  }();
+  for (SkinMesh* m : {&se, &cap, &cyl}) transformMesh(*m, R, p, s);
+  double moved = 0;
+  for (std::size_t f = 0; f < se.faces.size(); ++f) {
+    const Eigen::Vector3d x = back(se.faces[f].centroid);
+    const double xy = std::pow(std::abs(x.x() / a), 2 / e2) + std::pow(std::abs(x.y() / b), 2 / e2);
+    const double F = std::pow(xy, e2 / e1) + std::pow(std::abs(x.z() / c), 2 / e1);
+    CHECK(F == doctest::Approx(1).epsilon(1e-12));
+    // The normal is the gradient of F's direction (finite differences in the shape's frame).
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[k] = 1e-7;
+      auto Fof = [&](const Eigen::Vector3d& y) {
+        const double q = std::pow(std::abs(y.x() / a), 2 / e2) + std::pow(std::abs(y.y() / b), 2 / e2);
+        return std::pow(q, e2 / e1) + std::pow(std::abs(y.z() / c), 2 / e1);
+      };
+      g[k] = (Fof(x + d) - Fof(x - d)) / 2e-7;
+    }
+    if (std::abs(x.x()) > 1e-4 && std::abs(x.y()) > 1e-4 && std::abs(x.z()) > 1e-4)  // away from the exponents' kinks
+      CHECK((R.transpose() * se.faces[f].normal - g.normalized()).norm() < 1e-6);
+    CHECK(se.faces[f].area == doctest::Approx(s * s * se_flat.faces[f].area).epsilon(1e-12));  // the flat face's area
+    moved = std::max(moved, (x - se_flat.faces[f].centroid).norm());
+  }
+  CHECK(moved > 1e-5);  // the flat centroids were inside by more than rounding
+  for (const auto& f : cap.faces) {
+    const Eigen::Vector3d x = back(f.centroid);
+    const Eigen::Vector3d axis(0, 0, std::clamp(x.z(), -0.02, 0.02));
+    CHECK((x - axis).norm() == doctest::Approx(0.01).epsilon(1e-12));
+    CHECK((R.transpose() * f.normal - (x - axis).normalized()).norm() < 1e-12);
+  }
+  for (const auto& f : cyl.faces) {
+    const Eigen::Vector3d x = back(f.centroid), n = R.transpose() * f.normal;
+    if (std::abs(n.z()) > 0.5) {
+      CHECK(x.z() == doctest::Approx(0.05).epsilon(1e-12));  // the top disc stays flat
+      CHECK(std::hypot(x.x(), x.y()) < 0.01);
+    } else {
+      CHECK(std::hypot(x.x(), x.y()) == doctest::Approx(0.01).epsilon(1e-12));
+      CHECK(std::abs(n.z()) < 1e-12);
+    }
+  }
+}

@@ -79,10 +79,11 @@ TEST_CASE("tactile placement: exact counts, every point on its face and in its r
     CHECK(m.face_region[p.face] == p.region);
     const auto& t = m.triangles[p.face];
     const Eigen::Vector3d a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];
-    // On the plane (the mesh is unit-sized, so 1e-12 is ~10⁴ ulps) ...
-    CHECK(std::abs(m.faces[p.face].normal.dot(p.position - a)) < 1e-12);
-    // ... and inside the triangle: barycentric coordinates from the sub-triangle areas.
+    // On the triangle's plane (the mesh is unit-sized, so 1e-12 is ~10⁴ ulps; the face's own
+    // normal is the smooth shape's) ...
     const Eigen::Vector3d n = (b - a).cross(c - a);
+    CHECK(std::abs(n.normalized().dot(p.position - a)) < 1e-12);
+    // ... and inside the triangle: barycentric coordinates from the sub-triangle areas.
     const double wa = n.dot((b - p.position).cross(c - p.position)) / n.squaredNorm();
     const double wb = n.dot((c - p.position).cross(a - p.position)) / n.squaredNorm();
     const double wc = 1 - wa - wb;

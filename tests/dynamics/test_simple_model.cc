@@ -88,15 +88,22 @@ TEST_CASE("skin forces: their power is −Σ p·A·(v·n) over the faces") {
   const auto& skin = dynamic_cast<const SkinBlock&>(e.block(2));
   const EvalContext ctx = e.context(2, 0.5, p.d.data(), p.ws);
   const BodyKinematics& kin = p.ws.kinematics;
-  const std::vector<double>& p_face = workspaceOf<SkinWorkspace>(ctx).p_face;
+  const SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
   double expected = 0;
-  std::size_t f = 0;
-  for (const auto& part : skin.params().parts)
-    for (const auto& face : part.mesh.faces) {
-      const Eigen::Vector3d c = kin.R_WB(part.segment) * face.centroid + kin.p_WB(part.segment);
-      const Eigen::Vector3d n = kin.R_WB(part.segment) * face.normal;
-      expected -= p_face[f++] * face.area * kin.pointVelocity(part.segment, c).dot(n);
+  // The wall (and self-contact) over the physics faces, the fluid over the fluid faces.
+  auto add = [&](const contact::SkinMesh& mesh, std::size_t segment, const double* pressure, std::size_t& f) {
+    for (const auto& face : mesh.faces) {
+      const Eigen::Vector3d c = kin.R_WB(segment) * face.centroid + kin.p_WB(segment);
+      const Eigen::Vector3d n = kin.R_WB(segment) * face.normal;
+      expected -= pressure[f++] * face.area * kin.pointVelocity(segment, c).dot(n);
     }
+  };
+  std::size_t f_wall = 0, f_self = 0, f_fluid = 0;
+  for (const auto& part : skin.params().parts) {
+    add(part.mesh, part.segment, ws.p_wall.data(), f_wall);
+    add(part.mesh, part.segment, ws.p_self.data(), f_self);
+    add(part.fluidMesh(), part.segment, ws.p_fluid.data(), f_fluid);
+  }
   CHECK(expected < 0);  // drag and wall both take energy out here
   CHECK(power(p.ws.block_forces[1], kin) == doctest::Approx(expected).epsilon(1e-10));
 }

@@ -334,6 +334,15 @@ TEST_CASE("a skin's physics table gives the forces their own mesh, and the tacti
   CHECK_THROWS_WITH_AS(compileModel(variant("{ }")), doctest::Contains("around, along, rings"), InputError);
   CHECK_THROWS_WITH_AS(compileModel(variant("{ around = 2 }")), doctest::Contains("around"), InputError);
   CHECK_THROWS_WITH_AS(compileModel(variant("3")), doctest::Contains("must be a table"), InputError);
+  // The fluid's own mesh (default: the physics skin's).
+  CHECK(skinOf(cm).fluidFaces() == skinOf(cm).faces());
+  const std::string fluid = dir.write("fluid.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n[[skin]]\nsegment = \"upper\"\n"
+                                                    "physics = { around = 24, along = 6, rings = 4 }\nfluid = { around = 12, along = 3, rings = 2 }\n");
+  const auto cf = compileModel(fluid);
+  CHECK(skinOf(cf).faces() == 2 * 24 * 6 + 24 * (2 * 4 - 1));
+  CHECK(skinOf(cf).fluidFaces() == 2 * 12 * 3 + 12 * (2 * 2 - 1));
+  CHECK_THROWS_WITH_AS(compileModel(dir.write("f2.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n[[skin]]\nsegment = \"upper\"\nfluid = { cap_rings = 3 }\n")),
+                       doctest::Contains("fluid skin's around, along, rings"), InputError);
 }
 
 TEST_CASE("skins from shapes and mesh files, mass from the skin, tactile points placed by rule") {

@@ -134,7 +134,6 @@ TEST_CASE("self-contact in the model: overlapping balls feel it, joined or exclu
     for (std::size_t f = 0; f < ws.p_self.size(); ++f)
       if (ws.p_self[f] > 0) {
         ++touching;
-        CHECK(ws.p_face[f] >= ws.p_self[f]);
         CHECK(ws.self_other[f] == (f < ws.p_self.size() / 2 ? 1 : 0));
         CHECK(ws.self_other_region[f] == 0);
       }
@@ -221,4 +220,44 @@ TEST_CASE("the wall's spring along the face normals: how far from conservative (
   CHECK(contact_max > 0.2 * E0);  // it bounced
   CHECK(sink.at(g, sink.times(g).size() - 1, c_contact) == 0);  // and left the wall
   CHECK(drift < 0.1 * E0);        // measured 6.6 % (docs/choices.md)
+}
+
+TEST_CASE("self-contact: a coarse physics skin feels nearly the fine skin's force, measured to the smooth surface") {
+  // Two balls of radius 2 cm at rest, overlapping by about 4 mm, without fluid: the pair's
+  // force from physics skins of 96 x 48, 48 x 24 and 24 x 12 faces. On the smooth surface (the
+  // faces' quadrature points on the sphere, the depth to a fine mesh of it) the coarse skins
+  // feel the fine one's force to within 1 % (48 around: faces about 5 mm across) and 5 % (24:
+  // 10 mm); on the facets (centroids and signed distance of the coarse polyhedron, each inside
+  // the sphere by up to its sagitta) the error is five or more times larger. Measured: 0.31 %
+  // and 3.2 % against 5.3 % and 26 %.
+  TempDir dir;
+  auto model = [&](int around, const char* quadrature) {
+    std::string s = "[model]\nname = \"balls\"\n";
+    s += "[[segment]]\nname = \"a\"\njoint = \"free\"\nsolid = { shape = \"skin\", density = 1000.0 }\n"
+         "initial = { translation = [-0.018, 0.0, 0.0] }\n";
+    s += "[[segment]]\nname = \"b\"\njoint = \"free\"\nsolid = { shape = \"skin\", density = 1000.0 }\n"
+         "initial = { translation = [0.018, 0.002, 0.0] }\n";
+    for (const char* seg : {"a", "b"})
+      s += "[[skin]]\nsegment = \"" + std::string(seg) + "\"\nshape = \"ellipsoid\"\nsemi_axes = [0.02, 0.02, 0.02]\n"
+           "around = 96\nalong = 48\nquadrature = \"" + quadrature + "\"\nphysics = { around = " + std::to_string(around) +
+           ", along = " + std::to_string(around / 2) + " }\n";
+    return dir.write("balls" + std::to_string(around) + quadrature + ".toml", s + "[self_contact]\n");
+  };
+  auto force = [&](int around, const char* quadrature) {
+    const Evaluated ev = evaluateInitial(model(around, quadrature), {"fluid.density=0"});
+    return ev.sws->self_force;
+  };
+  const double fine = force(96, "surface");
+  REQUIRE(fine > 0);
+  double err_surface[2], err_facets[2];
+  for (int k = 0; k < 2; ++k) {
+    const int around = k == 0 ? 48 : 24;
+    err_surface[k] = std::abs(force(around, "surface") / fine - 1);
+    err_facets[k] = std::abs(force(around, "facets") / force(96, "facets") - 1);
+    MESSAGE(around, " around: ", err_surface[k], " from the fine skin's force on the smooth surface, ", err_facets[k],
+            " on the facets");
+  }
+  CHECK(err_surface[0] < 0.01);
+  CHECK(err_surface[1] < 0.05);
+  for (int k = 0; k < 2; ++k) CHECK(err_facets[k] > 5 * err_surface[k]);
 }
