@@ -70,6 +70,9 @@ class PressureField {
   /// first.
   void calcWall(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_wall, double* force,
                 unsigned char* chunk_zero, double* wall_force = nullptr) const;
+  /// Faces per chunk (the last chunk of a part may hold fewer): chunk c of a part holds its
+  /// faces [c·kChunkFaces, (c + 1)·kChunkFaces).
+  static constexpr std::size_t kChunkFaces = 128;
   std::size_t chunks(std::size_t part) const { return (tables_[part].size + kChunk - 1) / kChunk; }
   std::size_t firstChunk(std::size_t part) const { return first_chunk_[part]; }
   std::size_t totalChunks() const { return chunks_; }
@@ -88,7 +91,7 @@ class PressureField {
   // unit normal n, moment m = c × n, and area. Rows: cx cy cz nx ny nz mx my mz area.
   // Faces in runs of kChunk (in face order), each with a bounding sphere of its centroids
   // (centre x, y, z and radius), for the wall test of a part that reaches out of the uterus.
-  static constexpr std::size_t kChunk = 128;
+  static constexpr std::size_t kChunk = kChunkFaces;
   struct FaceTable {
     std::size_t size = 0;
     std::vector<double> data;  // 10 rows of size values

@@ -2,6 +2,7 @@
 
 #include "contact/triangle_distance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -106,13 +107,40 @@ SkinMesh cylinderSkin(double radius, double length, int around, int along, int r
   return m;
 }
 
+// The nearest triangle by exact point-triangle distance, pruned by each triangle's bounding
+// sphere about its centroid (a triangle whose sphere lies farther than the best distance so far
+// cannot be nearer), starting from the triangle whose centroid is nearest: the same triangle as
+// a brute-force search (ties: the lowest index), at a fraction of its cost.
 void attachToFaces(const SkinMesh& mesh, std::vector<TactilePoint>& points) {
+  const std::size_t nt = mesh.triangles.size();
+  std::vector<Eigen::Vector3d> centre(nt);
+  std::vector<double> radius(nt);
+  for (std::size_t f = 0; f < nt; ++f) {
+    const Eigen::Vector3i& t = mesh.triangles[f];
+    const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    centre[f] = (a + b + c) / 3.0;
+    radius[f] = std::sqrt(std::max({(a - centre[f]).squaredNorm(), (b - centre[f]).squaredNorm(), (c - centre[f]).squaredNorm()}));
+  }
+  auto exact = [&](const Eigen::Vector3d& p, std::size_t f) {
+    const Eigen::Vector3i& t = mesh.triangles[f];
+    return squaredDistanceToTriangle(p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
+  };
   for (auto& p : points) {
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-      const Eigen::Vector3i& t = mesh.triangles[f];
-      const double d = squaredDistanceToTriangle(p.position, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
-      if (d < best) {
+    if (nt == 0) continue;
+    std::size_t start = 0;
+    double near = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < nt; ++f) {
+      const double d = (p.position - centre[f]).squaredNorm();
+      if (d < near) near = d, start = f;
+    }
+    double best = exact(p.position, start);
+    p.face = static_cast<int>(start);
+    // A slack of 1e-9 relative on the bound keeps every triangle that could tie or win.
+    for (std::size_t f = 0; f < nt; ++f) {
+      const double lower = std::sqrt((p.position - centre[f]).squaredNorm()) - radius[f];
+      if (lower > 0 && lower * lower > best * (1 + 1e-9)) continue;
+      const double d = exact(p.position, f);
+      if (d < best || (d == best && static_cast<int>(f) < p.face)) {
         best = d;
         p.face = static_cast<int>(f);
       }

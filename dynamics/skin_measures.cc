@@ -141,12 +141,28 @@ void SkinBlock::measure(std::size_t m, const EvalContext& ctx, const double* y, 
     // contact feel its pressure: half is the force one side exerts on the other).
     // Areas: the faces pressed above the threshold (self-contact: half of both skins' faces,
     // the patch once).
+    // Only the faces that can be non-zero: the wall's chunks near the wall (the field's flags),
+    // the self-contact's touched faces.
     double wall = 0, self = 0, wall_area = 0, self_area = 0;
-    for (std::size_t f = 0; f < faces_; ++f) {
-      wall += ws.p_wall[f] * face_area_[f];
-      self += ws.p_self[f] * face_area_[f];
-      if (ws.p_wall[f] > mp.threshold) wall_area += face_area_[f];
-      if (ws.p_self[f] > mp.threshold) self_area += face_area_[f];
+    for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
+      const std::size_t f0 = part_face0_[pi], n = p_.parts[pi].mesh.faces.size(), c0 = field_.firstChunk(pi);
+      for (std::size_t c = 0; c < field_.chunks(pi); ++c) {
+        if (ws.wall_chunk_zero[c0 + c]) continue;
+        const std::size_t a = f0 + c * contact::PressureField::kChunkFaces, b = std::min(f0 + n, a + contact::PressureField::kChunkFaces);
+        for (std::size_t f = a; f < b; ++f) {
+          wall += ws.p_wall[f] * face_area_[f];
+          if (ws.p_wall[f] > mp.threshold) wall_area += face_area_[f];
+        }
+      }
+    }
+    if (self_) {
+      std::size_t n_touched = 0;
+      const std::size_t* touched = contact::SelfContact::touchedFaces(ws.self_scratch, &n_touched);
+      for (std::size_t i = 0; i < n_touched; ++i) {
+        const std::size_t f = touched[i];
+        self += ws.p_self[f] * face_area_[f];
+        if (ws.p_self[f] > mp.threshold) self_area += face_area_[f];
+      }
     }
     row[0] = wall;
     row[1] = 0.5 * self;

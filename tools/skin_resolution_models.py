@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Writes the physics-skin study's model files (tools/skin_resolution.sh): the TPD fetus with a
-physics skin of faces about H mm across on every segment (and the fluid's drag over faces about
-HF mm across), the counts from each shape's equator and meridian lengths in
-models/fetus/body.toml.
+physics skin of faces about H mm across on every segment and the fluid's drag over faces about
+HF mm across (default 4, models/fetus/body.toml's), the counts from each shape's equator and
+meridian lengths in models/fetus/body.toml. (The default body's own counts were written by
+`skin_resolution_models.py 1.5 default`.)
 
 usage: skin_resolution_models.py H NAME [HF]   -> models/fetus/skin_resolution/NAME.toml
 """
@@ -35,8 +36,8 @@ def counts(d,h):
     eq=curve_len(lambda s:(a*sp(math.cos(2*math.pi*s),e2), b*sp(math.sin(2*math.pi*s),e2)))
     mer=max(curve_len(lambda s:(q*sp(math.cos(-math.pi/2+math.pi*s),e1), c*sp(math.sin(-math.pi/2+math.pi*s),e1))) for q in (a,b))
     return dict(around=max(8,math.ceil(eq/h)), along=max(4,math.ceil(mer/h)))
-h=float(sys.argv[1])*1e-3; name=sys.argv[2]; hf=float(sys.argv[3])*1e-3 if len(sys.argv)>3 else None
-fl = f' and the fluid\'s drag over faces about {sys.argv[3]} mm across' if hf else ''
+h=float(sys.argv[1])*1e-3; name=sys.argv[2]; hf=float(sys.argv[3] if len(sys.argv)>3 else 4)*1e-3
+fl = f' and the fluid\'s drag over faces about {hf * 1e3:g} mm across'
 out=[f'# The TPD fetus with a physics skin of faces about {sys.argv[1]} mm across on every segment{fl}',
      '# (counts from each shape\'s equator and meridian lengths; tools/skin_resolution_models.py):',
      '# one of the physics-skin convergence study\'s resolutions (tools/skin_resolution.sh,',

@@ -98,6 +98,7 @@ TEST_CASE("hand-face contact: a hand face pressed by the head's face region, or 
   p.measures.face_region = 0;
   p.measures.hands = {{"hand_left", 1}, {"hand_right", 2}};
   p.measures.segment_names = {"head", "hand_left", "hand_right"};
+  p.self_contact = true;  // the measures read p_self on the faces the self-contact touched
   SkinBlock block(p);
   const auto groups = block.measureGroups();
   REQUIRE(groups[0].name == "contact");
@@ -109,7 +110,11 @@ TEST_CASE("hand-face contact: a hand face pressed by the head's face region, or 
   EvalContext ctx;
   ctx.workspace = wsb.get();
   std::vector<double> row(9);
+  // p_self is set by hand below: the faces holding it are the self-contact's touched faces.
   auto eval = [&] {
+    ws.self_scratch.n_touched = 0;
+    for (std::size_t f = 0; f < ws.p_self.size(); ++f)
+      if (ws.p_self[f] > 0) ws.self_scratch.touched[ws.self_scratch.n_touched++] = f;
     block.measure(0, ctx, nullptr, row.data());
     return row;
   };
@@ -122,11 +127,11 @@ TEST_CASE("hand-face contact: a hand face pressed by the head's face region, or 
   ws.self_other_region[f_left] = 0;
   eval();
   CHECK(row[5] == 1.0);
-  CHECK(row[6] == doctest::Approx(5.0 * p.parts[1].mesh.faces[3].area));
+  CHECK(row[6] == doctest::Approx(5.0 * p.parts[1].mesh.faces[3].area).scale(0));
   CHECK(row[7] == 0.0);
-  CHECK(row[1] == doctest::Approx(0.5 * 5.0 * p.parts[1].mesh.faces[3].area));
+  CHECK(row[1] == doctest::Approx(0.5 * 5.0 * p.parts[1].mesh.faces[3].area).scale(0));
   CHECK(row[3] == 0.0);                                                  // no wall contact area
-  CHECK(row[4] == doctest::Approx(0.5 * p.parts[1].mesh.faces[3].area));  // the patch once
+  CHECK(row[4] == doctest::Approx(0.5 * p.parts[1].mesh.faces[3].area).scale(0));  // the patch once
   // The same face pressed by the scalp instead: no hand-face contact (self-contact force stays).
   ws.self_other_region[f_left] = 1;
   eval();
