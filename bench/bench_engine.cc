@@ -23,6 +23,7 @@
 #include "dynamics/memory_sink.h"
 #include "dynamics/simulation.h"
 #include "scenarios/models.h"
+#include "bench/bench_args.h"
 
 using namespace fetalsim;
 
@@ -78,13 +79,8 @@ class FixedStateSense final : public dynamics::StepSense {
 }  // namespace
 
 int main(int argc, char** argv) try {
-  std::vector<std::string> positional, sets;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--set" && i + 1 < argc)
-      sets.push_back(argv[++i]);
-    else
-      positional.push_back(argv[i]);
-  }
+  const bench::Args args = bench::parseArgs(argc, argv);
+  const std::vector<std::string>&positional = args.positional, &sets = args.sets;
   scenarios::Scenario sc = !positional.empty()
                                ? scenarios::Scenario::fromFile(positional[0])
                                : scenarios::Scenario::fromString("[model]\nfile = \"" FETALSIM_MODEL_DIR "/validation/chain.toml\"\n", "bench");

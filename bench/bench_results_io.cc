@@ -17,18 +17,14 @@
 #include "scenarios/hdf5_sink.h"
 #include "scenarios/models.h"
 #include "scenarios/results_journal.h"
+#include "bench/bench_args.h"
 
 using namespace fetalsim;
 using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) try {
-  std::vector<std::string> positional, sets;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--set" && i + 1 < argc)
-      sets.push_back(argv[++i]);
-    else
-      positional.push_back(argv[i]);
-  }
+  const bench::Args args = bench::parseArgs(argc, argv);
+  const std::vector<std::string>&positional = args.positional, &sets = args.sets;
   scenarios::Scenario sc = !positional.empty() ? scenarios::Scenario::fromFile(positional[0]) : scenarios::Scenario();
   const int flushes = positional.size() > 1 ? std::stoi(positional[1]) : 200;
   const double interval = positional.size() > 2 ? std::stod(positional[2]) : 1.0;

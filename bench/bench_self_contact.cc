@@ -22,6 +22,7 @@
 #include "dynamics/skin_block.h"
 #include "scenarios/model_file.h"
 #include "scenarios/models.h"
+#include "bench/bench_args.h"
 
 using namespace fetalsim;
 using Clock = std::chrono::steady_clock;
@@ -45,13 +46,8 @@ bool countPair(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
 }  // namespace
 
 int main(int argc, char** argv) try {
-  std::vector<std::string> positional, sets;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--set" && i + 1 < argc)
-      sets.push_back(argv[++i]);
-    else
-      positional.push_back(argv[i]);
-  }
+  const bench::Args args = bench::parseArgs(argc, argv);
+  const std::vector<std::string>&positional = args.positional, &sets = args.sets;
   const std::string input = positional.empty() ? std::string(FETALSIM_MODEL_DIR "/fetus/body.toml") : positional[0];
   const int reps = positional.size() > 1 ? std::stoi(positional[1]) : 2000;
   // A model file gets a scenario around it.

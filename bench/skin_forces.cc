@@ -17,17 +17,13 @@
 
 #include "dynamics/skin_block.h"
 #include "scenarios/models.h"
+#include "bench/bench_args.h"
 
 using namespace fetalsim;
 
 int main(int argc, char** argv) try {
-  std::vector<std::string> positional, sets;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--set" && i + 1 < argc)
-      sets.push_back(argv[++i]);
-    else
-      positional.push_back(argv[i]);
-  }
+  const bench::Args args = bench::parseArgs(argc, argv);
+  const std::vector<std::string>&positional = args.positional, &sets = args.sets;
   if (positional.size() != 2) {
     std::fprintf(stderr, "usage: skin_forces SCENARIO STATES [--set key=value]...\n");
     return 2;

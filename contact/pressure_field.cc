@@ -75,13 +75,12 @@ inline void segmentFrame(const PartMotion& mo, const PressureFieldParams& p, dou
 // with the segment's velocity v_o and angular velocity ω expressed there, a face's normal
 // speed is v_o·n + ω·(c × n), and its force −p·A·n adds −p·A·n to the force and −p·A·(c × n)
 // to the torque about the segment origin; the two sums are turned into ground once per part.
-// Passes over structure-of-arrays data: the fluid pressure (vectorised); the wall, in runs of
-// kChunk faces: a run whose bounding sphere lies inside the wall's sphere has no wall pressure,
-// in the others the squared distances to the wall's centre (vectorised) and the wall for the
-// few faces outside the sphere; then the force sums (vectorised; -fopenmp-simd fixes their
-// order for a given build). A part whose bounding sphere lies inside the wall's sphere (most
-// of the small ones, most of the time) needs no wall at all: its fluid pressures and force
-// sums are one pass.
+// Passes over structure-of-arrays data: the fluid (calcFluid: pressures and force sums in one
+// vectorised pass; -fopenmp-simd fixes the sums' order for a given build); the wall (calcWall),
+// in runs of kChunk faces: a run whose bounding sphere lies inside the wall's sphere has no wall
+// pressure (nor does a part whose bounding sphere lies inside it: most of the small ones, most
+// of the time), in the others the squared distances to the wall's centre (vectorised) and the
+// wall and its force for the few faces outside the sphere. calcPart is the two summed.
 //
 // The bounding-sphere tests are exact: a centroid c (segment frame) is at |c + e| ≤ |c| + |e| ≤
 // reach + |e| from the wall's centre (e the segment origin's offset from it; for a run,
@@ -95,101 +94,13 @@ inline void segmentFrame(const PartMotion& mo, const PressureFieldParams& p, dou
 // does not turn the conditional into a select: computing q·v_n² for every face could raise a
 // floating-point exception the branch avoids, and -ftrapping-math is on by default).
 void PressureField::calcPart(std::size_t part, const PartMotion& mo, const PressureFieldParams& p,
-                             double* p_face, double* p_wall, double* force, bool* wall_zero,
-                             double* wall_force) const {
-  const FaceTable& t = tables_[part];
-  const double radius2 = p.wall.radius * p.wall.radius;
-  const double q = 0.5 * p.fluid.density * p.fluid.drag;  // p = q·v_n² for v_n > 0
-  const double* R = mo.R_WB;
-  double vb[3], wb[3], eb[3];  // Rᵀ·v_o, Rᵀ·ω, Rᵀ·(o − wall centre)
-  segmentFrame(mo, p, vb, wb, eb);
-  const std::size_t n = t.size;
-  const double *cx = t.row(0), *cy = t.row(1), *cz = t.row(2), *nx = t.row(3), *ny = t.row(4),
-               *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8), *area = t.row(9);
-  const std::size_t f0 = first_face_[part];
-  double* __restrict pf = p_face + f0;
-  double* __restrict d2 = p_wall + f0;  // squared distances first, wall pressures after pass 2
-  double Fx = 0, Fy = 0, Fz = 0, Tx = 0, Ty = 0, Tz = 0;  // segment frame
-  const double e = std::sqrt(eb[0] * eb[0] + eb[1] * eb[1] + eb[2] * eb[2]);
-  const bool inside = (e + reach_[part]) * (1.0 + 1e-9) <= p.wall.radius;
-  if (inside) {
-    if (!(wall_zero && *wall_zero)) std::fill(d2, d2 + n, 0.0);
-    if (wall_zero) *wall_zero = true;
-#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
-    for (std::size_t f = 0; f < n; ++f) {
-      const double vn = vb[0] * nx[f] + vb[1] * ny[f] + vb[2] * nz[f] + wb[0] * mx[f] + wb[1] * my[f] +
-                        wb[2] * mz[f];
-      const double vp = std::max(vn, 0.0);
-      const double pr = q * vp * vp;
-      pf[f] = pr;
-      const double k = -pr * area[f];
-      Fx += k * nx[f];
-      Fy += k * ny[f];
-      Fz += k * nz[f];
-      Tx += k * mx[f];
-      Ty += k * my[f];
-      Tz += k * mz[f];
-    }
-  } else {
-    if (wall_zero) *wall_zero = false;
-    // (The frame's values as scalars, so that the loops vectorise.)
-    const double v0 = vb[0], v1 = vb[1], v2 = vb[2], w0 = wb[0], w1 = wb[1], w2 = wb[2], e0 = eb[0], e1 = eb[1],
-                 e2 = eb[2];
-#pragma omp simd
-    for (std::size_t f = 0; f < n; ++f) {
-      const double vn = v0 * nx[f] + v1 * ny[f] + v2 * nz[f] + w0 * mx[f] + w1 * my[f] + w2 * mz[f];
-      const double vp = std::max(vn, 0.0);
-      pf[f] = q * vp * vp;
-    }
-    // The wall, chunk by chunk: a chunk whose bounding sphere lies inside the wall's sphere (the
-    // same exact test as the part's) has none; in the others, the faces outside the sphere.
-    double wf = wall_force ? *wall_force : 0.0;
-    for (std::size_t c0 = 0, ci = 0; c0 < n; c0 += kChunk, ++ci) {
-      const std::size_t c1 = std::min(n, c0 + kChunk);
-      const double* ch = &t.chunks[4 * ci];
-      const double gx = ch[0] + e0, gy = ch[1] + e1, gz = ch[2] + e2;
-      if ((std::sqrt(gx * gx + gy * gy + gz * gz) + ch[3]) * (1.0 + 1e-9) <= p.wall.radius) {
-        std::fill(d2 + c0, d2 + c1, 0.0);
-        continue;
-      }
-#pragma omp simd
-      for (std::size_t f = c0; f < c1; ++f) {
-        const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
-        d2[f] = dx * dx + dy * dy + dz * dz;
-      }
-      // Inside the sphere (most faces) the wall does nothing.
-      for (std::size_t f = c0; f < c1; ++f) {
-        if (d2[f] <= radius2) {
-          d2[f] = 0.0;
-          continue;
-        }
-        const double c[3] = {cx[f], cy[f], cz[f]};
-        const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
-        const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
-                             vb[2] + wb[0] * c[1] - wb[1] * c[0]};
-        const double dist = std::sqrt(d2[f]);
-        const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
-        d2[f] = wall;
-        pf[f] += wall;
-        wf += wall * area[f];
-      }
-    }
-    if (wall_force) *wall_force = wf;
-#pragma omp simd reduction(+ : Fx, Fy, Fz, Tx, Ty, Tz)
-    for (std::size_t f = 0; f < n; ++f) {
-      const double k = -pf[f] * area[f];
-      Fx += k * nx[f];
-      Fy += k * ny[f];
-      Fz += k * nz[f];
-      Tx += k * mx[f];
-      Ty += k * my[f];
-      Tz += k * mz[f];
-    }
-  }
-  for (int i = 0; i < 3; ++i) {
-    force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
-    force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
-  }
+                             double* p_face, double* p_wall, double* force, double* wall_force) const {
+  calcFluid(part, mo, p, p_face, force);
+  double fw[6];
+  calcWall(part, mo, p, p_wall, fw, nullptr, wall_force);
+  const std::size_t f0 = first_face_[part], n = tables_[part].size;
+  for (std::size_t f = f0; f < f0 + n; ++f) p_face[f] += p_wall[f];
+  for (int i = 0; i < 6; ++i) force[i] += fw[i];
 }
 
 void PressureField::calcFluid(std::size_t part, const PartMotion& mo, const PressureFieldParams& p, double* p_fluid,
@@ -249,11 +160,11 @@ void PressureField::calcWall(std::size_t part, const PartMotion& mo, const Press
     const double* ch = &t.chunks[4 * ci];
     const double gx = ch[0] + e0, gy = ch[1] + e1, gz = ch[2] + e2;
     if (inside || (std::sqrt(gx * gx + gy * gy + gz * gz) + ch[3]) * (1.0 + 1e-9) <= p.wall.radius) {
-      if (!chunk_zero[ci]) std::fill(d2 + c0, d2 + c1, 0.0);
-      chunk_zero[ci] = 1;
+      if (!(chunk_zero && chunk_zero[ci])) std::fill(d2 + c0, d2 + c1, 0.0);
+      if (chunk_zero) chunk_zero[ci] = 1;
       continue;
     }
-    chunk_zero[ci] = 0;
+    if (chunk_zero) chunk_zero[ci] = 0;
 #pragma omp simd
     for (std::size_t f = c0; f < c1; ++f) {
       const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;

@@ -43,20 +43,13 @@ class PressureField {
   /// Global index of part `part`'s first face (faces are numbered part after part).
   std::size_t firstFace(std::size_t part) const { return first_face_[part]; }
 
-  /// The field of one part moving with `m`: writes its faces' pressure (p_face, Pa) and wall
-  /// pressure (p_wall, Pa), starting at the part's first face, and the part's summed spatial
-  /// force on its segment into force[6] (torque about the segment origin, then force; ground;
-  /// N·m, N).
-  ///
-  /// A part whose bounding sphere about its segment origin (reach()) lies inside the wall's
-  /// sphere has zero wall pressure on every face: its wall pass is skipped (the result is the
-  /// same, bit for bit). Optional, for callers that keep their buffers between evaluations:
-  /// with `wall_zero` (in and out), p_wall of such a part is not rewritten when *wall_zero
-  /// says it already holds zeros from the caller's last evaluation; with `wall_force`,
-  /// p_wall·A of the faces outside is added to *wall_force in face order (what a sum over
-  /// all faces of p_wall·A gives, bit for bit, since the others add zero).
+  /// The field of one part moving with `m`: writes its faces' pressure (p_face, Pa: fluid and
+  /// wall) and wall pressure (p_wall, Pa), starting at the part's first face, and the part's
+  /// summed spatial force on its segment into force[6] (torque about the segment origin, then
+  /// force; ground; N·m, N); with `wall_force`, p_wall·A of the faces outside the wall's sphere
+  /// is added to *wall_force in face order. calcFluid and calcWall, summed.
   void calcPart(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_face,
-                double* p_wall, double* force, bool* wall_zero = nullptr, double* wall_force = nullptr) const;
+                double* p_wall, double* force, double* wall_force = nullptr) const;
   /// The fluid alone (as calcPart without the wall): each face's fluid pressure into
   /// p_fluid (from the part's first face on) and the part's summed force into force[6].
   void calcFluid(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_fluid,
@@ -67,7 +60,7 @@ class PressureField {
   /// faces added to *wall_force (optional). chunk_zero: the caller's flags, one per chunk of the
   /// part (chunks(part), from firstChunk(part) in a buffer of totalChunks()), true where the
   /// chunk's p_wall holds zeros from the caller's last call (then not rewritten); all false at
-  /// first.
+  /// first (null: none kept, zeros rewritten).
   void calcWall(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_wall, double* force,
                 unsigned char* chunk_zero, double* wall_force = nullptr) const;
   /// Faces per chunk (the last chunk of a part may hold fewer): chunk c of a part holds its

@@ -91,7 +91,6 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   ws->p_point_wall.assign(points_, 0.0);
   ws->point_force.assign(6, 0.0);
   ws->p_point_self.assign(points_, 0.0);
-  ws->point_wall_zero = std::make_unique<bool[]>(p_.parts.size());
   if (self_) ws->tactile_scratch = self_->makeScratch();
   if (betweenSteps()) {
     ws->held_states.assign(kStates * points_, 0.0);
@@ -145,8 +144,7 @@ void SkinBlock::sensePoints(const EvalContext& ctx) const {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
     if (p_.parts[pi].points.empty()) continue;
-    point_field_.calcPart(pi, ws.motion[pi], field_params_, pp, ws.p_point_wall.data(), ws.point_force.data(),
-                          &ws.point_wall_zero[pi]);
+    point_field_.calcPart(pi, ws.motion[pi], field_params_, pp, ws.p_point_wall.data(), ws.point_force.data());
   }
   if (self_) {
     double* ps = ws.p_point_self.data();

@@ -115,10 +115,9 @@ struct SkinWorkspace : BlockWorkspace {
   std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
-  // The points' sense: their wall pressure and the probe field's (zero) force, the probe field's
-  // wall flags per part, their self-contact pressure and its broad-phase scratch.
+  // The points' sense: their wall pressure and the probe field's (zero) force, their
+  // self-contact pressure and its broad-phase scratch.
   std::vector<double> p_point_wall, point_force, p_point_self;
-  std::unique_ptr<bool[]> point_wall_zero;
   contact::SelfContactScratch tactile_scratch;
 };
 

@@ -187,11 +187,12 @@ TEST_CASE("pressure field: a sphere pressed into the wall converges to the exact
   CHECK(err_smooth[0] < 0.005);
 }
 
-TEST_CASE("pressure field: the wall alone plus the fluid alone are the field, and the wall's flags keep its zeros") {
-  // calcWall + calcFluid against calcPart over random motions in and out of the wall: the same
-  // per-face wall and fluid pressures (bit for bit: the same arithmetic per face) and the same
-  // force to rounding (the sums are split in two); a part moved inside the wall after touching
-  // it reads zeros again, through the chunk flags.
+TEST_CASE("pressure field: the wall's chunk flags keep its zeros, as rewriting them would") {
+  // calcWall with the caller's chunk flags (kept between calls) against calcPart (no flags: the
+  // zeros rewritten every call) over random motions in and out of the wall: the same per-face
+  // wall pressures bit for bit, fluid + wall the field's; a part moved inside the wall after
+  // touching it reads zeros again. (calcPart itself is checked against a direct sum in ground
+  // above.)
   const SkinMesh mesh = ellipsoidSkin(0.03, 0.02, 0.05, 40, 20, "limb");
   PressureField field({&mesh});
   REQUIRE(field.chunks(0) == (mesh.faces.size() + 127) / 128);
@@ -211,7 +212,7 @@ TEST_CASE("pressure field: the wall alone plus the fluid alone are the field, an
     const PartMotion m{Rr.data(), o.data(), w.data(), v.data()};
     std::vector<double> pf(field.faces()), pw(field.faces());
     double force[6], fw[6], ff[6], wall_total = 0, wall_split = 0;
-    field.calcPart(0, m, p, pf.data(), pw.data(), force, nullptr, &wall_total);
+    field.calcPart(0, m, p, pf.data(), pw.data(), force, &wall_total);
     field.calcWall(0, m, p, pw_split.data(), fw, flags.data() + field.firstChunk(0), &wall_split);
     field.calcFluid(0, m, p, pf_split.data(), ff);
     int outside = 0;
