@@ -193,7 +193,57 @@ double SdfGrid::query(const double* p, double* grad, int* tri) const {
   grad[1] = ((e10 - e00) + tz * ((e11 - e01) - (e10 - e00))) * inv_h_;
   grad[2] = (f1 - f0) * inv_h_;
   if (tri) tri[0] = tri_[index(i + (tx > 0.5), j + (ty > 0.5), k + (tz > 0.5))];
-  return phi;
+  if (phi > 0.5 * h_) return phi;  // away from the surface: no contact with either interpolant
+  // Near and inside the surface: Catmull-Rom tricubic interpolation of the 4 × 4 × 4 nodes around
+  // the cell (C¹: the distance's gradient, hence the contact force's direction, does not jump
+  // where a point crosses a cell face, as the trilinear one does), and its exact gradient.
+  // Contracted along x, then y, then z. Nodes beyond the grid are clamped to its border (the
+  // margin keeps the surface at least one cell inside it).
+  auto weights = [](double t, double* w, double* dw) {
+    const double t2 = t * t, t3 = t2 * t;
+    w[0] = 0.5 * (-t3 + 2 * t2 - t);
+    w[1] = 0.5 * (3 * t3 - 5 * t2 + 2);
+    w[2] = 0.5 * (-3 * t3 + 4 * t2 + t);
+    w[3] = 0.5 * (t3 - t2);
+    dw[0] = 0.5 * (-3 * t2 + 4 * t - 1);
+    dw[1] = 0.5 * (9 * t2 - 10 * t);
+    dw[2] = 0.5 * (-9 * t2 + 8 * t + 1);
+    dw[3] = 0.5 * (3 * t2 - 2 * t);
+  };
+  double wx[4], dwx[4], wy[4], dwy[4], wz[4], dwz[4];
+  weights(tx, wx, dwx);
+  weights(ty, wy, dwy);
+  weights(tz, wz, dwz);
+  int ii[4], jj[4], kk[4];
+  for (int a = 0; a < 4; ++a) {
+    ii[a] = std::clamp(i - 1 + a, 0, ni_ - 1);
+    jj[a] = std::clamp(j - 1 + a, 0, nj_ - 1);
+    kk[a] = std::clamp(k - 1 + a, 0, nk_ - 1);
+  }
+  double P = 0, Gx = 0, Gy = 0, Gz = 0;
+  for (int c3 = 0; c3 < 4; ++c3) {
+    double pz = 0, gxz = 0, gyz = 0;  // this z layer: value, d/dx, d/dy
+    for (int b = 0; b < 4; ++b) {
+      const float* row = phi_.data() + index(0, jj[b], kk[c3]);
+      double v = 0, dv = 0;  // along x
+      for (int a = 0; a < 4; ++a) {
+        const double n = row[ii[a]];
+        v += wx[a] * n;
+        dv += dwx[a] * n;
+      }
+      pz += wy[b] * v;
+      gxz += wy[b] * dv;
+      gyz += dwy[b] * v;
+    }
+    P += wz[c3] * pz;
+    Gx += wz[c3] * gxz;
+    Gy += wz[c3] * gyz;
+    Gz += dwz[c3] * pz;
+  }
+  grad[0] = Gx * inv_h_;
+  grad[1] = Gy * inv_h_;
+  grad[2] = Gz * inv_h_;
+  return P;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -423,7 +473,9 @@ bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const Pa
 // The points of S on A inside B. A cluster is skipped if its box (in B's frame) misses B's box,
 // or if B's distance at its centre exceeds what any of its points can be closer by: the
 // trilinear interpolant is √3-Lipschitz (each gradient component is a mean of node differences
-// ≤ h), plus one spacing for the swept (not exact) node distances away from the surface.
+// ≤ h), plus one spacing for the swept (not exact) node distances away from the surface and one
+// for the tricubic interpolant used near it (it stays within a fraction of a spacing of the
+// trilinear one there).
 template <class Visit>
 void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
                               const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit) const {
@@ -437,7 +489,7 @@ void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size
   const double* cz = cy + S.size;
   const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
                hi2 = B.box_hi[2];
-  const double slack = B.sdf.spacing();
+  const double slack = 2.0 * B.sdf.spacing();
   for (const ContactPointSet::Cluster& cl : S.clusters) {
     const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
                           t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],

@@ -7,8 +7,8 @@
 // Built once, per skin: a signed distance grid of the closed mesh in the segment frame
 // (`SdfGrid`: exact point-triangle distances within one cell of the surface, closest
 // triangles propagated over the box by fast sweeping, sign by ray-crossing parity along x, as
-// R. Bridson's makelevelset3 / SDFGen), queried by trilinear interpolation with its exact
-// gradient. Per evaluation (const, allocation-free; scratch from the caller): a broad phase
+// R. Bridson's makelevelset3 / SDFGen), queried by Catmull-Rom tricubic interpolation near the
+// surface (C¹) and trilinear away from it, with the interpolant's exact gradient. Per evaluation (const, allocation-free; scratch from the caller): a broad phase
 // over the segments' boxes in ground (candidate pairs), then per candidate pair (A, B) both
 // directions: every face centroid of A inside B's box is looked up in B's grid, and the other
 // way round.
@@ -44,8 +44,10 @@ class SdfGrid {
   /// the mesh has no triangles or the grid would exceed 64 million nodes.
   SdfGrid(const SkinMesh& mesh, double h, double margin);
 
-  /// φ at p (mesh frame) by trilinear interpolation, and its gradient (exact for the
-  /// interpolant) into grad[3]. Outside the grid's box returns +infinity (grad untouched).
+  /// φ at p (mesh frame) and its gradient (exact for the interpolant) into grad[3]: trilinear
+  /// interpolation of the nodes where that is above half a spacing, Catmull-Rom tricubic (C¹)
+  /// below, near and inside the surface, so that the gradient does not jump at cell faces where
+  /// contact acts. Outside the grid's box returns +infinity (grad untouched).
   /// If tri is not null, the closest triangle at the nearest node.
   double query(const double* p, double* grad, int* tri = nullptr) const;
 

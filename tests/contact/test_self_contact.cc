@@ -39,7 +39,7 @@ double capsuleDistance(const Eigen::Vector3d& x, double r, double l) {
 
 }  // namespace
 
-TEST_CASE("self-contact SDF: trilinear signed distance against a sphere and a capsule") {
+TEST_CASE("self-contact SDF: the interpolated signed distance against a sphere and a capsule") {
   // The mesh is inscribed in the analytic shape (its vertices on it): between vertices its
   // faces lie inside by at most the sagitta r·(1 − cos(π/around)) (about 2e-5 m here), and the
   // grid's trilinear interpolation of the mesh's distance adds, away from the medial axis,
@@ -276,4 +276,46 @@ TEST_CASE("self-contact: reusing outputs and scratch gives what fresh ones give,
     CHECK(n == tot.faces);
     if (z < 0.03) CHECK(tot.faces > 10);
   }
+}
+
+TEST_CASE("self-contact SDF: near the surface the distance is C1 (its gradient does not jump at cell faces) and the gradient is exact") {
+  // Near and inside the surface the grid is interpolated tricubically (Catmull-Rom): the
+  // gradient is continuous across the faces of the grid's cells (the trilinear one jumps there
+  // by up to the node differences' change, of order h·κ; the contact force's direction with it),
+  // and it is the exact derivative of the interpolated distance (finite differences).
+  const double r = 0.02, h = 0.001;
+  const SkinMesh m = ellipsoidSkin(r, r, r, 96, 48, "skin");
+  const SdfGrid sdf(m, h, 2 * h);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double jump = 0, fd_err = 0;
+  int tested = 0;
+  for (int s = 0; s < 3000 && tested < 400; ++s) {
+    Eigen::Vector3d x = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized() * (r - 0.0003 * (1 + u(rng)));  // 0-0.6 mm inside
+    // Move x onto a cell face along x: fx integral.
+    const double fx = std::round((x.x() - sdf.origin().x()) / h);
+    x.x() = sdf.origin().x() + fx * h;
+    double g_lo[3], g_hi[3];
+    const Eigen::Vector3d lo = x - Eigen::Vector3d(1e-9, 0, 0), hi = x + Eigen::Vector3d(1e-9, 0, 0);
+    const double p_lo = sdf.query(lo.data(), g_lo), p_hi = sdf.query(hi.data(), g_hi);
+    if (!(p_lo < 0 && p_hi < 0)) continue;
+    ++tested;
+    for (int k = 0; k < 3; ++k) jump = std::max(jump, std::abs(g_hi[k] - g_lo[k]));
+    // The gradient against central differences of the interpolant (inside a cell).
+    const Eigen::Vector3d y = x + Eigen::Vector3d(0.37 * h, 0, 0);
+    double g[3];
+    sdf.query(y.data(), g);
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[k] = 1e-7;
+      double gd[3];
+      const Eigen::Vector3d yp = y + d, ym = y - d;
+      const double fd = (sdf.query(yp.data(), gd) - sdf.query(ym.data(), gd)) / 2e-7;
+      fd_err = std::max(fd_err, std::abs(fd - g[k]));
+    }
+  }
+  MESSAGE("gradient jump across cell faces: ", jump, ", against finite differences: ", fd_err);
+  REQUIRE(tested >= 100);
+  CHECK(jump < 1e-5);   // continuous, to the 2e-9 m step's change
+  CHECK(fd_err < 1e-5);  // exact, to the differences' truncation and the float nodes' rounding
 }
