@@ -33,7 +33,7 @@ run() {
 }
 FORCES="${FETALSIM_SKIN_FORCES:-$(dirname "$BIN")/bench/skin_forces}"
 run ref --set output.q.rate=1000 --set output.u.rate=1000
-run ref_rtol1e-8 --set solver.rtol=1e-8 --set solver.atol=1e-10
+run ref_rtol1e-8 --set solver.rtol=1e-8 --set solver.atol=1e-10 --set solver.block_atol=
 RES="facets h1 h2 h3 h4 fluid1.5"
 for r in $RES; do run "$r" --set model.file="$SRC/models/fetus/skin_resolution/$r.toml"; done
 /usr/bin/python3 "$SRC/tools/skin_resolution.py" runs "$OUT" ref ref_rtol1e-8 $RES
