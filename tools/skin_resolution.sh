@@ -20,17 +20,7 @@
 set -euo pipefail
 OUT="$1"; DUR="${2:-1.5}"
 SRC="$(cd "$(dirname "$0")/.." && pwd)"
-BIN="${FETALSIM_BIN:-$SRC/build/fetalsim}"
-mkdir -p "$OUT"
-common=(--duration "$DUR" --quiet --set output.checkpoint_interval=0 --set output.sites.rate=1000
-        --set output.contact.rate=1000 --set output.segment_forces.rate=100)
-run() {
-  local dir="$1"; shift
-  [ -f "$OUT/$dir/done" ] && return
-  rm -rf "$OUT/$dir"
-  /usr/bin/time -f "%U %M" -o "$OUT/$dir.time" "$BIN" run "$SRC/scenarios/fetus_tpd.toml" --out "$OUT/$dir" "${common[@]}" "$@" > "$OUT/$dir.log"
-  touch "$OUT/$dir/done"
-}
+. "$SRC/tools/fetus_runs.sh"
 FORCES="${FETALSIM_SKIN_FORCES:-$(dirname "$BIN")/bench/skin_forces}"
 run ref --set output.q.rate=1000 --set output.u.rate=1000
 run ref_rtol1e-8 --set solver.rtol=1e-8 --set solver.atol=1e-10 --set solver.block_atol=
