@@ -795,7 +795,7 @@ std::map<std::string, int> surfaceCounts(Entry& e, const std::string& shape) {
 // cap_rings, divisions) or, for a mesh, another file: the same shape, placement and region
 // rules; `fluid = { ... }` likewise the mesh the fluid's drag is integrated over (default: the
 // physics skin). The skin itself carries the tactile points, the mass properties and the drawing.
-void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir) {
+void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::string& base_dir, bool self_contact) {
   SkinDesc sk;
   sk.segment = names.find(e, "segment", e.requiredText("segment"));
   if (sk.segment < 0) e.fail("segment", "must be a moving segment, not ground");
@@ -914,11 +914,12 @@ void readSkin(Entry& e, ModelDescription& md, const Names& names, const std::str
     (std::string(which) == "physics" ? sk.physics : sk.fluid) = build(&sub);
     sub.finish();
   }
-  // The surface the self-contact measures depths to (its signed distance grid, built once): a
+  // The surface the self-contact measures depths to (its signed distance grid, built once; only
+  // for a model with [self_contact] on): a
   // generated shape at faces about kSurfaceFace across, whatever the skin's and the physics
   // skin's resolutions, so that the grid holds the smooth shape's distance to well below the
   // contact depths (a coarse mesh's facets lie inside the shape by their sagitta).
-  if (shape != "mesh" && !facets) {
+  if (self_contact && shape != "mesh" && !facets) {
     const std::map<std::string, int> counts = surfaceCounts(e, shape);
     sk.surface = build(nullptr, &counts);
   }
@@ -1161,9 +1162,14 @@ ModelDescription describe(const toml::table& t, const std::string& origin, const
     }
   }
   if (const toml::array* a = top.tables("skin")) {
+    // The self-contact's surface meshes are built only for a model that has it on.
+    const toml::node* scn = top.has("self_contact") ? top.node("self_contact") : nullptr;
+    const toml::table* sct = scn ? scn->as_table() : nullptr;
+    const toml::node* on = sct ? sct->get("enabled") : nullptr;
+    const bool self_contact = sct && !(on && on->as_boolean() && !on->as_boolean()->get());
     for (const auto& n : *a) {
       Entry e = top.sub(*n.as_table(), "[[skin]]");
-      readSkin(e, md, names, base_dir);
+      readSkin(e, md, names, base_dir, self_contact);
     }
   }
   // Mass properties from closed skins: the volume at the given density (or the density that

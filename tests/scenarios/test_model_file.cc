@@ -334,6 +334,14 @@ TEST_CASE("a skin's physics table gives the forces their own mesh, and the tacti
   CHECK_THROWS_WITH_AS(compileModel(variant("{ }")), doctest::Contains("around, along, rings"), InputError);
   CHECK_THROWS_WITH_AS(compileModel(variant("{ around = 2 }")), doctest::Contains("around"), InputError);
   CHECK_THROWS_WITH_AS(compileModel(variant("3")), doctest::Contains("must be a table"), InputError);
+  // The self-contact's fine surface mesh is built only for a model with [self_contact] on.
+  {
+    const std::string base = "[model]\nname = \"b\"\n[[segment]]\nname = \"a\"\njoint = \"free\"\nmass = 0.01\ninertia = [1e-6, 1e-6, 1e-6]\n"
+                             "[[skin]]\nsegment = \"a\"\nshape = \"ellipsoid\"\nsemi_axes = [0.01, 0.01, 0.01]\n";
+    CHECK(readModelText(base, "m.toml", ".").skins.at(0).surface.triangles.empty());
+    CHECK(!readModelText(base + "[self_contact]\n", "m.toml", ".").skins.at(0).surface.triangles.empty());
+    CHECK(readModelText(base + "[self_contact]\nenabled = false\n", "m.toml", ".").skins.at(0).surface.triangles.empty());
+  }
   // The fluid's own mesh (default: the physics skin's).
   CHECK(skinOf(cm).fluidFaces() == skinOf(cm).faces());
   const std::string fluid = dir.write("fluid.toml", "extends = \"" + kModels + "/simple/uneven.toml\"\n[[skin]]\nsegment = \"upper\"\n"
