@@ -55,8 +55,7 @@ PressureField::PressureField(const std::vector<std::vector<SkinFace>>& parts, st
 
 namespace {
 // The segment's velocity, angular velocity and offset from the wall's centre in its own frame:
-// Rᵀ·v_o, Rᵀ·ω, Rᵀ·(o − wall centre) (one function for calcPart and calcFaces, so that both
-// compute the same values).
+// Rᵀ·v_o, Rᵀ·ω, Rᵀ·(o − wall centre) (one function for calcFluid and calcWall).
 inline void segmentFrame(const PartMotion& mo, const PressureFieldParams& p, double* vb, double* wb, double* eb) {
   const double* R = mo.R_WB;
   const double* o = mo.p_WB;
@@ -196,50 +195,6 @@ void PressureField::calcWall(std::size_t part, const PartMotion& mo, const Press
   for (int i = 0; i < 3; ++i) {
     force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
     force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;
-  }
-}
-
-// The same per face as calcPart, face by face: the fluid pressure, then, unless the part's or
-// the face's chunk's bounding sphere lies inside the wall's sphere (the same tests, so the same
-// faces skipped), the squared distance and the wall for a face outside the sphere. Scalar
-// code: the vectorised loops of calcPart compute each lane with the same IEEE operations in the
-// same order (no FMA contraction: the build has no -march, baseline x86-64 has no FMA), so the
-// values are bit for bit those of p_face.
-void PressureField::calcFaces(std::size_t part, const PartMotion& mo, const PressureFieldParams& p,
-                              const std::size_t* faces, std::size_t count, double* out) const {
-  const FaceTable& t = tables_[part];
-  const double radius2 = p.wall.radius * p.wall.radius;
-  const double q = 0.5 * p.fluid.density * p.fluid.drag;
-  double vb[3], wb[3], eb[3];
-  segmentFrame(mo, p, vb, wb, eb);
-  const double *cx = t.row(0), *cy = t.row(1), *cz = t.row(2), *nx = t.row(3), *ny = t.row(4),
-               *nz = t.row(5), *mx = t.row(6), *my = t.row(7), *mz = t.row(8);
-  const double e = std::sqrt(eb[0] * eb[0] + eb[1] * eb[1] + eb[2] * eb[2]);
-  const bool inside = (e + reach_[part]) * (1.0 + 1e-9) <= p.wall.radius;
-  const double v0 = vb[0], v1 = vb[1], v2 = vb[2], w0 = wb[0], w1 = wb[1], w2 = wb[2], e0 = eb[0], e1 = eb[1],
-               e2 = eb[2];
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::size_t f = faces[i];
-    const double vn = v0 * nx[f] + v1 * ny[f] + v2 * nz[f] + w0 * mx[f] + w1 * my[f] + w2 * mz[f];
-    const double vp = std::max(vn, 0.0);
-    double pf = q * vp * vp;
-    if (!inside) {
-      const double* ch = &t.chunks[4 * (f / kChunk)];
-      const double gx = ch[0] + e0, gy = ch[1] + e1, gz = ch[2] + e2;
-      if (!((std::sqrt(gx * gx + gy * gy + gz * gz) + ch[3]) * (1.0 + 1e-9) <= p.wall.radius)) {
-        const double dx = cx[f] + e0, dy = cy[f] + e1, dz = cz[f] + e2;
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (!(d2 <= radius2)) {
-          const double c[3] = {cx[f], cy[f], cz[f]};
-          const double d[3] = {c[0] + eb[0], c[1] + eb[1], c[2] + eb[2]};
-          const double v[3] = {vb[0] + wb[1] * c[2] - wb[2] * c[1], vb[1] + wb[2] * c[0] - wb[0] * c[2],
-                               vb[2] + wb[0] * c[1] - wb[1] * c[0]};
-          const double dist = std::sqrt(d2);
-          pf += wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
-        }
-      }
-    }
-    out[i] = pf;
   }
 }
 

@@ -69,12 +69,6 @@ class PressureField {
   std::size_t chunks(std::size_t part) const { return (tables_[part].size + kChunk - 1) / kChunk; }
   std::size_t firstChunk(std::size_t part) const { return first_chunk_[part]; }
   std::size_t totalChunks() const { return chunks_; }
-  /// The pressure p_fluid + p_wall of some faces of one part moving with `m`: out[i] for the
-  /// part's face faces[i] (an index into the part's faces), bit for bit what calcPart writes
-  /// into p_face there (the same arithmetic per face), without the other faces or the forces.
-  /// For the tactile faces alone (dynamics/skin_block.h, sensors between steps).
-  void calcFaces(std::size_t part, const PartMotion& m, const PressureFieldParams& p, const std::size_t* faces,
-                 std::size_t count, double* out) const;
   /// The largest distance of a part's face centroids from its segment origin (m).
   double reach(std::size_t part) const { return reach_[part]; }
 
