@@ -14,6 +14,7 @@ add_library(fetalsim_dynamics STATIC
   simulation.cc
   linear_delay_block.cc
   muscle_bank_block.cc
+  rest_state.cc
   skin_block.cc
   first_order_hold.cc
   spinal_circuit_block.cc

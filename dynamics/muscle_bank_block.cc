@@ -128,14 +128,18 @@ void MuscleBankBlock::stateScales(double* scale) const {
 }
 
 void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
-  // At rest in the initial posture (l = 1 by the definition of L0): no drive, the spindle and
-  // both filters at their steady states.
+  // At rest in the initial posture (l = l_init, 1 by the definition of L0 unless the natural
+  // length is the slack length): the motor rate and activation for the α rate held before
+  // t = 0, the spindle and both filters at their steady states for that drive and length.
   for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    const MuscleSpec& m = p_.muscles[j];
     double* y = y0 + kStates * j;
-    const double x = 0.05, z = muscles::spindleRestingZ(x, 0.0);
-    const double fbar = muscles::muscleForce(p_.muscles[j].params, 0.0, 1.0, 0.0) / p_.muscles[j].params.f_max;
-    y[kRate] = 0;
-    y[kAct] = 0;
+    const double q = 150.0 * m.rest_alpha, a = std::min(muscles::activationDrive(q), 1.0);
+    const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
+    const double x = 0.05 * m.l_init, z = muscles::spindleRestingZ(x, fusimotor);
+    const double fbar = muscles::muscleForce(m.params, a, m.l_init, 0.0) / m.params.f_max;
+    y[kRate] = q;
+    y[kAct] = a;
     y[kIntrafusal] = x - z;
     for (int k = 0; k < 3; ++k) y[kIa + k] = z;
     for (int k = 0; k < 3; ++k) y[kIb + k] = fbar;

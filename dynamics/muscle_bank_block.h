@@ -43,6 +43,9 @@ struct MuscleSpec {
   /// Tried in order on each straight piece; the first the piece passes through wraps it.
   std::vector<PathWrap> wraps;
   muscles::MuscleParams params;  ///< l0 = natural length of the path
+  /// The initial state (initialState()): the normalised length l = L/L0 in the initial
+  /// posture and the α and γ rates held before t = 0 (0: a silent unit).
+  double l_init = 1.0, rest_alpha = 0.0, rest_gamma = 0.0;
 };
 
 struct MuscleBankParams {

@@ -30,6 +30,8 @@ void activePoints(const double* v, const double* s, std::size_t K, std::vector<s
 
 SpinalCircuitBlock::SpinalCircuitBlock(SpinalCircuitParams p) : p_(std::move(p)) {
   if (p_.units == 0) throw std::invalid_argument("circuit: no units");
+  if (!p_.start.empty() && p_.start.size() != p_.units)
+    throw std::invalid_argument("circuit: a start state per unit, or none");
   if (p_.learn && !(p_.learning.interval > 0 && p_.learning.window >= p_.learning.interval))
     throw std::invalid_argument("circuit: learning needs 0 < interval <= window");
   if (p_.learn && p_.tactile > 0) {
@@ -67,8 +69,22 @@ void SpinalCircuitBlock::stateScales(double* scale) const {
 
 void SpinalCircuitBlock::initialState(std::mt19937_64& rng, double* y0) const {
   // Neurons at rest; oscillators v ~ U[−0.1, 0], u = 0 (MODEL.md §5.2 CHOICE), or at their
-  // fixed point for the inputs at t = 0 with a jitter in v.
+  // fixed point for the inputs at t = 0 with a jitter in v, or every unit at the given rates
+  // (a neuron's filter at the steady state of a constant input: w1 = input, w2 = 0).
   std::uniform_real_distribution<double> v0(-0.1, 0.0), jitter(-p_.rest_jitter, p_.rest_jitter);
+  if (!p_.start.empty()) {
+    for (std::size_t j = 0; j < p_.units; ++j) {
+      const SpinalCircuitParams::UnitStart& s = p_.start[j];
+      double* y = y0 + kStates * j;
+      for (std::size_t k = 0; k < 6; ++k) y[k] = 0.0;
+      y[kAlpha] = s.y_alpha;
+      y[kGamma] = s.y_gamma;
+      y[kS0] = s.y_s0;
+      y[kV] = s.v + jitter(rng);
+      y[kU] = s.u;
+    }
+    return;
+  }
   double v_rest = 0, u_rest = 0;
   if (p_.oscillators_at_rest) neuro::oscillatorRest(p_.oscillator, 0.0, p_.gains.muscle_offset, &v_rest, &u_rest);
   for (std::size_t j = 0; j < p_.units; ++j) {

@@ -52,6 +52,13 @@ struct SpinalCircuitParams {
   /// I_muscle = muscle_offset), v jittered by U[−rest_jitter, rest_jitter].
   bool oscillators_at_rest = false;
   double rest_jitter = 0.005;
+  /// A start from given rates (the quiescent state, dynamics/rest_state.h): per unit the α, γ
+  /// and S0 rates and the oscillator's (v, u); v jittered as above. Overrides the two above
+  /// when not empty (size `units`).
+  struct UnitStart {
+    double y_alpha = 0, y_gamma = 0, y_s0 = 0, v = 0, u = 0;
+  };
+  std::vector<UnitStart> start;
 };
 
 class SpinalCircuitBlock : public OdeBlock {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <initializer_list>
+#include <iomanip>
 #include <utility>
 #include <cmath>
 #include <random>
@@ -17,6 +18,7 @@
 #include "dynamics/kinematics.h"
 #include "dynamics/linear_delay_block.h"
 #include "dynamics/muscle_bank_block.h"
+#include "dynamics/rest_state.h"
 #include "scenarios/muscle_geometry.h"
 #include "dynamics/skin_block.h"
 #include "dynamics/spinal_circuit_block.h"
@@ -44,6 +46,122 @@ std::string segmentName(const ModelDescription& md, int s) {
 
 // What a model description built, for `fetalsim info`: its segments, sites, skins, tactile
 // points and muscles (with the natural lengths taken from the initial posture).
+// neuro.osc_start = "quiescent": every unit and its muscle at the circuit's quiescent fixed point
+// for the body held in its initial posture (dynamics/rest_state.h), reported in one line.
+UnitRestInputs unitRestInputs(const MuscleBankParams& mp, const SpinalCircuitParams& cp, std::size_t j, double l) {
+  UnitRestInputs in;
+  in.muscle = mp.muscles[j].params;
+  in.spindle = mp.spindle;
+  in.tendon = mp.tendon;
+  in.alpha_fusimotor = mp.alpha_fusimotor;
+  in.gamma_fusimotor = mp.gamma_fusimotor;
+  in.gains = cp.gains;
+  in.oscillator = cp.oscillator;
+  in.length = l;
+  return in;
+}
+
+// muscles.natural_length = "balanced": from the slack lengths, the natural lengths change per
+// muscle so that the quiescent tone's generalized forces τ_k = Σ_j r_jk·F_j vanish in the
+// initial posture. In the tensions: F = the least change in Σ_j ((F_j − F̂_j)/F̂_j)² with R·F = 0,
+// F̂ the slack tone (an equality-constrained least-squares step, F = F̂ − D·Rᵀ·(R·D·Rᵀ)⁺·R·F̂,
+// D = diag(F̂²)); tensions below the lowest the unit can hold (its tone at l = l_lo) are fixed
+// there and the step repeated on the others. Then each muscle's l solves F_j(l) = F_j (the
+// quiescent tension rises with l; bisection on [l_lo, l_hi]), and L0 = L_initial / l.
+// Returns the largest |τ_k| left (N·m) and counts the muscles held at a bound.
+double balanceTone(const ModelDescription& md, const Multibody& mb, MuscleBankParams& mp, const SpinalCircuitParams& cp,
+                   std::size_t* at_bound) {
+  constexpr double l_lo = 0.55, l_hi = 1.0;
+  const std::size_t n = mp.muscles.size(), nu = mb.nu();
+  std::vector<double> q(mb.nq()), u(nu);
+  mb.initialState(q.data(), u.data());
+  const auto arms = muscleMomentArms(md, mb, q, 0.0);
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(nu), static_cast<Eigen::Index>(n));
+  for (std::size_t j = 0; j < n; ++j)
+    for (const MomentArm& a : arms[j]) R(static_cast<Eigen::Index>(a.speed), static_cast<Eigen::Index>(j)) = a.arm;
+  const auto tension = [&](std::size_t j, double l) {
+    const UnitRest r = quiescentUnit(unitRestInputs(mp, cp, j, l));
+    return r.f_norm * mp.muscles[j].params.f_max;
+  };
+  Eigen::VectorXd F0(static_cast<Eigen::Index>(n)), Fmin(static_cast<Eigen::Index>(n)), Fmax(static_cast<Eigen::Index>(n));
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto k = static_cast<Eigen::Index>(j);
+    F0(k) = tension(j, mp.muscles[j].l_init);
+    Fmin(k) = tension(j, l_lo);
+    Fmax(k) = tension(j, l_hi);
+  }
+  Eigen::VectorXd F = F0;
+  // Muscles whose model file gives L0 keep it.
+  std::vector<bool> fixed(n, false), own_l0(n, false);
+  for (std::size_t j = 0; j < n; ++j) fixed[j] = own_l0[j] = md.muscles[j].l0 > 0;
+  for (int pass = 0; pass < 50; ++pass) {
+    // The free muscles take the whole correction of the residual left by all.
+    Eigen::VectorXd d2(static_cast<Eigen::Index>(n));
+    for (std::size_t j = 0; j < n; ++j) d2(static_cast<Eigen::Index>(j)) = fixed[j] ? 0.0 : F0(static_cast<Eigen::Index>(j)) * F0(static_cast<Eigen::Index>(j));
+    const Eigen::MatrixXd M = R * d2.asDiagonal() * R.transpose();
+    const Eigen::VectorXd tau = R * F;
+    const Eigen::VectorXd lambda = M.completeOrthogonalDecomposition().solve(tau);
+    F -= d2.asDiagonal() * (R.transpose() * lambda);
+    bool changed = false;
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto k = static_cast<Eigen::Index>(j);
+      if (F(k) < Fmin(k)) { F(k) = Fmin(k); fixed[j] = true; changed = true; }
+      if (F(k) > Fmax(k)) { F(k) = Fmax(k); fixed[j] = true; changed = true; }
+    }
+    if (!changed) break;
+  }
+  *at_bound = static_cast<std::size_t>(std::count(fixed.begin(), fixed.end(), true) -
+                                       std::count(own_l0.begin(), own_l0.end(), true));
+  for (std::size_t j = 0; j < n; ++j) {
+    if (own_l0[j]) continue;
+    const double target = F(static_cast<Eigen::Index>(j));
+    double lo = l_lo, hi = l_hi;
+    for (int it = 0; it < 100 && hi - lo > 1e-15; ++it) {
+      const double m = 0.5 * (lo + hi);
+      (tension(j, m) < target ? lo : hi) = m;
+    }
+    MuscleSpec& ms = mp.muscles[j];
+    const double l = 0.5 * (lo + hi);
+    ms.params.l0 *= ms.l_init / l;  // L_initial / l
+    ms.l_init = l;
+  }
+  Eigen::VectorXd Fl(static_cast<Eigen::Index>(n));
+  for (std::size_t j = 0; j < n; ++j) Fl(static_cast<Eigen::Index>(j)) = tension(j, mp.muscles[j].l_init);
+  return (R * Fl).cwiseAbs().maxCoeff();
+}
+
+void quiescentStart(const ModelDescription& md, const Multibody& mb, bool balanced, MuscleBankParams& mp,
+                    SpinalCircuitParams& cp, std::string& report) {
+  cp.start.clear();
+  std::size_t at_bound = 0;
+  double residual = -1;
+  if (balanced) residual = balanceTone(md, mb, mp, cp, &at_bound);
+  double a_min = 1, a_max = 0, a_sum = 0;
+  std::size_t unstable = 0;
+  for (std::size_t j = 0; j < mp.muscles.size(); ++j) {
+    const UnitRest r = quiescentUnit(unitRestInputs(mp, cp, j, mp.muscles[j].l_init));
+    mp.muscles[j].rest_alpha = r.y_alpha;
+    mp.muscles[j].rest_gamma = r.y_gamma;
+    cp.start.push_back({r.y_alpha, r.y_gamma, r.y_s0, r.v, r.u});
+    a_min = std::min(a_min, r.activation);
+    a_max = std::max(a_max, r.activation);
+    a_sum += r.activation;
+    if (!r.oscillator_stable) ++unstable;
+  }
+  std::ostringstream o;
+  o << std::setprecision(3) << "start: quiescent (body held in the initial posture): activation " << a_min;
+  if (a_max > a_min)
+    o << " to " << a_max << ", mean " << a_sum / static_cast<double>(mp.muscles.size());
+  else
+    o << " in every muscle";
+  if (unstable > 0) o << "; " << unstable << " oscillators unstable at rest (they start to swing)";
+  if (balanced)
+    o << "; natural lengths balanced: largest generalized force left " << residual << " N·m, " << at_bound
+      << " muscles at a length bound (l = 0.55 or 1)";
+  o << "\n";
+  report += o.str();
+}
+
 std::string describeBuilt(const ModelDescription& md, const MuscleBankParams& mp, const Multibody& mb) {
   static const char* joints[] = {"weld", "pin", "universal", "ball", "free"};
   std::ostringstream os;
@@ -293,13 +411,17 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     kin.resize(mb->segments());
     mb->setPositions(*scratch, 0.0, q.data(), kin);
     mb->setVelocities(*scratch, u.data(), kin, qdot.data());
-    const bool slack = sc.text("muscles.natural_length") == "slack";
+    const bool slack = sc.text("muscles.natural_length") != "initial";  // slack, or balanced from slack
+    const double fmax_scale = sc.number("muscles.fmax_scale");
     for (const MuscleDesc& m : md.muscles) {
       MuscleSpec ms = muscleSpec(md, m);
+      ms.params.f_max *= fmax_scale;
       double len;
       pathLengthAndRate(ms, kin, &len, nullptr);
       // "slack": the passive force's onset (x = 0.05·l = 0.036, MODEL.md §4.2) in the initial posture.
       ms.params.l0 = m.l0 > 0 ? m.l0 : (slack ? len / 0.72 : len);
+      // The sensors start at rest at this length: exactly 1 (or 0.72) where L0 comes from it.
+      ms.l_init = m.l0 > 0 ? len / m.l0 : (slack ? 0.72 : 1.0);
       mp.muscles.push_back(ms);
     }
     mp.tendon.units = sc.text("neuro.tendon_organ_units") == "nA" ? muscles::TendonOrganUnits::NanoAmpere
@@ -307,15 +429,6 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     mp.efferent_delay = md.circuit.efferent_delay;
     mp.alpha_fusimotor = md.circuit.alpha_fusimotor;
     mp.gamma_fusimotor = md.circuit.gamma_fusimotor;
-    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z"}, {}, {}};
-    for (std::size_t j = 0; j < n_muscles; ++j) {
-      const MusclePointDesc& ins = md.muscles[j].path.back();
-      double az = std::atan2(ins.position.y(), ins.position.x()) * 180.0 / M_PI;
-      if (az < 0) az += 360.0;
-      mt.data.insert(mt.data.end(), {az, mp.muscles[j].params.l0, mp.muscles[j].params.f_max, static_cast<double>(ins.segment),
-                                     ins.position.x(), ins.position.y(), ins.position.z()});
-    }
-    cm.statics.push_back(mt);
   }
 
   // Skin: each skinned segment's mesh with the tactile points on it (each reads its nearest
@@ -417,6 +530,8 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cp.oscillator.c = sc.number("neuro.osc_c");
     cp.oscillator.i_tonic = sc.number("neuro.i_tonic");
     cp.oscillators_at_rest = sc.text("neuro.osc_start") == "rest";
+    const bool quiescent = sc.text("neuro.osc_start") == "quiescent";
+    cp.rest_jitter = sc.number("neuro.osc_jitter");
     cp.oscillator.g_no = sc.number("neuro.g_no");
     cp.gains.g_alpha = sc.number("neuro.g_alpha");
     cp.d_alpha = sc.number("neuro.d_alpha");
@@ -438,6 +553,21 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cp.learning.exponential_mean = sc.text("learning.mean") == "exponential";
     if (cp.learn && cp.learning.window < cp.learning.interval)
       throw InputError(sc.origin() + ": key 'learning.window' must be at least 'learning.interval'");
+    const bool balanced = sc.text("muscles.natural_length") == "balanced";
+    if (balanced && !quiescent)
+      throw InputError(sc.origin() + ": key 'muscles.natural_length' = \"balanced\" needs 'neuro.osc_start' = \"quiescent\"");
+    if (quiescent) quiescentStart(md, *mb, balanced, mp, cp, cm.report);
+  }
+  if (n_muscles > 0) {
+    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z"}, {}, {}};
+    for (std::size_t j = 0; j < n_muscles; ++j) {
+      const MusclePointDesc& ins = md.muscles[j].path.back();
+      double az = std::atan2(ins.position.y(), ins.position.x()) * 180.0 / M_PI;
+      if (az < 0) az += 360.0;
+      mt.data.insert(mt.data.end(), {az, mp.muscles[j].params.l0, mp.muscles[j].params.f_max, static_cast<double>(ins.segment),
+                                     ins.position.x(), ins.position.y(), ins.position.z()});
+    }
+    cm.statics.push_back(mt);
   }
 
   std::vector<Site> sites;

@@ -175,20 +175,31 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("neuro.d_alpha", 0.010, 0, 10, "s", "D_α, Merkel → α delay", true));
   s.push_back(num("neuro.d_no", 0.050, 0, 10, "s", "D_NO, IN → NO delay", true));
   s.push_back(num("neuro.d_lr", 0.050, 0, 10, "s", "D_LR, long-root delay S0 → NO and NO → α (CHOICE)", true));
-  s.push_back(choice("neuro.osc_start", "uniform", {"uniform", "rest"},
-                     "the oscillators' initial state: uniform = v ~ U[-0.1, 0], u = 0 (MODEL.md §5.2); rest = each at "
-                     "its fixed point for the inputs at t = 0 (no touch, S0 = 0), v jittered by U[-0.005, 0.005]"));
+  s.push_back(choice("neuro.osc_start", "uniform", {"uniform", "rest", "quiescent"},
+                     "the circuit's initial state: uniform = v ~ U[-0.1, 0], u = 0, the neurons silent (MODEL.md §5.2); rest = "
+                     "each oscillator at its fixed point for the inputs at t = 0 (no touch, S0 = 0), v jittered by "
+                     "U[-osc_jitter, osc_jitter]; quiescent = every unit and its muscle (neurons, oscillator, activation, spindle, "
+                     "tendon organ) at the circuit's quiescent fixed point for the body held in its initial posture "
+                     "(docs/choices.md), v jittered likewise"));
+  s.push_back(num("neuro.osc_jitter", 0.005, 0, 1, "",
+                  "half-width of the uniform jitter of each oscillator's v about its fixed point (osc_start = rest or "
+                  "quiescent): it breaks the body's left-right symmetry, seeded by run.seed"));
   s.push_back(num("neuro.osc_tau", 0.3, 0, 100, "s", "τ of the oscillators [M10 Table II]", true));
   s.push_back(num("neuro.osc_delta", 0.013, 0, 10, "", "δ"));
   s.push_back(num("neuro.osc_epsilon", 0.022, 0, 10, "", "ε"));
   s.push_back(num("neuro.osc_a", 0.7, -10, 10, "", "a"));
   s.push_back(num("neuro.osc_b", 0.675, -10, 10, "", "b"));
   s.push_back(num("neuro.osc_c", 1.75, 0, 100, "", "c", true));
-  // --- learning (MODEL.md §6)
-  s.push_back(choice("muscles.natural_length", "initial", {"initial", "slack"},
+  s.push_back(num("muscles.fmax_scale", 1.0, 0, 10, "",
+                  "factor on every muscle's Fmax (MODEL.md §4.2's 9.8·6.3·PCSA and the model's PCSA kept; a documented "
+                  "choice of the regime map, docs/choices.md)", true));
+  s.push_back(choice("muscles.natural_length", "initial", {"initial", "slack", "balanced"},
                      "the natural length of the muscles whose model gives l0 = \"initial\": initial = the path length in "
                      "the initial posture (2.9 % of Fmax passive there, MODEL.md §4.2); slack = that length / 0.72, where "
-                     "the passive force fp begins (x = 0.05·l = 0.036): no passive force in the initial posture"));
+                     "the passive force fp begins (x = 0.05·l = 0.036): no passive force in the initial posture; balanced "
+                     "= slack, then changed per muscle so that the quiescent tone's generalized forces vanish in the "
+                     "initial posture (needs neuro.osc_start = quiescent; docs/choices.md)"));
+  // --- learning (MODEL.md §6)
   s.push_back(boolean("learning.enabled", true, "learn the tactile weights (false: frozen at their initial values)"));
   s.push_back(num("learning.eta", 0.001, 0, 1e3, "1/s", "η per second of simulated time [M10 Table III: 0.001 simple, 0.05 fetal]"));
   s.push_back(num("learning.window", 10.0, 0, 1e5, "s", "T of the means", true));

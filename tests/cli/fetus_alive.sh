@@ -4,13 +4,19 @@
 # tactile gains at 0, touch reaches nothing, and the two fetuses move identically, bit for bit
 # (q, u, the muscles' and the circuit's states, the solver's step count). With M10's gains
 # (the scenarios' own) the two must differ once touch has passed its delays (D_alpha 10 ms), so
-# that the test can fail. Short runs: 0.03 s (the full-size circuit, 3,366 states).
+# that the test can fail. Short runs: 0.1 s and 0.03 s (the full-size circuit, 3,366 states).
+#
+# The start at rest (issue 18, item 4): in the deaf runs' first 0.1 s no joint turns faster than
+# 2 rad/s and the mean activation stays within 5 % of its start. The bound: the jitter of the
+# oscillators (U[-0.005, 0.005] in v, 15 % of the resting y_NO) alone moves the hands and feet at
+# 1.0 rad/s by 0.1 s (0 without jitter, 0.019 rad/s at 1e-4: linear in it); the slack lengths
+# without the balance reach 13 rad/s, M10's start 54 rad/s (docs/choices.md).
 set -eu
 FETALSIM="$1"; ROOT="$2"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for l in tpd uniform; do
-  "$FETALSIM" run "$ROOT/scenarios/fetus_alive_$l.toml" --out "$tmp/deaf_$l" --duration 0.03 --quiet \
+  "$FETALSIM" run "$ROOT/scenarios/fetus_alive_$l.toml" --out "$tmp/deaf_$l" --duration 0.1 --quiet \
     --set learning.enabled=false --set neuro.g_alpha=0 --set neuro.g_no=0 \
     --set output.q.rate=1000 --set output.u.rate=1000 --set output.muscles.rate=1000 --set output.circuit.rate=1000 \
     > "$tmp/deaf_$l.log"
@@ -27,11 +33,17 @@ for g in ("q", "u", "muscles", "circuit"):
     assert x.shape == y.shape and x.shape[0] >= 30, (g, x.shape, y.shape)
     assert np.array_equal(x, y), f"deaf: {g} differs between the layouts"
 assert np.abs(a["u"]["data"][()]).max() > 0, "the fetus does not move"
+speed = np.abs(a["u"]["data"][()]).max()
+assert speed < 2.0, f"not at rest: a joint turns at {speed:.3g} rad/s within 0.1 s"
+cols = [c.decode() if isinstance(c, bytes) else c for c in a["muscles"].attrs["columns"]]
+act = a["muscles"]["data"][()][:, [i for i, c in enumerate(cols) if c.endswith(".activation")]]
+drift = np.abs(act.mean(axis=1) / act[0].mean() - 1).max()
+assert act.shape[1] == 198 and drift < 0.05, f"the tone drifts by {drift:.3g} of its start"
 s, t = f("touch", "tpd"), f("touch", "uniform")
 x, y = s["muscles"]["data"][()], t["muscles"]["data"][()]
 assert x.shape != y.shape or not np.array_equal(x, y), "with touch the layouts moved identically (the test cannot fail)"
-print("deaf: identical for the two layouts (largest speed %.3g rad/s or m/s); with M10's gains: muscles differ by up to %.3g"
-      % (np.abs(a["u"]["data"][()]).max(), np.max(np.abs(x - y))))
+print("deaf: identical for the two layouts (largest speed %.3g rad/s or m/s, tone drift %.3g); with M10's gains: muscles differ by up to %.3g"
+      % (speed, drift, np.max(np.abs(x - y))))
 PY
 [ "$(grep '^solver:' "$tmp/deaf_tpd.log" | cut -d, -f1-2)" = "$(grep '^solver:' "$tmp/deaf_uniform.log" | cut -d, -f1-2)" ] \
   || { echo "FAIL: the step counts differ"; grep '^solver:' "$tmp"/deaf_*.log; exit 1; }

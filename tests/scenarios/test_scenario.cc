@@ -14,6 +14,8 @@
 #include "dynamics/spinal_circuit_block.h"
 #include "dynamics/muscle_bank_block.h"
 #include "neuro/oscillator.h"
+#include "dynamics/rest_state.h"
+#include "dynamics/simulation.h"
 #include <random>
 
 using namespace fetalsim::scenarios;
@@ -347,5 +349,72 @@ TEST_CASE("a start at rest: slack natural lengths and the oscillators at their f
     const double* s = y.data() + fetalsim::dynamics::SpinalCircuitBlock::kStates * j;
     CHECK(std::abs(s[6] - v) <= 0.005);  // v, u: the unit's last two states
     CHECK(s[7] == u);
+  }
+}
+
+TEST_CASE("the quiescent unit: MODEL.md §5.2's resting spindle, S0 and silent oscillator") {
+  // MODEL.md §4.3 and §5.2: at l = 1 with no drive Ia ≈ 48 pulses/s (0.32 normalised), S0 ≈
+  // 0.08, I_muscle ≈ 17, and the oscillator rests there (no fusimotor drive).
+  fetalsim::dynamics::UnitRestInputs in;
+  in.gains.ia_to_alpha = 0.04;
+  in.gains.ib_to_alpha = -1.0;
+  in.alpha_fusimotor = in.gamma_fusimotor = 0.0;
+  const fetalsim::dynamics::UnitRest r0 = fetalsim::dynamics::quiescentUnit(in);
+  CHECK(r0.ia == doctest::Approx(0.32).epsilon(0.05));
+  CHECK(r0.y_s0 == doctest::Approx(0.25 * r0.ia).epsilon(1e-12));
+  CHECK(r0.i_muscle == doctest::Approx(17.0).epsilon(0.03));
+  CHECK(r0.oscillator_stable);
+  // With the unit's own fusimotor drive (MODEL.md §4.3) the spindle is more sensitive: a higher
+  // Ia, a lower I_muscle, still above the onset of oscillation (about 4.5).
+  in.alpha_fusimotor = 0.5;
+  in.gamma_fusimotor = 1.0;
+  const fetalsim::dynamics::UnitRest r = fetalsim::dynamics::quiescentUnit(in);
+  CHECK(r.ia > r0.ia);
+  CHECK(r.i_muscle > 5.0);
+  CHECK(r.oscillator_stable);
+  // A fixed point: α's input from the oscillator, Ia and Ib is α's rate (to the bisection's 1e-14).
+  const double alpha_in = fetalsim::neuro::oscillatorOutput(r.v) + 0.04 * r.ia - r.ib;
+  CHECK(r.y_alpha == doctest::Approx(alpha_in).epsilon(1e-10));
+  CHECK(r.y_gamma == doctest::Approx(0.5 * r.y_alpha).epsilon(1e-15));
+  // Slack (l = 0.72): the spindle is nearly silent, and so is the unit.
+  in.length = 0.72;
+  const fetalsim::dynamics::UnitRest s = fetalsim::dynamics::quiescentUnit(in);
+  CHECK(s.ia < 0.1 * r.ia);
+  CHECK(s.activation < r.activation);
+  CHECK(s.f_norm == doctest::Approx(s.activation * fetalsim::muscles::forceLength(0.72)).epsilon(1e-12));
+}
+
+TEST_CASE("neuro.osc_start = quiescent: every muscle's and unit's derivative vanishes at t = 0") {
+  const std::string model = std::string(FETALSIM_MODEL_DIR) + "/examples/arm.toml";
+  for (const char* length : {"initial", "slack"}) {
+    INFO(length);
+    Scenario sc = Scenario::fromString("[model]\nfile = \"" + model + "\"\n", "test");
+    sc.set("neuro.osc_start=quiescent");
+    sc.set("neuro.muscle_to_alpha=on");
+    sc.set("neuro.osc_jitter=0");
+    sc.set(std::string("muscles.natural_length=") + length);
+    const CompiledModel cm = compile(sc);
+    CHECK(cm.report.find("start: quiescent") != std::string::npos);
+    fetalsim::dynamics::Simulation sim(*cm.engine, cm.settings, 1);
+    sim.start();
+    const fetalsim::dynamics::Engine& e = *cm.engine;
+    fetalsim::dynamics::Workspace ws = e.makeWorkspace();
+    std::vector<double> y = sim.y(), ydot(y.size());
+    e.evaluate(0.0, y.data(), sim.history(), sim.discrete().data(), ws, ydot.data());
+    std::size_t checked = 0;
+    for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+      const fetalsim::dynamics::Slice sl = e.blockSlice(b);
+      const auto names = e.block(b).stateNames();
+      const auto* circuit = dynamic_cast<const fetalsim::dynamics::SpinalCircuitBlock*>(&e.block(b));
+      if (!circuit && !dynamic_cast<const fetalsim::dynamics::MuscleBankBlock*>(&e.block(b))) continue;
+      for (std::size_t i = 0; i < sl.size; ++i) {
+        INFO(names[i]);
+        const std::size_t k = i % (circuit ? 8 : 9);
+        const double d = ydot[sl.offset + i];
+        CHECK(std::abs(d) <= 1e-9 * (k == 0 && !circuit ? 100.0 : 1.0));
+        ++checked;
+      }
+    }
+    CHECK(checked == 17 * cm.engine->block(0).stateSize() / 9);
   }
 }
