@@ -462,11 +462,12 @@ void Engine::senseBlock(std::size_t i, double t, const double* y, const double* 
 
 // A block's sensing inside the last step: at its end the state given, elsewhere the
 // interpolant's; the sense at the last time asked for is kept.
+// With the delay lines given, the block's delayed reads are taken at t as well.
 class Engine::BlockStepSense final : public StepSense {
  public:
   BlockStepSense(const Engine& e, std::size_t block, double t_end, const double* y_end, const double* d,
-                 Workspace& ws, const Interpolant* interp)
-      : e_(e), block_(block), t_end_(t_end), y_end_(y_end), d_(d), ws_(ws), interp_(interp) {}
+                 Workspace& ws, const Interpolant* interp, const DelayBank* history = nullptr)
+      : e_(e), block_(block), t_end_(t_end), y_end_(y_end), d_(d), ws_(ws), interp_(interp), history_(history) {}
   const EvalContext& at(double t) override {
     if (!(sensed_ && t == t_sensed_)) {
       const double* y = y_end_;
@@ -476,6 +477,7 @@ class Engine::BlockStepSense final : public StepSense {
         y = ws_.y_step.data();
       }
       e_.senseBlock(block_, t, y, d_, ws_);
+      if (history_) e_.readDelayed(block_, t, *history_, ws_);
       sensed_ = true;
       t_sensed_ = t;
     }
@@ -491,6 +493,7 @@ class Engine::BlockStepSense final : public StepSense {
   const double* d_;
   Workspace& ws_;
   const Interpolant* interp_;
+  const DelayBank* history_;
   bool sensed_ = false;
   double t_sensed_ = 0;
   EvalContext ctx_;
@@ -501,7 +504,7 @@ void Engine::acceptStep(double t, const double* y, const double* ydot, const Del
   // The between-step states advanced over the step (each block senses where it needs to),
   // then the delayed signals at the accepted state, from the advanced states.
   for (std::size_t i : step_blocks_) {
-    BlockStepSense sense(*this, i, t, y, d, ws, interp);
+    BlockStepSense sense(*this, i, t, y, d, ws, interp, &history);
     blocks_[i]->advanceStepState(sense, t, d + block_step_state_[i].offset);
   }
   if (values) delayedSignals(t, y, ydot, history, d, ws, values, slopes);
@@ -574,7 +577,7 @@ void Engine::prepareSample(SampleNeeds level, double t, const double* y, const D
 void Engine::sample(std::size_t g, double t, const double* y, const DelayBank& history, const double* d,
                     Workspace& ws, double* row, const Interpolant* interp) const {
   prepareSample(sampleNeeds(g), t, y, history, d, ws);
-  sampleFrom(g, t, y, d, ws, row, interp);
+  sampleFrom(g, t, y, d, ws, row, interp, &history);
 }
 
 bool Engine::sampleSensesElsewhere(std::size_t g) const {
@@ -596,8 +599,16 @@ void Engine::sampleAccelerations(const double* ydot, Workspace& ws) const {
   if (body_) body_->bodyAccelerations(*ws.mb, ydot + nq_, ws.accelerations.data());
 }
 
+void Engine::readDelayed(std::size_t i, double t, const DelayBank& history, Workspace& ws) const {
+  for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
+  for (std::size_t r = block_read_offset_[i]; r < block_read_offset_[i + 1]; ++r) {
+    const Read& rd = reads_[r];
+    if (!rd.immediate) ws.delayed[r] = history.value(rd.column, ws.delay_weights[rd.delay_index]);
+  }
+}
+
 void Engine::sampleFrom(std::size_t g, double t, const double* y, const double* d, Workspace& ws,
-                        double* row, const Interpolant* interp) const {
+                        double* row, const Interpolant* interp, const DelayBank* history) const {
   const GroupSource& src = group_source_[g];
   const BodyKinematics& kin = ws.kinematics;
   switch (src.kind) {
@@ -657,7 +668,7 @@ void Engine::sampleFrom(std::size_t g, double t, const double* y, const double* 
       std::copy(y + sl.offset, y + sl.offset + sl.size, row);
       if (block_step_state_[src.block].size > 0) {
         // Between-step states at t inside the last step, from what the block senses there.
-        BlockStepSense sense(*this, src.block, t, y, d, ws, interp);
+        BlockStepSense sense(*this, src.block, t, y, d, ws, interp, history);
         blocks_[src.block]->sampleStepState(sense, t, d + block_step_state_[src.block].offset, row + sl.size);
       }
       return;
@@ -669,7 +680,7 @@ void Engine::sampleFrom(std::size_t g, double t, const double* y, const double* 
     }
     case GroupKind::Measure:
       if (measureReadsStepState(g)) {
-        BlockStepSense sense(*this, src.block, t, y, d, ws, interp);
+        BlockStepSense sense(*this, src.block, t, y, d, ws, interp, history);
         blocks_[src.block]->measureStepState(src.measure, sense, t, d + block_step_state_[src.block].offset, row);
         return;
       }

@@ -228,8 +228,10 @@ class Engine {
   /// needs at most that level, without evaluating again (several groups due at one time).
   void prepareSample(SampleNeeds level, double t, const double* y, const DelayBank& history, const double* d,
                      Workspace& ws) const;
+  /// `history`: the delay lines, for a block that reads delayed signals while it integrates its
+  /// between-step states (null: such a block then reads the delayed values last prepared).
   void sampleFrom(std::size_t g, double t, const double* y, const double* d, Workspace& ws, double* row,
-                  const Interpolant* interp = nullptr) const;
+                  const Interpolant* interp = nullptr, const DelayBank* history = nullptr) const;
 
   /// Renormalise quaternions in y (at checkpoints and restarts).
   void normalize(double* y) const;
@@ -241,6 +243,8 @@ class Engine {
     std::size_t delay_index; // into delays_ (if delay > 0)
     bool immediate;          // delay == 0
   };
+  // Block i's delayed reads (delay > 0) at t, into ws.delayed (a between-step state's drive).
+  void readDelayed(std::size_t i, double t, const DelayBank& history, Workspace& ws) const;
   // Stages 1-6b: kinematics, sense, delayed reads, current signals (with slopes if ydot).
   void prepare(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
                Workspace& ws, bool with_slopes, bool signals_only = false) const;

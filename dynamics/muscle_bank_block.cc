@@ -8,8 +8,15 @@
 namespace fetalsim::dynamics {
 
 namespace {
-// State layout of one muscle.
-enum : std::size_t { kRate = 0, kAct = 1, kIntrafusal = 2, kIa = 3, kIb = 6 };
+// State layout of one muscle: rate, activation, then (spindles in the solver) the intrafusal
+// length and the Ia filter, then the Ib filter (at ib_: 6, or 2 with the spindles between steps).
+enum : std::size_t { kRate = 0, kAct = 1, kIntrafusal = 2, kIa = 3 };
+// Between-step layout: t_prev, t_cur, then 4 values per muscle at t_prev, then at t_cur.
+constexpr std::size_t kSpindle = 4;
+
+struct MuscleWorkspace final : BlockWorkspace {
+  std::vector<double> x_a, i_a, x_b, i_b, s, s_new;
+};
 // Scratch layout of one muscle: normalised length, normalised velocity, tension, F/Fmax.
 enum : std::size_t { sLen = 0, sVel = 1, sForce = 2, sForceNorm = 3 };
 
@@ -104,6 +111,11 @@ void pathLengthAndRate(const MuscleSpec& m, const BodyKinematics& kin, double* l
 }
 
 MuscleBankBlock::MuscleBankBlock(MuscleBankParams p) : p_(std::move(p)) {
+  if (p_.spindles_between_steps) {
+    ns_ = 5;
+    ib_ = 2;
+    if (!(p_.spindle_tol > 0)) throw std::invalid_argument("muscles: the spindles' tolerance must be positive");
+  }
   for (const auto& m : p_.muscles) {
     if (m.path.size() < 2) throw std::invalid_argument("muscle '" + m.name + "': a path needs two points");
     if (!(m.params.l0 > 0) || !(m.params.f_max > 0))
@@ -113,9 +125,10 @@ MuscleBankBlock::MuscleBankBlock(MuscleBankParams p) : p_(std::move(p)) {
 
 std::vector<std::string> MuscleBankBlock::stateNames() const {
   static const char* s[] = {"rate", "activation", "intrafusal", "ia_f1", "ia_f2", "ia_f3", "ib_f1", "ib_f2", "ib_f3"};
+  static const char* b[] = {"rate", "activation", "ib_f1", "ib_f2", "ib_f3"};
   std::vector<std::string> n;
   for (const auto& m : p_.muscles)
-    for (const char* k : s) n.push_back(m.name + "." + k);
+    for (std::size_t k = 0; k < ns_; ++k) n.push_back(m.name + "." + (ns_ == kStates ? s[k] : b[k]));
   return n;
 }
 
@@ -123,8 +136,9 @@ std::vector<std::string> MuscleBankBlock::stateNames() const {
 // percentiles rate 147 /s, activation 0.95, intrafusal 0.054, Ia filters 0.003, Ib 0.4-1.6).
 void MuscleBankBlock::stateScales(double* scale) const {
   static const double s[kStates] = {100.0, 1.0, 0.05, 3e-3, 3e-3, 3e-3, 1.0, 1.0, 1.0};
+  static const double b[5] = {100.0, 1.0, 1.0, 1.0, 1.0};
   for (std::size_t j = 0; j < p_.muscles.size(); ++j)
-    for (std::size_t k = 0; k < kStates; ++k) scale[kStates * j + k] = s[k];
+    for (std::size_t k = 0; k < ns_; ++k) scale[ns_ * j + k] = ns_ == kStates ? s[k] : b[k];
 }
 
 void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
@@ -133,16 +147,18 @@ void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
   // t = 0, the spindle and both filters at their steady states for that drive and length.
   for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
     const MuscleSpec& m = p_.muscles[j];
-    double* y = y0 + kStates * j;
+    double* y = y0 + ns_ * j;
     const double q = 150.0 * m.rest_alpha, a = std::min(muscles::activationDrive(q), 1.0);
-    const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
-    const double x = 0.05 * m.l_init, z = muscles::spindleRestingZ(x, fusimotor);
     const double fbar = muscles::muscleForce(m.params, a, m.l_init, 0.0) / m.params.f_max;
     y[kRate] = q;
     y[kAct] = a;
-    y[kIntrafusal] = x - z;
-    for (int k = 0; k < 3; ++k) y[kIa + k] = z;
-    for (int k = 0; k < 3; ++k) y[kIb + k] = fbar;
+    if (ns_ == kStates) {
+      const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
+      const double x = 0.05 * m.l_init, z = muscles::spindleRestingZ(x, fusimotor);
+      y[kIntrafusal] = x - z;
+      for (int k = 0; k < 3; ++k) y[kIa + k] = z;
+    }
+    for (std::size_t k = 0; k < 3; ++k) y[ib_ + k] = fbar;
   }
 }
 
@@ -154,7 +170,7 @@ void MuscleBankBlock::sense(const EvalContext& ctx, const double* y) const {
     double* s = ctx.scratch + 4 * j;
     s[sLen] = L / m.params.l0;
     s[sVel] = muscles::normalisedVelocity(m.params, Ld);
-    const double a = std::clamp(y[kStates * j + kAct], 0.0, 1.0);
+    const double a = std::clamp(y[ns_ * j + kAct], 0.0, 1.0);
     s[sForce] = muscles::muscleForce(m.params, a, s[sLen], s[sVel]);
     s[sForceNorm] = s[sForce] / m.params.f_max;
   }
@@ -170,15 +186,26 @@ std::vector<std::string> MuscleBankBlock::signalNames() const {
 void MuscleBankBlock::signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                               double* slopes) const {
   const std::size_t n = p_.muscles.size();
+  const double* spindles = ns_ == kStates ? nullptr : ctx.step_state + 2 + kSpindle * n;  // at t_cur
   for (std::size_t j = 0; j < n; ++j) {
-    const double* yj = y + kStates * j;
-    values[j] = muscles::iaRate(p_.spindle, yj + kIa) / 150.0;
+    const double* yj = y + ns_ * j;
     double xd[3];
-    const double ib = muscles::tendonOrganDot(p_.tendon, ctx.scratch[4 * j + sForceNorm], yj + kIb, xd);
+    const double ib = muscles::tendonOrganDot(p_.tendon, ctx.scratch[4 * j + sForceNorm], yj + ib_, xd);
     values[n + j] = muscles::tendonOrganNormalised(p_.tendon, ib);
+    if (slopes) slopes[n + j] = std::numeric_limits<double>::quiet_NaN();  // biproper: estimated
+    if (!spindles) {
+      values[j] = muscles::iaRate(p_.spindle, yj + kIa) / 150.0;
+      if (slopes) slopes[j] = ydot ? p_.spindle.gain * ydot[ns_ * j + kIa + 2] / 150.0 : 0.0;
+      continue;
+    }
+    // Between steps: the advanced state (during a step, the state at its start), and the exact
+    // slope of Ia at it for the extrafusal length sensed now.
+    const double* sj = spindles + kSpindle * j;
+    values[j] = muscles::iaRate(p_.spindle, sj + 1) / 150.0;
     if (slopes) {
-      slopes[j] = ydot ? p_.spindle.gain * ydot[kStates * j + kIa + 2] / 150.0 : 0.0;
-      slopes[n + j] = std::numeric_limits<double>::quiet_NaN();  // biproper: estimated
+      double fd[3];
+      muscles::iaFilterDot(p_.spindle, 0.05 * ctx.scratch[4 * j + sLen] - sj[0], sj + 1, fd);
+      slopes[j] = p_.spindle.gain * fd[2] / 150.0;
     }
   }
 }
@@ -194,8 +221,8 @@ std::vector<DelayedRead> MuscleBankBlock::delayedReads() const {
 
 void MuscleBankBlock::derivatives(const EvalContext& ctx, const double* y, double* ydot) const {
   for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
-    const double* yj = y + kStates * j;
-    double* dj = ydot + kStates * j;
+    const double* yj = y + ns_ * j;
+    double* dj = ydot + ns_ * j;
     const double alpha = ctx.delayed[2 * j], gamma = ctx.delayed[2 * j + 1];
     const double* s = ctx.scratch + 4 * j;
     // Activation (§4.1): m = 150·y_α(t − 10 ms).
@@ -204,12 +231,14 @@ void MuscleBankBlock::derivatives(const EvalContext& ctx, const double* y, doubl
     dj[kAct] = muscles::activationDot(muscles::activationDrive(yj[kRate]), a);
     if (a >= 1.0 && dj[kAct] > 0) dj[kAct] = 0;  // a <= 1
     // Spindle (§4.3): fusimotor drive i = 150·(0.5·y_α + 1.0·y_γ), both 10 ms late.
-    const double x = 0.05 * s[sLen];
-    const double fusimotor = 150.0 * (p_.alpha_fusimotor * alpha + p_.gamma_fusimotor * gamma);
-    dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor);
-    muscles::iaFilterDot(p_.spindle, x - yj[kIntrafusal], yj + kIa, dj + kIa);
+    if (ns_ == kStates) {
+      const double x = 0.05 * s[sLen];
+      const double fusimotor = 150.0 * (p_.alpha_fusimotor * alpha + p_.gamma_fusimotor * gamma);
+      dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor);
+      muscles::iaFilterDot(p_.spindle, x - yj[kIntrafusal], yj + kIa, dj + kIa);
+    }
     // Tendon organ (§4.4).
-    muscles::tendonOrganDot(p_.tendon, s[sForceNorm], yj + kIb, dj + kIb);
+    muscles::tendonOrganDot(p_.tendon, s[sForceNorm], yj + ib_, dj + ib_);
   }
 }
 
@@ -237,6 +266,102 @@ void MuscleBankBlock::forces(const EvalContext& ctx, const double*, ForceBuffer&
       }
     }
   }
+}
+
+// --- the spindles between steps --------------------------------------------------------------
+
+std::size_t MuscleBankBlock::stepStateSize() const {
+  return ns_ == kStates ? 0 : 2 + 2 * kSpindle * p_.muscles.size();
+}
+
+void MuscleBankBlock::initialStepState(double* z) const {
+  if (ns_ == kStates) return;
+  const std::size_t n = p_.muscles.size();
+  z[0] = z[1] = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const MuscleSpec& m = p_.muscles[j];
+    const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
+    const double x = 0.05 * m.l_init, zr = muscles::spindleRestingZ(x, fusimotor);
+    for (double* s : {z + 2 + kSpindle * j, z + 2 + kSpindle * (n + j)}) {
+      s[0] = x - zr;
+      s[1] = s[2] = s[3] = zr;
+    }
+  }
+}
+
+std::vector<std::string> MuscleBankBlock::stepOutputNames() const {
+  std::vector<std::string> n;
+  if (ns_ == kStates) return n;
+  for (const auto& m : p_.muscles)
+    for (const char* k : {"intrafusal", "ia_f1", "ia_f2", "ia_f3"}) n.push_back(m.name + "." + k);
+  return n;
+}
+
+std::unique_ptr<BlockWorkspace> MuscleBankBlock::makeWorkspace() const {
+  if (ns_ == kStates) return nullptr;
+  auto ws = std::make_unique<MuscleWorkspace>();
+  const std::size_t n = p_.muscles.size();
+  for (auto* v : {&ws->x_a, &ws->i_a, &ws->x_b, &ws->i_b}) v->assign(n, 0.0);
+  ws->s.assign(kSpindle * n, 0.0);
+  ws->s_new.assign(kSpindle * n, 0.0);
+  return ws;
+}
+
+// Adaptive steps over [t0, t1], shared by all muscles (each stage time is one sense of the
+// whole bank): the error estimate's largest ratio to spindle_tol decides, with the usual
+// controller for an order-2 pair (h·0.9/√err, within [0.2, 4]); the first try spans the
+// whole interval. A step's stage drives are sensed at t + γ·h and t + h (inside the
+// accepted CVODE step: the interpolant; the delayed fusimotor drive: the delay lines).
+void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double* to) const {
+  const std::size_t n = p_.muscles.size();
+  MuscleWorkspace& ws = workspaceOf<MuscleWorkspace>(sense.at(t1));
+  std::copy(from, from + kSpindle * n, ws.s.begin());
+  const auto drive = [&](double t, double* x, double* i) {
+    const EvalContext& ctx = sense.at(t);
+    for (std::size_t j = 0; j < n; ++j) {
+      x[j] = 0.05 * ctx.scratch[4 * j + sLen];
+      i[j] = 150.0 * (p_.alpha_fusimotor * ctx.delayed[2 * j] + p_.gamma_fusimotor * ctx.delayed[2 * j + 1]);
+    }
+  };
+  double t = t0, h = t1 - t0;
+  for (int tries = 0; t < t1; ++tries) {
+    if (tries > 100000) throw std::runtime_error("muscles: the spindles' between-step integration did not reach the step's end");
+    const bool last = t + h >= t1 || t1 - (t + h) <= 1e-12 * (t1 - t0);
+    const double tb = last ? t1 : t + h;
+    h = tb - t;
+    drive(t + muscles::kSpindleSdirkGamma * h, ws.x_a.data(), ws.i_a.data());
+    drive(tb, ws.x_b.data(), ws.i_b.data());
+    double err = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      err = std::max(err, muscles::spindleStep(p_.spindle, ws.s.data() + kSpindle * j, h, ws.x_a[j], ws.i_a[j], ws.x_b[j],
+                                               ws.i_b[j], ws.s_new.data() + kSpindle * j));
+    err /= p_.spindle_tol;
+    if (err <= 1.0) {
+      std::swap(ws.s, ws.s_new);
+      t = tb;
+    }
+    h *= err > 0 ? std::clamp(0.9 / std::sqrt(err), 0.2, 4.0) : 4.0;
+  }
+  std::copy(ws.s.begin(), ws.s.end(), to);
+}
+
+void MuscleBankBlock::advanceStepState(StepSense& sense, double t, double* z) const {
+  if (ns_ == kStates) return;
+  if (t < z[1]) throw std::logic_error("muscles: between-step states advanced backwards in time");
+  const std::size_t m = kSpindle * p_.muscles.size();
+  double* prev = z + 2;
+  double* cur = prev + m;
+  std::copy(cur, cur + m, prev);
+  z[0] = z[1];
+  advanceSpindles(sense, prev, z[0], t, cur);
+  z[1] = t;
+}
+
+// A sample at t in [t_prev, t_cur]: the same steps from t_prev to t; at t = t_cur the state
+// advanced to, bit for bit.
+void MuscleBankBlock::sampleStepState(StepSense& sense, double t, const double* z, double* row) const {
+  if (ns_ == kStates) return;
+  advanceSpindles(sense, z + 2, z[0], std::max(t, z[0]), row);
 }
 
 }  // namespace fetalsim::dynamics

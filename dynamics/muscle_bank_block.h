@@ -58,6 +58,12 @@ struct MuscleBankParams {
   double efferent_delay = 0.010;  ///< α, γ → muscle and spindle
   /// Fusimotor drive i = 150·(alpha_fusimotor·y_α + gamma_fusimotor·y_γ) (MODEL.md §4.3).
   double alpha_fusimotor = 0.5, gamma_fusimotor = 1.0;
+  /// The spindles (intrafusal length and Ia filter, 4 states per muscle) outside CVODE's
+  /// vector, advanced after each accepted step by an L-stable SDIRK method (muscles/spindle.h)
+  /// with its own error control (spindle_tol, m, on each of the 4 states per muscle); their
+  /// Ia reaches the circuit through the afferent delay only, which the step never exceeds.
+  bool spindles_between_steps = false;
+  double spindle_tol = 1e-8;
 };
 
 /// Length and lengthening rate of a path of straight pieces at the given kinematics.
@@ -68,15 +74,17 @@ void pathLengthAndRate(const MuscleSpec& m, const BodyKinematics& kin, double* l
 
 class MuscleBankBlock : public OdeBlock {
  public:
-  static constexpr std::size_t kStates = 9;
+  static constexpr std::size_t kStates = 9;  ///< per muscle, the spindles in the solver
   explicit MuscleBankBlock(MuscleBankParams p);
   std::string name() const override { return p_.name; }
-  std::size_t stateSize() const override { return kStates * p_.muscles.size(); }
+  /// States per muscle in CVODE's vector: 9, or 5 with the spindles between steps.
+  std::size_t statesPerMuscle() const { return ns_; }
+  std::size_t stateSize() const override { return ns_ * p_.muscles.size(); }
   std::vector<std::string> stateNames() const override;
   void stateScales(double* scale) const override;
   /// One muscle's 9 states couple within an evaluation only to each other and to q, u (its
   /// path); the circuit's α and γ reach them through the efferent delay.
-  std::size_t jacobianGroupSize() const override { return kStates; }
+  std::size_t jacobianGroupSize() const override { return ns_; }
   void initialState(std::mt19937_64&, double* y0) const override;
   std::size_t scratchSize() const override { return 4 * p_.muscles.size(); }
   void sense(const EvalContext& ctx, const double* y) const override;
@@ -90,8 +98,21 @@ class MuscleBankBlock : public OdeBlock {
   std::size_t size() const { return p_.muscles.size(); }
   const MuscleBankParams& params() const { return p_; }
 
+  // --- the spindles between steps (spindles_between_steps): z = {t_prev, t_cur, then the 4
+  // states of every muscle at t_prev, then at t_cur}.
+  std::size_t stepStateSize() const override;
+  void initialStepState(double* z) const override;
+  std::vector<std::string> stepOutputNames() const override;
+  void advanceStepState(StepSense& sense, double t, double* z) const override;
+  void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
+  std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
+
  private:
+  // The spindles from `from` (at t0) to t1 in adaptive SDIRK steps; into `to` (4 per muscle).
+  void advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double* to) const;
   MuscleBankParams p_;
+  std::size_t ns_ = kStates;  // states per muscle in CVODE's vector
+  std::size_t ib_ = 6;        // offset of the Ib filter in them
 };
 
 }  // namespace fetalsim::dynamics

@@ -159,7 +159,7 @@ void Simulation::endStepRecord(bool exact) {
 void Simulation::senseRecord(std::vector<double>& out) {
   engine_.prepareSample(Engine::SampleNeeds::Sense, t_, y_.data(), bank_, d_.data(), sample_ws_);
   for (std::size_t src : rec_sources_)
-    engine_.sampleFrom(src, t_, y_.data(), d_.data(), sample_ws_, out.data() + rec_offset_[src]);
+    engine_.sampleFrom(src, t_, y_.data(), d_.data(), sample_ws_, out.data() + rec_offset_[src], nullptr, &bank_);
 }
 
 // Record the delayed signals at the current (t_, y_), after advancing the blocks' between-step
@@ -283,7 +283,7 @@ void Simulation::takeSamples(OutputSink& sink, double t_to, bool after_step) {
         const double a = ts >= rec_end_t_ || !(span > 0) ? 1.0 : (ts - rec_prev_t_) / span;
         for (std::size_t c = 0; c < w; ++c) row_[c] = rec_prev_[off + c] + a * (rec_end_[off + c] - rec_prev_[off + c]);
       } else {
-        engine_.sampleFrom(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data(), &interp_);
+        engine_.sampleFrom(g, ts, yi_.data(), d_.data(), sample_ws_, row_.data(), &interp_, &bank_);
       }
       ++samplers_[g].next;
       reduce(g, ts, row_.data(), sink);

@@ -32,6 +32,21 @@ double intrafusalVelocity(const SpindleParams& p, double x, double y, double fus
 /// z with b·z = fls(y − 0.035), y = x − z (solved by bisection; exact to 1e-15 m).
 double spindleRestingZ(double x, double fusimotor);
 
+/// dy/dt as intrafusalVelocity() and its partial derivative in y (≤ 0; 0 where fvs is clamped).
+double intrafusalVelocity(const SpindleParams& p, double x, double y, double fusimotor, double* dfdy);
+
+/// One step of the spindle (the intrafusal length and the Ia filter: s = {y, x1, x2, x3}) by
+/// Alexander's two-stage SDIRK method (L-stable, order 2, stiffly accurate; γ = 1 − 1/√2), for
+/// the drive (extrafusal length x, fusimotor drive i) at the stage times t + γ·h (x_a, i_a)
+/// and t + h (x_b, i_b). The intrafusal law is stiff at short lengths (∂(dy/dt)/∂y reaches
+/// −10⁴ /s where fls is small): its stage equation is solved by a safeguarded Newton iteration
+/// (dy/dt lies in [−1, 1.79] m/s, which brackets the root), the filter's exactly (a linear
+/// cascade). Writes the new state to s1 and returns the embedded error estimate
+/// max_k |h·γ·(K2_k − K1_k)| (m), the difference from the first-order solution.
+constexpr double kSpindleSdirkGamma = 0.29289321881345254;  // 1 − 1/√2
+double spindleStep(const SpindleParams& p, const double* s0, double h, double x_a, double i_a, double x_b,
+                   double i_b, double* s1);
+
 /// Filter state derivatives for input z; x3 gives Ia = gain·x3.
 void iaFilterDot(const SpindleParams& p, double z, const double* xf, double* xf_dot);
 inline double iaRate(const SpindleParams& p, const double* xf) { return p.gain * xf[2]; }

@@ -429,6 +429,8 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     mp.efferent_delay = md.circuit.efferent_delay;
     mp.alpha_fusimotor = md.circuit.alpha_fusimotor;
     mp.gamma_fusimotor = md.circuit.gamma_fusimotor;
+    mp.spindles_between_steps = sc.text("muscles.spindles") == "between_steps";
+    mp.spindle_tol = sc.number("muscles.spindle_tol");
   }
 
   // Skin: each skinned segment's mesh with the tactile points on it (each reads its nearest

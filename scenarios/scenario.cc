@@ -190,6 +190,14 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(num("neuro.osc_a", 0.7, -10, 10, "", "a"));
   s.push_back(num("neuro.osc_b", 0.675, -10, 10, "", "b"));
   s.push_back(num("neuro.osc_c", 1.75, 0, 100, "", "c", true));
+  s.push_back(choice("muscles.spindles", "solver", {"solver", "between_steps"},
+                     "where the spindles (intrafusal length and Ia filter, 4 states per muscle) are integrated: solver = in "
+                     "CVODE's vector; between_steps = outside it, after each accepted step, by an L-stable SDIRK method "
+                     "with its own error control (muscles.spindle_tol): their stiffness at short lengths then no longer "
+                     "sets the step (docs/choices.md)"));
+  s.push_back(num("muscles.spindle_tol", 1e-8, 1e-15, 1e-3, "m",
+                  "largest local error per between-step spindle step, on the intrafusal length and each Ia filter state "
+                  "(Ia = 320e3 pulses/s per m: 1e-8 m is 3.2e-3 pulses/s)"));
   s.push_back(num("muscles.fmax_scale", 1.0, 0, 10, "",
                   "factor on every muscle's Fmax (MODEL.md §4.2's 9.8·6.3·PCSA and the model's PCSA kept; a documented "
                   "choice of the regime map, docs/choices.md)", true));

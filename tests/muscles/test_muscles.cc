@@ -1,6 +1,7 @@
 // Muscle, spindle and tendon-organ kernels at the reference points of MODEL.md §4.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
 #include <complex>
 
@@ -117,4 +118,60 @@ TEST_CASE("Ia and Ib filters: DC gain 1, and the tendon organ's high-frequency g
   CHECK(tendonOrganNormalised(tp, 50.0) == 0.5);
   tp.units = TendonOrganUnits::Normalised;
   CHECK(tendonOrganNormalised(tp, 0.5) == 0.5);
+}
+
+namespace {
+// The spindle over [0, T] by spindleStep() in n equal steps, for x(t) = x0 + A·sin(ωt) and a
+// constant fusimotor drive; returns {y, x1, x2, x3} at T.
+std::array<double, 4> sdirk(double x0, double A, double w, double fusimotor, double T, int n) {
+  SpindleParams p;
+  const double zr = spindleRestingZ(x0, fusimotor);
+  std::array<double, 4> s{x0 - zr, zr, zr, zr}, next{};
+  const double h = T / n;
+  for (int k = 0; k < n; ++k) {
+    const double t = k * h, ta = t + kSpindleSdirkGamma * h, tb = t + h;
+    spindleStep(p, s.data(), h, x0 + A * std::sin(w * ta), fusimotor, x0 + A * std::sin(w * tb), fusimotor, next.data());
+    s = next;
+  }
+  return s;
+}
+}  // namespace
+
+TEST_CASE("spindle step (SDIRK2): the resting state held, order 2, stable where the law is stiff") {
+  SpindleParams p;
+  // The resting state is a fixed point of a step of any length.
+  for (double l : {1.0, 0.72, 0.55}) {
+    const double x = 0.05 * l, zr = spindleRestingZ(x, 20.0);
+    const double s0[4] = {x - zr, zr, zr, zr};
+    double s1[4];
+    const double err = spindleStep(p, s0, 5e-3, x, 20.0, x, 20.0, s1);
+    INFO(l);
+    for (int k = 0; k < 4; ++k) CHECK(s1[k] == doctest::Approx(s0[k]).epsilon(1e-12));
+    CHECK(err < 1e-13);
+  }
+  // Stiffness: at l = 0.55 (ls < 0, fls small) ∂(dy/dt)/∂y is about −3e4 /s.
+  // (At rest fvs = 1, where the law's two branches meet: the slope is taken on either side.)
+  const double x = 0.05 * 0.55, zr = spindleRestingZ(x, 0.0);
+  for (double side : {0.9, 1.1}) {
+    double dfdy = 0;
+    const double y = x - side * zr, h = 1e-12;
+    intrafusalVelocity(p, x, y, 0.0, &dfdy);
+    CHECK(dfdy < -1e4);
+    CHECK((intrafusalVelocity(p, x, y + h, 0.0) - intrafusalVelocity(p, x, y - h, 0.0)) / (2 * h) ==
+          doctest::Approx(dfdy).epsilon(1e-4));
+  }
+  // Order 2 on a stretch at 2 Hz (l 0.9 ± 0.05) over 0.2 s: halving h divides the error by 4.
+  const auto ref = sdirk(0.045, 0.0025, 4 * M_PI, 30.0, 0.2, 25600);
+  double e[3];
+  for (int i = 0; i < 3; ++i) {
+    const auto s = sdirk(0.045, 0.0025, 4 * M_PI, 30.0, 0.2, 50 << i);
+    e[i] = 0;
+    for (int k = 0; k < 4; ++k) e[i] = std::max(e[i], std::abs(s[k] - ref[k]));
+  }
+  CHECK(e[0] / e[1] == doctest::Approx(4.0).epsilon(0.2));
+  CHECK(e[1] / e[2] == doctest::Approx(4.0).epsilon(0.2));
+  // Stable at short lengths with a step 300 times the stiff time constant: a stretch from
+  // l = 0.55 stays bounded and ends near the fine solution.
+  const auto fine = sdirk(0.0275, 0.001, 4 * M_PI, 0.0, 0.1, 20000), coarse = sdirk(0.0275, 0.001, 4 * M_PI, 0.0, 0.1, 10);
+  for (int k = 0; k < 4; ++k) CHECK(std::abs(coarse[k] - fine[k]) < 2e-5);
 }
