@@ -611,7 +611,9 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
        << (skin ? skin->fluidFaces() : 0) << " fluid faces), " << n_tactile
        << " tactile points, " << md.sites.size() << " sites";
   if (n_muscles > 0)
-    desc << "; I_tonic " << cp.oscillator.i_tonic << ", Ib in " << sc.text("neuro.tendon_organ_units") << ", learning "
+    desc << "; I_tonic " << cp.oscillator.i_tonic;
+    if (n_tactile > 0) desc << ", G_alpha " << cp.gains.g_alpha << ", G_NO " << cp.oscillator.g_no;
+    desc << ", Ib in " << sc.text("neuro.tendon_organ_units") << ", learning "
          << (cp.learn ? "on" : "frozen") << (cp.gains.ia_to_alpha == 0.0 && cp.gains.ib_to_alpha == 0.0 ? ", no muscle-to-alpha paths (M10 III-D)" : "");
 }
 

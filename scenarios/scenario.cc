@@ -488,14 +488,41 @@ Scenario Scenario::fromString(const std::string& text, const std::string& origin
        << ": malformed TOML: " << excerpt(e.description());
     throw InputError(os.str());
   }
-  std::vector<std::pair<std::string, Value>> entries;
-  collect(tbl, "", origin, entries);
-  for (const auto& [key, v] : entries) sc.setValue(key, v, origin);
   // Paths in a scenario file are relative to it; the resolved scenario holds them absolute, so
   // that `resume` finds them from the run folder.
   std::error_code ec;
   const std::filesystem::path base =
       std::filesystem::is_regular_file(origin, ec) ? std::filesystem::path(origin).parent_path() : std::filesystem::path();
+  // `extends = "other.toml"`: that scenario's keys first (its paths resolved against it), this
+  // file's on top. A chain at most kMaxExtends deep (a cycle ends there).
+  if (const toml::node* ext = tbl.get("extends")) {
+    constexpr int kMaxExtends = 32;  // as the model files' chains
+    static thread_local int depth = 0;
+    const auto* name = ext->as_string();
+    if (!name || name->get().empty())
+      throw InputError(where(origin, "extends") + " must be the path of another scenario file (a string)");
+    if (depth >= kMaxExtends)
+      throw InputError(where(origin, "extends") + ": more than " + std::to_string(kMaxExtends) +
+                       " scenarios extend one another (a cycle?)");
+    const std::filesystem::path file = std::filesystem::path(name->get()).is_absolute()
+                                           ? std::filesystem::path(name->get())
+                                           : (base / name->get()).lexically_normal();
+    struct Depth {
+      int& d;
+      explicit Depth(int& x) : d(++x) {}
+      ~Depth() { --d; }
+    } guard(depth);
+    try {
+      sc = fromFile(file.string());
+    } catch (const InputError& e) {
+      throw InputError(where(origin, "extends") + " = \"" + excerpt(name->get()) + "\": " + e.what());
+    }
+    sc.origin_ = origin;
+    tbl.erase("extends");
+  }
+  std::vector<std::pair<std::string, Value>> entries;
+  collect(tbl, "", origin, entries);
+  for (const auto& [key, v] : entries) sc.setValue(key, v, origin);
   sc.resolvePaths(base);
   return sc;
 }

@@ -17,6 +17,7 @@
 #include "dynamics/rest_state.h"
 #include "dynamics/simulation.h"
 #include <random>
+#include "tests/temp_dir.h"
 
 using namespace fetalsim::scenarios;
 
@@ -416,5 +417,60 @@ TEST_CASE("neuro.osc_start = quiescent: every muscle's and unit's derivative van
       }
     }
     CHECK(checked == 17 * cm.engine->block(0).stateSize() / 9);
+  }
+}
+
+TEST_CASE("scenario files: extends") {
+  fetalsim::testing::TempDir dir("fetalsim_extends");
+  std::filesystem::create_directories(dir.path / "sub");
+  dir.write("base.toml", "[model]\nfile = \"m/body.toml\"\n[run]\nduration = 3.0\nseed = 4\n[neuro]\ng_alpha = 0.04\n");
+  const std::string child = dir.write("sub/child.toml", "extends = \"../base.toml\"\n[run]\nseed = 9\n");
+  const Scenario sc = Scenario::fromFile(child);
+  CHECK(sc.number("run.duration") == 3.0);  // inherited
+  CHECK(sc.integer("run.seed") == 9);        // overridden
+  CHECK(sc.number("neuro.g_alpha") == 0.04);
+  CHECK_FALSE(sc.isDefault("neuro.g_alpha"));
+  CHECK(sc.text("model.file") == (dir.path / "m/body.toml").lexically_normal().string());  // against the base
+  CHECK(sc.origin() == child);
+  // A missing base, a cycle and a non-string name: errors naming the file and the key.
+  const std::string missing = dir.write("missing.toml", "extends = \"nowhere.toml\"\n");
+  try {
+    Scenario::fromFile(missing);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("missing.toml") != std::string::npos);
+    CHECK(std::string(e.what()).find("nowhere.toml") != std::string::npos);
+  }
+  dir.write("a.toml", "extends = \"b.toml\"\n");
+  const std::string b = dir.write("b.toml", "extends = \"a.toml\"\n");
+  try {
+    Scenario::fromFile(b);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("cycle") != std::string::npos);
+  }
+  CHECK_THROWS_AS(Scenario::fromFile(dir.write("n.toml", "extends = 3\n")), InputError);
+  CHECK_THROWS_AS(Scenario::fromFile(dir.write("k.toml", "extends = \"../base.toml\"\n[run]\nnot_a_key = 1\n")), InputError);
+}
+
+TEST_CASE("the alive fetus's named variants differ from their scenario in their own keys only") {
+  const std::string dir = std::string(FETALSIM_MODEL_DIR) + "/../scenarios/";
+  const std::map<std::string, std::map<std::string, std::string>> variants = {
+      {"m12_low", {{"neuro.g_alpha", "0.02"}, {"neuro.g_no", "0.01"}}},
+      {"m12_high", {{"neuro.g_alpha", "0.06"}, {"neuro.g_no", "0.03"}}},
+      {"m10_start", {{"neuro.osc_start", "uniform"}, {"muscles.natural_length", "initial"}, {"muscles.spindles", "solver"}}}};
+  for (const char* layout : {"tpd", "uniform"}) {
+    const Scenario base = Scenario::fromFile(dir + "fetus_alive_" + layout + ".toml");
+    for (const auto& [name, keys] : variants) {
+      const std::string what = std::string(layout) + " " + name;
+      INFO(what);
+      const Scenario v = Scenario::fromFile(dir + "fetus_alive_" + layout + "_" + name + ".toml");
+      Scenario expect = base;
+      for (const auto& [key, value] : keys) expect.set(key + "=" + value);  // a bare word is a string
+      // Equal but for the first line, which names the source file.
+      const auto body = [](const std::string& t) { return t.substr(t.find('\n')); };
+      CHECK(body(v.toToml()) == body(expect.toToml()));
+      CHECK(body(v.toToml()) != body(base.toToml()));
+    }
   }
 }
