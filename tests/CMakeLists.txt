@@ -104,9 +104,9 @@ add_test(NAME cli.kill_resume_fixed_point COMMAND bash ${CMAKE_CURRENT_SOURCE_DI
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml 12 24 5 --set output.checkpoint_interval=0.25
          --set output.q.rate=1000 --set output.u.rate=1000)
 add_test(NAME cli.resume_sensors_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sensors.sh ${FETALSIM_BIN}
-         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
-add_test(NAME cli.resume_spindles_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_spindles.sh ${FETALSIM_BIN}
-         ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml skin)
+add_test(NAME cli.resume_spindles_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sensors.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/default.toml spindles)
 add_test(NAME cli.spindles_between_steps COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/spindles_between_steps.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/default.toml)
 add_test(NAME cli.disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_full.sh ${FETALSIM_BIN}

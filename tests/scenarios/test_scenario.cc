@@ -433,22 +433,19 @@ TEST_CASE("scenario files: extends") {
   CHECK(sc.text("model.file") == (dir.path / "m/body.toml").lexically_normal().string());  // against the base
   CHECK(sc.origin() == child);
   // A missing base, a cycle and a non-string name: errors naming the file and the key.
-  const std::string missing = dir.write("missing.toml", "extends = \"nowhere.toml\"\n");
-  try {
-    Scenario::fromFile(missing);
-    FAIL("no error");
-  } catch (const InputError& e) {
-    CHECK(std::string(e.what()).find("missing.toml") != std::string::npos);
-    CHECK(std::string(e.what()).find("nowhere.toml") != std::string::npos);
-  }
+  const auto error = [](const std::string& file) {
+    try {
+      Scenario::fromFile(file);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string missing = error(dir.write("missing.toml", "extends = \"nowhere.toml\"\n"));
+  CHECK(missing.find("missing.toml") != std::string::npos);
+  CHECK(missing.find("nowhere.toml") != std::string::npos);
   dir.write("a.toml", "extends = \"b.toml\"\n");
-  const std::string b = dir.write("b.toml", "extends = \"a.toml\"\n");
-  try {
-    Scenario::fromFile(b);
-    FAIL("no error");
-  } catch (const InputError& e) {
-    CHECK(std::string(e.what()).find("cycle") != std::string::npos);
-  }
+  CHECK(error(dir.write("b.toml", "extends = \"a.toml\"\n")).find("cycle") != std::string::npos);
   CHECK_THROWS_AS(Scenario::fromFile(dir.write("n.toml", "extends = 3\n")), InputError);
   CHECK_THROWS_AS(Scenario::fromFile(dir.write("k.toml", "extends = \"../base.toml\"\n[run]\nnot_a_key = 1\n")), InputError);
 }

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Regime map of the alive fetus (issue 18, item 5; docs/results/fetal_regime_map.md): runs
+# I_tonic ∈ ITONICS × both readings of the muscle → α paths (MODEL.md §1.3: on = KS06's Ia → α
+# and Ib → α, off = M10 §III-D's none) × M12's three gain pairs (G_α, G_NO) = (0.02, 0.01),
+# (0.04, 0.02), (0.06, 0.03) × SEEDS, DURATION simulated seconds each, learning on, the rest as
+# scenarios/fetus_alive_tpd.toml (the start at rest), JOBS at a time, into
+# OUT/it<I>_m2a<on|off>_g<G_α>_s<seed>/. Started again, it skips finished runs and resumes
+# interrupted ones from their newest checkpoint (every 1 s). Then
+#   /usr/bin/python3 tools/fetal_regime_map.py OUT
+# computes the measures and draws the map.
+# usage: tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"] [ITONICS="0.6 0.8 1.0 1.2"]
+set -euo pipefail
+OUT="$1"; DURATION="${2:-6}"; JOBS="${3:-1}"; SEEDS="${4:-1 2}"; ITONICS="${5:-0.6 0.8 1.0 1.2}"
+SRC="$(cd "$(dirname "$0")/.." && pwd)"
+BIN="${FETALSIM_BIN:-$SRC/build/fetalsim}"
+SCEN="$SRC/scenarios/fetus_alive_tpd.toml"
+mkdir -p "$OUT"
+jobs_list() {
+  for seed in $SEEDS; do
+    for it in $ITONICS; do
+      for m2a in on off; do
+        for g in "0.02 0.01" "0.04 0.02" "0.06 0.03"; do
+          echo "$it $m2a $g $seed"
+        done
+      done
+    done
+  done
+}
+run_one() {
+  local it="$1" m2a="$2" ga="$3" gno="$4" seed="$5"
+  local dir="$OUT/it${it}_m2a${m2a}_g${ga}_s${seed}"
+  if [ -f "$dir/status.toml" ] && grep -q '"complete"' "$dir/status.toml"; then return 0; fi
+  if [ -d "$dir/checkpoints" ] && [ -n "$(ls -A "$dir/checkpoints" 2>/dev/null)" ]; then
+    "$BIN" resume "$dir" --quiet >> "$dir.log" 2>&1 && return 0
+  fi
+  rm -rf "$dir"
+  "$BIN" run "$SCEN" --out "$dir" --duration "$DURATION" --seed "$seed" --quiet \
+    --set neuro.i_tonic="$it" --set neuro.muscle_to_alpha="$m2a" --set neuro.g_alpha="$ga" --set neuro.g_no="$gno" \
+    --set output.checkpoint_interval=1.0 --set output.circuit.rate=20.0 --set output.muscles.rate=20.0 \
+    --set output.q.rate=100.0 > "$dir.log" 2>&1 || echo "run $dir failed: see $dir.log" >&2
+}
+export -f run_one; export OUT DURATION SCEN BIN
+jobs_list | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1 $2 $3 $4'
+echo "fetal regime map runs done in $OUT"
