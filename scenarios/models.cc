@@ -561,13 +561,18 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     if (quiescent) quiescentStart(md, *mb, balanced, mp, cp, cm.report);
   }
   if (n_muscles > 0) {
-    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z"}, {}, {}};
+    // `group`: an index into the table's labels, the model's muscle groups in order of appearance.
+    StaticTable mt{"muscles", {"azimuth_deg", "l0", "f_max", "insertion_segment", "insertion_x", "insertion_y", "insertion_z", "group"}, {}, {}};
     for (std::size_t j = 0; j < n_muscles; ++j) {
       const MusclePointDesc& ins = md.muscles[j].path.back();
       double az = std::atan2(ins.position.y(), ins.position.x()) * 180.0 / M_PI;
       if (az < 0) az += 360.0;
+      const std::string& g = md.muscles[j].group;
+      auto it = std::find(mt.labels.begin(), mt.labels.end(), g);
+      if (it == mt.labels.end()) it = mt.labels.insert(mt.labels.end(), g);
       mt.data.insert(mt.data.end(), {az, mp.muscles[j].params.l0, mp.muscles[j].params.f_max, static_cast<double>(ins.segment),
-                                     ins.position.x(), ins.position.y(), ins.position.z()});
+                                     ins.position.x(), ins.position.y(), ins.position.z(),
+                                     static_cast<double>(it - mt.labels.begin())});
     }
     cm.statics.push_back(mt);
   }

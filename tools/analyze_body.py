@@ -12,6 +12,11 @@
                     (group contact), per-window fractions (contact_windows), and the mean Merkel
                     output per segment and region (touch_regions) when the model has points.
   contact_windows.csv  the per-window reducers as a table.
+  movement.png      a body with muscles (the alive fetus): per limb (arms, legs; then trunk and
+                    head) each joint's rotation away from its initial orientation over time (deg;
+                    a ball joint's quaternion angle, a hinge's angle; group q), the mean
+                    activation per muscle group (muscles, with the groups of model/muscles) and
+                    the oscillators' mean output y_NO (circuit).
 
 Only what the run stored is drawn; a panel whose group is absent says so.
 """
@@ -282,6 +287,77 @@ def tactile(f, out, name):
     plt.close(fig)
 
 
+LIMB_PANELS = [
+    ("left arm", ["upper_arm_left", "forearm_left", "hand_left"]),
+    ("right arm", ["upper_arm_right", "forearm_right", "hand_right"]),
+    ("left leg", ["thigh_left", "shank_left", "foot_left"]),
+    ("right leg", ["thigh_right", "shank_right", "foot_right"]),
+    ("trunk and head", ["chest", "hip", "neck", "head"]),
+]
+
+
+def joint_rotation_deg(q, cols, seg):
+    """A joint's rotation away from its first sample over time (deg), or None."""
+    if seg + ".qw" in cols:
+        Q = q[:, [cols.index(seg + k) for k in (".qw", ".qx", ".qy", ".qz")]]
+        Q = Q / np.linalg.norm(Q, axis=1, keepdims=True)
+        return np.degrees(2 * np.arccos(np.clip(np.abs(Q @ Q[0]), 0, 1)))
+    k = [i for i, c in enumerate(cols) if c.startswith(seg + ".")]
+    if not k:
+        return None
+    return np.degrees(np.abs(q[:, k] - q[0, k]).max(axis=1))
+
+
+def movement(f, out, name):
+    if "muscles" not in f or "q" not in f or len(f["q/time"]) == 0:
+        return
+    mcols = columns(f["muscles"])
+    act = [i for i, c in enumerate(mcols) if c.endswith(".activation")]
+    if not act:
+        return
+    fig, axs = plt.subplots(len(LIMB_PANELS) + 2, 1, figsize=(9, 1.9 * (len(LIMB_PANELS) + 2)), sharex=True)
+    tq, q, qcols = f["q/time"][:], f["q/data"][:], columns(f["q"])
+    for ax, (title, segs) in zip(axs, LIMB_PANELS):
+        for seg in segs:
+            r = joint_rotation_deg(q, qcols, seg)
+            if r is not None:
+                ax.plot(tq, r, lw=0.8, label=seg)
+        ax.set_ylabel(f"{title}\n[deg]", fontsize=7)
+        ax.legend(fontsize=5, ncol=4, loc="upper left")
+    ax = axs[len(LIMB_PANELS)]
+    tm, m = f["muscles/time"][:], f["muscles/data"][:]
+    a = m[:, act]
+    table = f["model/muscles"]
+    tcols = columns(table)
+    if "group" in tcols and "labels" in table.attrs:
+        gi = table[:, tcols.index("group")].astype(int)
+        for k, g in enumerate(labels(table)):
+            sel = gi == k
+            if sel.any():
+                ax.plot(tm, a[:, sel].mean(axis=1), lw=0.8, label=f"{g or 'muscles'} ({sel.sum()})")
+    else:
+        ax.plot(tm, a.mean(axis=1), lw=0.8, label="all muscles")
+    ax.set_ylabel("mean activation", fontsize=7)
+    ax.legend(fontsize=5, ncol=5, loc="upper left")
+    ax = axs[-1]
+    if "circuit" in f and len(f["circuit/time"]) > 0:
+        ccols = columns(f["circuit"])
+        v = f["circuit/data"][:][:, [i for i, c in enumerate(ccols) if c.endswith(".no_v")]]
+        y = np.clip(0.25 * v + 0.34, 0, 1)
+        tc = f["circuit/time"][:]
+        ax.plot(tc, y.mean(axis=1), lw=0.8, label="mean")
+        ax.fill_between(tc, y.min(axis=1), y.max(axis=1), alpha=0.3, label="range")
+        ax.legend(fontsize=5, loc="upper left")
+    ax.set_ylabel("oscillators' y_NO", fontsize=7)
+    for ax in axs:
+        ax.tick_params(labelsize=6)
+    axs[-1].set_xlabel("time [s]", fontsize=7)
+    axs[0].set_title(f"{name}: joints, muscles and oscillators", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "movement.png"), dpi=110)
+    plt.close(fig)
+
+
 def write_windows_csv(f, out):
     if "contact_windows" not in f:
         return
@@ -304,6 +380,7 @@ def analyze_body(run_dir, times):
         posture(run_dir, f, body, times, out, name)
         contact_map(run_dir, f, body, out, name)
         tactile(f, out, name)
+        movement(f, out, name)
         write_windows_csv(f, out)
     for p in sorted(os.listdir(out)):
         print("analysis:", os.path.join(out, p))

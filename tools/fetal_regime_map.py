@@ -19,10 +19,12 @@ after the first SKIP seconds:
   hfc_fraction    mean over both hands of the share of time touching the face; hfc_events: HFC
                   events (contacts longer than 1 s, M12) over both hands and all windows
   t_end           simulated time the run reached
-Pools the seeds of a cell (mean, min, max) and classifies each cell:
-  silent       osc_fraction < 0.05 and every exc_* < 5 deg
-  saturated    sat_fraction > 0.5
-  moving       otherwise
+Pools the seeds of a cell (their mean) and classifies each cell:
+  saturated    sat_fraction > 0.5 (half the muscles above half activation: co-contraction)
+  oscillating  osc_fraction >= 0.1 (the circuit moves the body)
+  quiescent    otherwise (the oscillators silent); "quiescent, drifting" if a limb still
+               turns more than 5 deg from the initial posture (the body settling under its
+               resting tone, touch and the fluid)
 Writes the per-run table (--csv, default OUT/fetal_regime_map.csv) and the figure (--png,
 default OUT/fetal_regime_map.png), and prints the per-cell table as Markdown.
 """
@@ -112,9 +114,9 @@ def measure(run, skip):
 def classify(c):
     if c["sat_fraction"] > 0.5:
         return "saturated"
-    if c["osc_fraction"] < 0.05 and max(c["exc_" + l] for l in LIMBS) < 5.0:
-        return "silent"
-    return "moving"
+    if c["osc_fraction"] >= 0.1:
+        return "oscillating"
+    return "quiescent, drifting" if max(c["exc_" + l] for l in LIMBS) > 5.0 else "quiescent"
 
 
 def main():

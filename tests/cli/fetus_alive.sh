@@ -39,12 +39,23 @@ cols = [c.decode() if isinstance(c, bytes) else c for c in a["muscles"].attrs["c
 act = a["muscles"]["data"][()][:, [i for i, c in enumerate(cols) if c.endswith(".activation")]]
 drift = np.abs(act.mean(axis=1) / act[0].mean() - 1).max()
 assert act.shape[1] == 198 and drift < 0.05, f"the tone drifts by {drift:.3g} of its start"
+# The muscles' groups for the reports (model/muscles: an index into its labels), MODEL.md §4.5's counts.
+table = a["model/muscles"]
+tcols = [c.decode() if isinstance(c, bytes) else c for c in table.attrs["columns"]]
+names = [c.decode() if isinstance(c, bytes) else c for c in table.attrs["labels"]]
+counts = dict(zip(names, np.bincount(table[()][:, tcols.index("group")].astype(int))))
+expected = dict(neck=22, trunk=18, shoulder_girdle=20, glenohumeral=24, elbow_forearm=22, wrist=12, hip=40, knee=18, ankle=22)
+assert counts == expected, counts
 s, t = f("touch", "tpd"), f("touch", "uniform")
 x, y = s["muscles"]["data"][()], t["muscles"]["data"][()]
 assert x.shape != y.shape or not np.array_equal(x, y), "with touch the layouts moved identically (the test cannot fail)"
 print("deaf: identical for the two layouts (largest speed %.3g rad/s or m/s, tone drift %.3g); with M10's gains: muscles differ by up to %.3g"
       % (speed, drift, np.max(np.abs(x - y))))
 PY
+"$FETALSIM" analyze "$tmp/deaf_tpd" > /dev/null
+for fig in posture.png tactile.png movement.png; do
+  [ -s "$tmp/deaf_tpd/analysis/$fig" ] || { echo "FAIL: analyze did not write $fig"; exit 1; }
+done
 [ "$(grep '^solver:' "$tmp/deaf_tpd.log" | cut -d, -f1-2)" = "$(grep '^solver:' "$tmp/deaf_uniform.log" | cut -d, -f1-2)" ] \
   || { echo "FAIL: the step counts differ"; grep '^solver:' "$tmp"/deaf_*.log; exit 1; }
 echo "PASS"
