@@ -109,9 +109,12 @@ void printInfo(const Scenario& sc) {
   if (e.hasMultibody())
     std::printf("  %-24s offset %6zu  size %6zu\n  %-24s offset %6zu  size %6zu\n", "multibody q",
                 e.qSlice().offset, e.qSlice().size, "multibody u", e.uSlice().offset, e.uSlice().size);
-  for (std::size_t b = 0; b < e.numBlocks(); ++b)
-    std::printf("  %-24s offset %6zu  size %6zu\n", e.block(b).name().c_str(), e.blockSlice(b).offset,
-                e.blockSlice(b).size);
+  for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+    std::printf("  %-24s offset %6zu  size %6zu", e.block(b).name().c_str(), e.blockSlice(b).offset, e.blockSlice(b).size);
+    // States the block integrates itself between steps (skin sensors, spindles): not in CVODE's vector.
+    if (e.stepStateSlice(b).size > 0) std::printf("  (and %zu between steps)", e.stepStateSlice(b).size);
+    std::printf("\n");
+  }
   std::printf("signals: %zu (%zu read with a delay)\n", e.numSignals(), e.numDelayedSignals());
   std::printf("delays:");
   if (e.delays().empty()) std::printf(" none");

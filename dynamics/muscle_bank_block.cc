@@ -297,6 +297,18 @@ std::vector<std::string> MuscleBankBlock::stepOutputNames() const {
   return n;
 }
 
+void MuscleBankBlock::senseStepState(const EvalContext& ctx, const double* y) const {
+  if (ns_ == kStates) {
+    sense(ctx, y);
+    return;
+  }
+  for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
+    double L;
+    pathLengthAndRate(p_.muscles[j], *ctx.kinematics, &L, nullptr);
+    ctx.scratch[4 * j + sLen] = L / p_.muscles[j].params.l0;
+  }
+}
+
 std::unique_ptr<BlockWorkspace> MuscleBankBlock::makeWorkspace() const {
   if (ns_ == kStates) return nullptr;
   auto ws = std::make_unique<MuscleWorkspace>();

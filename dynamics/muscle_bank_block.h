@@ -105,6 +105,8 @@ class MuscleBankBlock : public OdeBlock {
   std::vector<std::string> stepOutputNames() const override;
   void advanceStepState(StepSense& sense, double t, double* z) const override;
   void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
+  /// Inside a step the spindles read only the muscles' lengths: their paths without rates.
+  void senseStepState(const EvalContext& ctx, const double* y) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
 
  private:

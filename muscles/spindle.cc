@@ -37,7 +37,7 @@ double intrafusalVelocity(const SpindleParams& p, double x, double y, double fus
 namespace {
 // One implicit stage: S = B + c·f(S) with c = h·γ for the drive (x, i); returns K = f(S).
 void spindleStage(const SpindleParams& p, const double* base, double c, double x, double fusimotor, double* S,
-                  double* K) {
+                  double* K, double* dfdy_out) {
   // y: g(Y) = Y − B_y − c·f(Y) is increasing (f' ≤ 0); f in [−1, 1.79] brackets the root.
   double lo = base[0] - c * 1.0, hi = base[0] + c * 1.8;
   double Y = base[0], dfdy = 0;
@@ -58,6 +58,7 @@ void spindleStage(const SpindleParams& p, const double* base, double c, double x
   }
   S[0] = Y;
   K[0] = f;
+  *dfdy_out = dfdy;
   // The filter, a cascade of first-order sections driven by z = x − Y: each stage equation
   // X = B + c·p·(u − X) solved in turn.
   const double z = x - Y;
@@ -75,12 +76,15 @@ void spindleStage(const SpindleParams& p, const double* base, double c, double x
 double spindleStep(const SpindleParams& p, const double* s0, double h, double x_a, double i_a, double x_b,
                    double i_b, double* s1) {
   constexpr double g = kSpindleSdirkGamma;
-  double S[4], K1[4], K2[4], base[4];
-  spindleStage(p, s0, h * g, x_a, i_a, S, K1);
+  double S[4], K1[4], K2[4], base[4], J1, J2;
+  spindleStage(p, s0, h * g, x_a, i_a, S, K1, &J1);
   for (int k = 0; k < 4; ++k) base[k] = s0[k] + h * (1.0 - g) * K1[k];
-  spindleStage(p, base, h * g, x_b, i_b, s1, K2);  // stiffly accurate: the step's end is stage 2
+  spindleStage(p, base, h * g, x_b, i_b, s1, K2, &J2);  // stiffly accurate: the step's end is stage 2
+  // The estimate filtered by (I − h·γ·J)⁻¹ with J's diagonal (Hairer & Wanner IV.8): unfiltered,
+  // it overstates the error of stiff components by their stiffness.
+  const double J[4] = {J2, -p.s1.pole, -p.s2.pole, -p.low_pass};
   double err = 0;
-  for (int k = 0; k < 4; ++k) err = std::max(err, std::abs(h * g * (K2[k] - K1[k])));
+  for (int k = 0; k < 4; ++k) err = std::max(err, std::abs(h * g * (K2[k] - K1[k])) / (1.0 - h * g * J[k]));
   return err;
 }
 

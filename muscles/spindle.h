@@ -42,7 +42,9 @@ double intrafusalVelocity(const SpindleParams& p, double x, double y, double fus
 /// −10⁴ /s where fls is small): its stage equation is solved by a safeguarded Newton iteration
 /// (dy/dt lies in [−1, 1.79] m/s, which brackets the root), the filter's exactly (a linear
 /// cascade). Writes the new state to s1 and returns the embedded error estimate
-/// max_k |h·γ·(K2_k − K1_k)| (m), the difference from the first-order solution.
+/// max_k |h·γ·(K2_k − K1_k)| / (1 − h·γ·J_kk) (m): the difference from the first-order
+/// solution, filtered by the diagonal of (I − h·γ·J) so that stiff components (J_kk ≪ 0) are
+/// not overstated (Hairer & Wanner, Solving ODEs II, IV.8).
 constexpr double kSpindleSdirkGamma = 0.29289321881345254;  // 1 − 1/√2
 double spindleStep(const SpindleParams& p, const double* s0, double h, double x_a, double i_a, double x_b,
                    double i_b, double* s1);

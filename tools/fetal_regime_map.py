@@ -2,6 +2,7 @@
 """Regime map of the alive fetus from the runs of tools/fetal_regime_map.sh.
 
 usage: fetal_regime_map.py OUT [--skip 1.0] [--csv FILE] [--png FILE]
+       fetal_regime_map.py RUN [--skip 1.0]     (one run folder: its measures, one per line)
 
 For each run OUT/it<I>_m2a<on|off>_g<G_alpha>_s<seed>/ (complete or not: what it has written),
 after the first SKIP seconds:
@@ -126,6 +127,14 @@ def main():
     ap.add_argument("--csv")
     ap.add_argument("--png")
     args = ap.parse_args()
+    if os.path.exists(os.path.join(args.out, "results.h5")):
+        r = measure(args.out, args.skip)
+        if r is None:
+            raise SystemExit(f"fetal_regime_map.py: {args.out} has no circuit samples after {args.skip:g} s")
+        for k, v in r.items():
+            print(f"{k} = {v:.6g}")
+        print(f"class = {classify(r)}")
+        return
     rows = []
     for run in sorted(glob.glob(os.path.join(args.out, "it*_m2a*_g*_s*"))):
         m = NAME.search(run)
