@@ -58,4 +58,23 @@ for fig in posture.png tactile.png movement.png; do
 done
 [ "$(grep '^solver:' "$tmp/deaf_tpd.log" | cut -d, -f1-2)" = "$(grep '^solver:' "$tmp/deaf_uniform.log" | cut -d, -f1-2)" ] \
   || { echo "FAIL: the step counts differ"; grep '^solver:' "$tmp"/deaf_*.log; exit 1; }
+# At full size (198 × 1542 weights learning, spindles and skin sensors between steps), a run that
+# exits abruptly after its second checkpoint and is resumed equals the uninterrupted run.
+kr=(--duration 0.2 --quiet --set output.checkpoint_interval=0.05 --set learning.interval=0.01
+    --set output.circuit_params.rate=20 --set output.muscles.rate=200)
+"$FETALSIM" run "$ROOT/scenarios/fetus_alive_tpd.toml" --out "$tmp/kr_full" "${kr[@]}" > /dev/null
+set +e
+"$FETALSIM" run "$ROOT/scenarios/fetus_alive_tpd.toml" --out "$tmp/kr_cut" "${kr[@]}" --abort-after-checkpoint 2 > /dev/null 2>&1
+rc=$?
+set -e
+[ "$rc" -eq 137 ] || { echo "FAIL: the aborted run exited $rc, not 137"; exit 1; }
+"$FETALSIM" resume "$tmp/kr_cut" --quiet > /dev/null
+/usr/bin/python3 "$ROOT/tests/tools/h5compare.py" "$tmp/kr_full/results.h5" "$tmp/kr_cut/results.h5"
+/usr/bin/python3 - "$tmp/kr_full/results.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    W = f["circuit_params/W_alpha"]
+    assert W.shape == (5, 198, 1542) and W.compression == "gzip", (W.shape, W.compression)
+    assert not np.array_equal(W[0], W[-1]), "the weights did not learn"
+PY
 echo "PASS"
