@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -15,6 +16,10 @@
 #include "dynamics/multibody.h"
 #include "scenarios/model_file.h"
 #include "scenarios/muscle_geometry.h"
+#include "scenarios/models.h"
+#include "scenarios/scenario.h"
+#include "dynamics/muscle_bank_block.h"
+#include "dynamics/simulation.h"
 
 using namespace fetalsim;
 
@@ -154,4 +159,112 @@ TEST_CASE("muscle table: the moment arms' signs are the adult models' (zero post
   MESSAGE("components compared " << compared << ", other sign:" << flipped << "; below 0.01 mm:" << lost_names);
   CHECK(flips == 0);
   CHECK(lost == 0);
+}
+
+TEST_CASE("muscle table: each muscle alone turns its joints the adult models' way (initial posture)") {
+  // Every muscle at full activation alone, from the initial posture at rest (slack natural
+  // lengths: no passive force; touch off), against the same body with no muscle active: the
+  // change in the joints' accelerations about each joint axis the muscle acts on (the adult
+  // models' components that matter, as above) should have the adult moment arm's sign.
+  // Not yet for all (issue 18, item 2, open; docs/muscle_table/README.md "Activation check"):
+  // - "geom": the fetal moment arm itself has the other sign in the flexed initial posture.
+  //   These are listed exactly, so that a change either way shows: the hip adductors, pectineus,
+  //   gracilis and sartorius at 100° of hip flexion (where the adductors' flexion action turns
+  //   to extension, also in adults), gastrocnemius at the flexed knee, two shoulder flexors and
+  //   semispinalis capitis (they need wraps or via points);
+  // - "dyn": the torque has the adult sign but the acceleration at that joint has not, by the
+  //   free-floating body's inertial coupling (a muscle over two joints, or one that also turns
+  //   the trunk); bounded by the count measured.
+  scenarios::Scenario sc = scenarios::Scenario::fromString("[model]\nfile = \"" + kFetus + "alive_tpd.toml\"\n", "test");
+  for (const char* s : {"muscles.natural_length=slack", "neuro.g_alpha=0", "neuro.g_no=0"}) sc.set(s);
+  const scenarios::CompiledModel cm = scenarios::compile(sc);
+  const dynamics::Engine& e = *cm.engine;
+  const scenarios::ModelDescription md = scenarios::readModelFile(kFetus + "alive_tpd.toml");
+  dynamics::Simulation sim(e, cm.settings, 1);
+  sim.start();
+  std::vector<double> y = sim.y(), base(y.size()), ydot(y.size());
+  dynamics::Workspace ws = e.makeWorkspace();
+  e.evaluate(0.0, y.data(), sim.history(), sim.discrete().data(), ws, base.data());
+  const auto* bank = dynamic_cast<const dynamics::MuscleBankBlock*>(&e.block(0));
+  REQUIRE(bank);
+  const std::size_t ns = bank->statesPerMuscle(), off = e.blockSlice(0).offset, u0 = e.uSlice().offset;
+  const auto un = e.multibody().speedNames();
+  const std::vector<Eigen::Isometry3d> X = dynamics::zeroPosePoses(md.body);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t j = 0; j < md.muscles.size(); ++j) index[md.muscles[j].name] = j;
+  auto speed = [&](const std::string& n) {
+    for (std::size_t k = 0; k < un.size(); ++k)
+      if (un[k] == n) return static_cast<long>(k);
+    return -1L;
+  };
+  std::ifstream in(kFetus + "opensim/adult_moment_arms.csv");
+  REQUIRE(in.good());
+  std::string line, wrong;
+  int compared = 0, flips = 0;
+  std::map<std::size_t, std::vector<double>> response;  // muscle → Δu̇
+  std::vector<double> q0(e.multibody().nq()), uu(e.multibody().nu());
+  e.multibody().initialState(q0.data(), uu.data());
+  const auto arms0 = scenarios::muscleMomentArms(md, e.multibody(), q0, 0.0);
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("muscle,", 0) == 0) continue;
+    std::stringstream ss(line);
+    std::string name, child, cell;
+    std::getline(ss, name, ',');
+    std::getline(ss, child, ',');
+    Eigen::Vector3d adult;
+    for (int k = 0; k < 3; ++k) {
+      std::getline(ss, cell, ',');
+      adult[k] = std::stod(cell);
+    }
+    const std::size_t j = index.at(name);
+    if (!response.count(j)) {
+      std::vector<double> yj = y, dj(y.size());
+      yj[off + ns * j + 1] = 1.0;  // activation
+      e.evaluate(0.0, yj.data(), sim.history(), sim.discrete().data(), ws, dj.data());
+      for (std::size_t k = 0; k < dj.size(); ++k) dj[k] -= base[k];
+      response[j] = dj;
+    }
+    const int c = segmentIndex(md, child);
+    const auto& seg = md.body.segments[static_cast<std::size_t>(c)];
+    const Eigen::Matrix3d R_GF =
+        (seg.parent < 0 ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(X[static_cast<std::size_t>(seg.parent)].linear())) *
+        seg.X_PF.linear();
+    std::vector<std::pair<Eigen::Vector3d, std::string>> axes;
+    if (seg.joint == dynamics::JointType::Ball)
+      for (const char* k : {".wx", ".wy", ".wz"}) axes.push_back({R_GF.col(axes.size()), child + k});
+    else if (seg.joint == dynamics::JointType::Universal)
+      for (const char* k : {".rate_x", ".rate_y"}) axes.push_back({R_GF.col(axes.size()), child + k});
+    else if (seg.joint == dynamics::JointType::Pin)
+      axes.push_back({R_GF.col(2), child + ".rate"});
+    for (const auto& [axis, sp] : axes) {
+      const double a = adult.dot(axis);
+      if (std::abs(a) < 0.3 * adult.cwiseAbs().maxCoeff()) continue;
+      const long k = speed(sp);
+      REQUIRE(k >= 0);
+      ++compared;
+      if (a * response[j][u0 + static_cast<std::size_t>(k)] <= 0) {
+        ++flips;
+        double r = 0;
+        for (const auto& m : arms0[j]) if (static_cast<long>(m.speed) == k) r = m.arm;
+        wrong += " " + name + "@" + sp + (a * r > 0 ? "(dyn)" : "(geom)");
+      }
+    }
+  }
+  MESSAGE("components compared " << compared << ", turned the other way:" << wrong);
+  CHECK(compared >= 150);
+  std::set<std::string> geom, expected_geom = {
+      "semispinalis_capitis_right@neck.wz", "pectoralis_major_clavicular_right@upper_arm_right.wx",
+      "coracobrachialis_right@upper_arm_right.wx", "pectineus_right@thigh_right.wx", "adductor_longus_right@thigh_right.wx",
+      "adductor_longus_right@thigh_right.wy", "adductor_brevis_right@thigh_right.wx", "adductor_brevis_right@thigh_right.wy",
+      "adductor_magnus_2_right@thigh_right.wy", "gracilis_right@thigh_right.wy", "sartorius_right@thigh_right.wy",
+      "gastrocnemius_medial_right@shank_right.rate"};
+  int dyn = 0;
+  std::stringstream ws_(wrong);
+  for (std::string w; ws_ >> w;) {
+    if (w.size() > 6 && w.compare(w.size() - 6, 6, "(geom)") == 0) geom.insert(w.substr(0, w.size() - 6));
+    else ++dyn;
+  }
+  CHECK(geom == expected_geom);
+  CHECK(dyn <= 11);
+  CHECK(flips == static_cast<int>(geom.size()) + dyn);
 }
