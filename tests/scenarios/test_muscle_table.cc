@@ -31,6 +31,32 @@ int segmentIndex(const scenarios::ModelDescription& md, const std::string& name)
     if (md.body.segments[i].name == name) return static_cast<int>(i);
   return -1;
 }
+// models/fetus/opensim/adult_moment_arms.csv: per (muscle, joint's child segment) the adult
+// moment-arm vector in our axes.
+struct AdultArm {
+  std::string muscle, child;
+  Eigen::Vector3d arm;
+};
+std::vector<AdultArm> adultArms() {
+  std::ifstream in(kFetus + "opensim/adult_moment_arms.csv");
+  REQUIRE(in.good());
+  std::vector<AdultArm> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("muscle,", 0) == 0) continue;
+    std::stringstream ss(line);
+    std::string name, child, cell;
+    std::getline(ss, name, ',');
+    std::getline(ss, child, ',');
+    Eigen::Vector3d adult;
+    for (int k = 0; k < 3; ++k) {
+      std::getline(ss, cell, ',');
+      adult[k] = std::stod(cell);
+    }
+    out.push_back({name, child, adult});
+  }
+  return out;
+}
 }  // namespace
 
 TEST_CASE("muscle table: MODEL.md §4.5's 198 muscles, 99 per side in its nine groups, both presets") {
@@ -106,22 +132,9 @@ TEST_CASE("muscle table: the moment arms' signs are the adult models' (zero post
       if (un[a.speed] == speed) return a.arm;
     return 0.0;
   };
-  std::ifstream in(kFetus + "opensim/adult_moment_arms.csv");
-  REQUIRE(in.good());
-  std::string line;
   int compared = 0, flips = 0, lost = 0;
   std::string flipped, lost_names;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line.rfind("muscle,", 0) == 0) continue;
-    std::stringstream ss(line);
-    std::string name, child, cell;
-    std::getline(ss, name, ',');
-    std::getline(ss, child, ',');
-    Eigen::Vector3d adult;
-    for (int k = 0; k < 3; ++k) {
-      std::getline(ss, cell, ',');
-      adult[k] = std::stod(cell);
-    }
+  for (const auto& [name, child, adult] : adultArms()) {
     REQUIRE(index.count(name));
     const int c = segmentIndex(md, child);
     REQUIRE(c >= 0);
@@ -197,25 +210,13 @@ TEST_CASE("muscle table: each muscle alone turns its joints the adult models' wa
       if (un[k] == n) return static_cast<long>(k);
     return -1L;
   };
-  std::ifstream in(kFetus + "opensim/adult_moment_arms.csv");
-  REQUIRE(in.good());
-  std::string line, wrong;
+  std::string wrong;
   int compared = 0, flips = 0;
   std::map<std::size_t, std::vector<double>> response;  // muscle → Δu̇
   std::vector<double> q0(e.multibody().nq()), uu(e.multibody().nu());
   e.multibody().initialState(q0.data(), uu.data());
   const auto arms0 = scenarios::muscleMomentArms(md, e.multibody(), q0, 0.0);
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line.rfind("muscle,", 0) == 0) continue;
-    std::stringstream ss(line);
-    std::string name, child, cell;
-    std::getline(ss, name, ',');
-    std::getline(ss, child, ',');
-    Eigen::Vector3d adult;
-    for (int k = 0; k < 3; ++k) {
-      std::getline(ss, cell, ',');
-      adult[k] = std::stod(cell);
-    }
+  for (const auto& [name, child, adult] : adultArms()) {
     const std::size_t j = index.at(name);
     if (!response.count(j)) {
       std::vector<double> yj = y, dj(y.size());
