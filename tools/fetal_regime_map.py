@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Regime map of the alive fetus from the runs of tools/fetal_regime_map.sh.
 
-usage: fetal_regime_map.py OUT [--skip 1.0] [--csv FILE] [--png FILE]
+usage: fetal_regime_map.py OUT [--skip 1.0] [--min-t T] [--csv FILE] [--png FILE]
        fetal_regime_map.py RUN [--skip 1.0]     (one run folder: its measures, one per line)
 
 For each run OUT/it<I>_m2a<on|off>_g<G_alpha>_s<seed>/ (complete or not: what it has written),
@@ -20,6 +20,7 @@ after the first SKIP seconds:
   hfc_fraction    mean over both hands of the share of time touching the face; hfc_events: HFC
                   events (contacts longer than 1 s, M12) over both hands and all windows
   t_end           simulated time the run reached
+Runs that have not reached --min-t simulated seconds (default 0: every run) are left out.
 Pools the seeds of a cell (their mean) and classifies each cell:
   saturated    sat_fraction > 0.5 (half the muscles above half activation: co-contraction)
   oscillating  osc_fraction >= 0.1 (the circuit moves the body)
@@ -124,6 +125,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
     ap.add_argument("--skip", type=float, default=1.0)
+    ap.add_argument("--min-t", type=float, default=0.0)
     ap.add_argument("--csv")
     ap.add_argument("--png")
     args = ap.parse_args()
@@ -141,7 +143,7 @@ def main():
         if not m or not os.path.isdir(run) or not os.path.exists(os.path.join(run, "results.h5")):
             continue
         r = measure(run, args.skip)
-        if r is None:
+        if r is None or r["t_end"] < args.min_t - 1e-9:
             continue
         r.update(i_tonic=float(m.group(1)), m2a=m.group(2), g_alpha=float(m.group(3)), seed=int(m.group(4)))
         rows.append(r)
