@@ -141,6 +141,13 @@ void MuscleBankBlock::stateScales(double* scale) const {
     for (std::size_t k = 0; k < ns_; ++k) scale[ns_ * j + k] = ns_ == kStates ? s[k] : b[k];
 }
 
+void MuscleBankBlock::restingSpindle(std::size_t j, double* s) const {
+  const MuscleSpec& m = p_.muscles[j];
+  const double x = 0.05 * m.l_init, z = muscles::spindleRestingZ(x, fusimotor(m.rest_alpha, m.rest_gamma));
+  s[0] = x - z;
+  s[1] = s[2] = s[3] = z;
+}
+
 void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
   // At rest in the initial posture (l = l_init, 1 by the definition of L0 unless the natural
   // length is the slack length): the motor rate and activation for the α rate held before
@@ -152,12 +159,7 @@ void MuscleBankBlock::initialState(std::mt19937_64&, double* y0) const {
     const double fbar = muscles::muscleForce(m.params, a, m.l_init, 0.0) / m.params.f_max;
     y[kRate] = q;
     y[kAct] = a;
-    if (ns_ == kStates) {
-      const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
-      const double x = 0.05 * m.l_init, z = muscles::spindleRestingZ(x, fusimotor);
-      y[kIntrafusal] = x - z;
-      for (int k = 0; k < 3; ++k) y[kIa + k] = z;
-    }
+    if (ns_ == kStates) restingSpindle(j, y + kIntrafusal);
     for (std::size_t k = 0; k < 3; ++k) y[ib_ + k] = fbar;
   }
 }
@@ -233,8 +235,7 @@ void MuscleBankBlock::derivatives(const EvalContext& ctx, const double* y, doubl
     // Spindle (§4.3): fusimotor drive i = 150·(0.5·y_α + 1.0·y_γ), both 10 ms late.
     if (ns_ == kStates) {
       const double x = 0.05 * s[sLen];
-      const double fusimotor = 150.0 * (p_.alpha_fusimotor * alpha + p_.gamma_fusimotor * gamma);
-      dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor);
+      dj[kIntrafusal] = muscles::intrafusalVelocity(p_.spindle, x, yj[kIntrafusal], fusimotor(alpha, gamma));
       muscles::iaFilterDot(p_.spindle, x - yj[kIntrafusal], yj + kIa, dj + kIa);
     }
     // Tendon organ (§4.4).
@@ -279,13 +280,8 @@ void MuscleBankBlock::initialStepState(double* z) const {
   const std::size_t n = p_.muscles.size();
   z[0] = z[1] = 0.0;
   for (std::size_t j = 0; j < n; ++j) {
-    const MuscleSpec& m = p_.muscles[j];
-    const double fusimotor = 150.0 * (p_.alpha_fusimotor * m.rest_alpha + p_.gamma_fusimotor * m.rest_gamma);
-    const double x = 0.05 * m.l_init, zr = muscles::spindleRestingZ(x, fusimotor);
-    for (double* s : {z + 2 + kSpindle * j, z + 2 + kSpindle * (n + j)}) {
-      s[0] = x - zr;
-      s[1] = s[2] = s[3] = zr;
-    }
+    restingSpindle(j, z + 2 + kSpindle * j);
+    restingSpindle(j, z + 2 + kSpindle * (n + j));
   }
 }
 
@@ -332,7 +328,7 @@ void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, doub
     const EvalContext& ctx = sense.at(t);
     for (std::size_t j = 0; j < n; ++j) {
       x[j] = 0.05 * ctx.scratch[4 * j + sLen];
-      i[j] = 150.0 * (p_.alpha_fusimotor * ctx.delayed[2 * j] + p_.gamma_fusimotor * ctx.delayed[2 * j + 1]);
+      i[j] = fusimotor(ctx.delayed[2 * j], ctx.delayed[2 * j + 1]);
     }
   };
   double t = t0, h = t1 - t0;

@@ -112,6 +112,12 @@ class MuscleBankBlock : public OdeBlock {
  private:
   // The spindles from `from` (at t0) to t1 in adaptive SDIRK steps; into `to` (4 per muscle).
   void advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double* to) const;
+  /// Fusimotor drive i = 150·(alpha_fusimotor·y_α + gamma_fusimotor·y_γ), pulses/s.
+  double fusimotor(double y_alpha, double y_gamma) const {
+    return 150.0 * (p_.alpha_fusimotor * y_alpha + p_.gamma_fusimotor * y_gamma);
+  }
+  /// Muscle j's spindle {y, x1, x2, x3} at rest at its initial length for the rates held before t = 0.
+  void restingSpindle(std::size_t j, double* s) const;
   MuscleBankParams p_;
   std::size_t ns_ = kStates;  // states per muscle in CVODE's vector
   std::size_t ib_ = 6;        // offset of the Ib filter in them

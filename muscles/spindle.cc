@@ -7,14 +7,6 @@ namespace fetalsim::muscles {
 
 double spindleFls(double ls) { return ls < 0.0025 ? 0.0009197 * std::exp(400.0 * ls) : ls; }
 
-double intrafusalVelocity(const SpindleParams& p, double x, double y, double fusimotor) {
-  const double z = x - y;
-  const double ls = y - 0.035;  // = x − z − 0.035
-  const double fvs = std::clamp(spindleB(fusimotor) * z / spindleFls(ls), 0.0, p.fvs_max);
-  if (fvs > 1.0) return (1.0 - fvs) / (22.7 * fvs - 85.5);
-  return (1.0 - fvs) / (-62.8 * fvs - 1.0);
-}
-
 double intrafusalVelocity(const SpindleParams& p, double x, double y, double fusimotor, double* dfdy) {
   const double z = x - y;
   const double ls = y - 0.035;
@@ -32,6 +24,11 @@ double intrafusalVelocity(const SpindleParams& p, double x, double y, double fus
   const double den = -62.8 * fvs - 1.0;
   *dfdy = 63.8 / (den * den) * dfvs;
   return (1.0 - fvs) / den;
+}
+
+double intrafusalVelocity(const SpindleParams& p, double x, double y, double fusimotor) {
+  double dfdy;
+  return intrafusalVelocity(p, x, y, fusimotor, &dfdy);
 }
 
 namespace {
