@@ -46,23 +46,30 @@ void calibrateClock() {
 }
 double wallNow() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-// A between-step block's sensing at the given times, all at one state (the bench's): what the
-// block's advance over a step costs, without a step's interpolant.
-class FixedStateSense final : public dynamics::StepSense {
+// A between-step block's sensing at the given times along a uniform motion through the bench's
+// state (y + (t − t_ref)·ẏ, a stand-in for a step's interpolant): what the block's advance over
+// a step costs, its lengths and rates consistent as in a run.
+class MovingStateSense final : public dynamics::StepSense {
  public:
-  FixedStateSense(const dynamics::Engine& e, std::size_t block, const double* y, const double* d, dynamics::Workspace& ws)
-      : e_(e), block_(block), y_(y), d_(d), ws_(ws) {}
+  MovingStateSense(const dynamics::Engine& e, std::size_t block, const double* y, const double* ydot, double t_ref,
+                   const double* d, dynamics::Workspace& ws)
+      : e_(e), block_(block), y_(y), ydot_(ydot), t_ref_(t_ref), d_(d), ws_(ws), y_t_(e.stateSize()) {}
   const dynamics::EvalContext& at(double t) override {
     if (senses > 0 && t == t_) return ctx_;  // sensed here last (as the engine's step sense)
     t_ = t;
+    for (std::size_t k = 0; k < y_t_.size(); ++k) y_t_[k] = y_[k] + (t - t_ref_) * ydot_[k];
     // What Engine::senseBlock does: the kinematics, then the block's sense for its step states.
     if (e_.hasMultibody()) {
-      e_.multibody().setPositions(*ws_.mb, t, y_, ws_.kinematics);
-      e_.multibody().setVelocities(*ws_.mb, y_ + e_.qSlice().size, ws_.kinematics, ws_.ydot.data());
+      e_.multibody().setPositions(*ws_.mb, t, y_t_.data(), ws_.kinematics);
+      e_.multibody().setVelocities(*ws_.mb, y_t_.data() + e_.qSlice().size, ws_.kinematics, ws_.ydot.data());
     }
     ctx_ = e_.context(block_, t, d_, ws_);
-    e_.block(block_).senseStepState(ctx_, y_ + e_.blockSlice(block_).offset);
+    e_.block(block_).senseStepState(ctx_, y_t_.data() + e_.blockSlice(block_).offset);
     ++senses;
+    return ctx_;
+  }
+  const dynamics::EvalContext& readsAt(double t) override {  // the delayed reads held: unchanged
+    ctx_ = e_.context(block_, t, d_, ws_);
     return ctx_;
   }
   long senses = 0;
@@ -71,8 +78,11 @@ class FixedStateSense final : public dynamics::StepSense {
   const dynamics::Engine& e_;
   std::size_t block_;
   const double* y_;
+  const double* ydot_;
+  double t_ref_;
   const double* d_;
   dynamics::Workspace& ws_;
+  std::vector<double> y_t_;
   dynamics::EvalContext ctx_;
   double t_ = 0;
 };
@@ -213,7 +223,7 @@ int main(int argc, char** argv) try {
       if (e.stepStateSlice(b).size == 0) continue;
       std::vector<double> z(d.begin() + static_cast<long>(e.stepStateSlice(b).offset),
                             d.begin() + static_cast<long>(e.stepStateSlice(b).offset + e.stepStateSlice(b).size));
-      FixedStateSense sense(e, b, y.data(), d.data(), ws);
+      MovingStateSense sense(e, b, y.data(), ydot.data(), z[1], d.data(), ws);
       const int m = std::max(reps / 4, 20);
       double tz = z[1];
       a = Clock::now();
@@ -221,7 +231,7 @@ int main(int argc, char** argv) try {
         tz += 1e-3;
         e.block(b).advanceStepState(sense, tz, z.data());
       }
-      std::printf("    %s: between-step advance over a step (at a fixed state: no halving): %.2f us, %.2f senses\n",
+      std::printf("    %s: between-step advance over a 1 ms step (along a uniform motion): %.2f us, %.2f senses\n",
                   e.block(b).name().c_str(), 1e6 * seconds(a, Clock::now()) / m, static_cast<double>(sense.senses) / m);
     }
     using Needs = dynamics::Engine::SampleNeeds;

@@ -462,7 +462,8 @@ void Engine::senseBlock(std::size_t i, double t, const double* y, const double* 
 
 // A block's sensing inside the last step: at its end the state given, elsewhere the
 // interpolant's; the sense at the last time asked for is kept.
-// With the delay lines given, the block's delayed reads are taken at t as well.
+// With the delay lines given, the block's delayed reads are taken at t as well (readsAt: those
+// alone, the last sense kept).
 class Engine::BlockStepSense final : public StepSense {
  public:
   BlockStepSense(const Engine& e, std::size_t block, double t_end, const double* y_end, const double* d,
@@ -477,9 +478,16 @@ class Engine::BlockStepSense final : public StepSense {
         y = ws_.y_step.data();
       }
       e_.senseBlock(block_, t, y, d_, ws_);
-      if (history_) e_.readDelayed(block_, t, *history_, ws_);
       sensed_ = true;
       t_sensed_ = t;
+    }
+    return readsAt(t);
+  }
+  const EvalContext& readsAt(double t) override {
+    if (history_ && !(read_ && t == t_read_)) {
+      e_.readDelayed(block_, t, *history_, ws_);
+      read_ = true;
+      t_read_ = t;
     }
     ctx_ = e_.context(block_, t, d_, ws_);
     return ctx_;
@@ -494,8 +502,8 @@ class Engine::BlockStepSense final : public StepSense {
   Workspace& ws_;
   const Interpolant* interp_;
   const DelayBank* history_;
-  bool sensed_ = false;
-  double t_sensed_ = 0;
+  bool sensed_ = false, read_ = false;
+  double t_sensed_ = 0, t_read_ = 0;
   EvalContext ctx_;
 };
 

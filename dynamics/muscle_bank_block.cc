@@ -16,6 +16,9 @@ constexpr std::size_t kSpindle = 4;
 
 struct MuscleWorkspace final : BlockWorkspace {
   std::vector<double> x_a, i_a, x_b, i_b, s, s_new;
+  // The extrafusal lengths x = 0.05·l and their rates: as the last senseStepState() found them,
+  // and at the two ends of the span that advanceSpindles() interpolates.
+  std::vector<double> x_sensed, xdot_sensed, x0, xdot0, x1, xdot1;
 };
 // Scratch layout of one muscle: normalised length, normalised velocity, tension, F/Fmax.
 enum : std::size_t { sLen = 0, sVel = 1, sForce = 2, sForceNorm = 3 };
@@ -298,10 +301,12 @@ void MuscleBankBlock::senseStepState(const EvalContext& ctx, const double* y) co
     sense(ctx, y);
     return;
   }
+  MuscleWorkspace& ws = workspaceOf<MuscleWorkspace>(ctx);
   for (std::size_t j = 0; j < p_.muscles.size(); ++j) {
-    double L;
-    pathLengthAndRate(p_.muscles[j], *ctx.kinematics, &L, nullptr);
-    ctx.scratch[4 * j + sLen] = L / p_.muscles[j].params.l0;
+    double L, Ld;
+    pathLengthAndRate(p_.muscles[j], *ctx.kinematics, &L, &Ld);
+    ws.x_sensed[j] = 0.05 * L / p_.muscles[j].params.l0;
+    ws.xdot_sensed[j] = 0.05 * Ld / p_.muscles[j].params.l0;
   }
 }
 
@@ -309,25 +314,39 @@ std::unique_ptr<BlockWorkspace> MuscleBankBlock::makeWorkspace() const {
   if (ns_ == kStates) return nullptr;
   auto ws = std::make_unique<MuscleWorkspace>();
   const std::size_t n = p_.muscles.size();
-  for (auto* v : {&ws->x_a, &ws->i_a, &ws->x_b, &ws->i_b}) v->assign(n, 0.0);
+  for (auto* v : {&ws->x_a, &ws->i_a, &ws->x_b, &ws->i_b, &ws->x_sensed, &ws->xdot_sensed, &ws->x0, &ws->xdot0, &ws->x1,
+                  &ws->xdot1})
+    v->assign(n, 0.0);
   ws->s.assign(kSpindle * n, 0.0);
   ws->s_new.assign(kSpindle * n, 0.0);
   return ws;
 }
 
-// Adaptive steps over [t0, t1], shared by all muscles (each stage time is one sense of the
-// whole bank): the error estimate's largest ratio to spindle_tol decides, with the usual
-// controller for an order-2 pair (h·0.9/√err, within [0.2, 4]); the first try spans the
-// whole interval. A step's stage drives are sensed at t + γ·h and t + h (inside the
-// accepted CVODE step: the interpolant; the delayed fusimotor drive: the delay lines).
-void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double* to) const {
+// Adaptive steps over [t0, t1], shared by all muscles: the error estimate's largest ratio to
+// spindle_tol decides, with the usual controller for an order-2 pair (h·0.9/√err, within
+// [0.2, 4]); the first try spans the whole interval. A step's stage drives are taken at
+// t + γ·h and t + h: the extrafusal lengths from the cubic Hermite interpolant of the lengths
+// and rates sensed at the ends of the span [t0, t_span] (the accepted CVODE step: two senses
+// per step, whatever the sub-steps), the delayed fusimotor drive from the delay lines.
+void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double t_span,
+                                      double* to) const {
   const std::size_t n = p_.muscles.size();
-  MuscleWorkspace& ws = workspaceOf<MuscleWorkspace>(sense.at(t1));
+  MuscleWorkspace& ws = workspaceOf<MuscleWorkspace>(sense.at(t0));
+  std::copy(ws.x_sensed.begin(), ws.x_sensed.end(), ws.x0.begin());
+  std::copy(ws.xdot_sensed.begin(), ws.xdot_sensed.end(), ws.xdot0.begin());
+  sense.at(t_span);
+  std::copy(ws.x_sensed.begin(), ws.x_sensed.end(), ws.x1.begin());
+  std::copy(ws.xdot_sensed.begin(), ws.xdot_sensed.end(), ws.xdot1.begin());
   std::copy(from, from + kSpindle * n, ws.s.begin());
+  const double H = t_span - t0;
   const auto drive = [&](double t, double* x, double* i) {
-    const EvalContext& ctx = sense.at(t);
+    // Hermite basis on τ = (t − t0)/H (a span of 0: the sensed value).
+    const double tau = H > 0 ? (t - t0) / H : 1.0, tau2 = tau * tau, tau3 = tau2 * tau;
+    const double h00 = 2 * tau3 - 3 * tau2 + 1, h10 = (tau3 - 2 * tau2 + tau) * H;
+    const double h01 = -2 * tau3 + 3 * tau2, h11 = (tau3 - tau2) * H;
+    const EvalContext& ctx = sense.readsAt(t);
     for (std::size_t j = 0; j < n; ++j) {
-      x[j] = 0.05 * ctx.scratch[4 * j + sLen];
+      x[j] = h00 * ws.x0[j] + h10 * ws.xdot0[j] + h01 * ws.x1[j] + h11 * ws.xdot1[j];
       i[j] = fusimotor(ctx.delayed[2 * j], ctx.delayed[2 * j + 1]);
     }
   };
@@ -352,7 +371,6 @@ void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, doub
   }
   std::copy(ws.s.begin(), ws.s.end(), to);
 }
-
 void MuscleBankBlock::advanceStepState(StepSense& sense, double t, double* z) const {
   if (ns_ == kStates) return;
   if (t < z[1]) throw std::logic_error("muscles: between-step states advanced backwards in time");
@@ -361,7 +379,7 @@ void MuscleBankBlock::advanceStepState(StepSense& sense, double t, double* z) co
   double* cur = prev + m;
   std::copy(cur, cur + m, prev);
   z[0] = z[1];
-  advanceSpindles(sense, prev, z[0], t, cur);
+  advanceSpindles(sense, prev, z[0], t, t, cur);
   z[1] = t;
 }
 
@@ -369,7 +387,7 @@ void MuscleBankBlock::advanceStepState(StepSense& sense, double t, double* z) co
 // advanced to, bit for bit.
 void MuscleBankBlock::sampleStepState(StepSense& sense, double t, const double* z, double* row) const {
   if (ns_ == kStates) return;
-  advanceSpindles(sense, z + 2, z[0], std::max(t, z[0]), row);
+  advanceSpindles(sense, z + 2, z[0], std::max(t, z[0]), z[1], row);
 }
 
 }  // namespace fetalsim::dynamics

@@ -105,13 +105,14 @@ class MuscleBankBlock : public OdeBlock {
   std::vector<std::string> stepOutputNames() const override;
   void advanceStepState(StepSense& sense, double t, double* z) const override;
   void sampleStepState(StepSense& sense, double t, const double* z, double* row) const override;
-  /// Inside a step the spindles read only the muscles' lengths: their paths without rates.
+  /// Between steps the spindles read only the muscles' lengths and their rates (at a step's two ends).
   void senseStepState(const EvalContext& ctx, const double* y) const override;
   std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
 
  private:
-  // The spindles from `from` (at t0) to t1 in adaptive SDIRK steps; into `to` (4 per muscle).
-  void advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double* to) const;
+  // The spindles from `from` (at t0) to t1 ≤ t_span in adaptive SDIRK steps, the lengths
+  // interpolated over the step [t0, t_span]; into `to` (4 per muscle).
+  void advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double t_span, double* to) const;
   /// Fusimotor drive i = 150·(alpha_fusimotor·y_α + gamma_fusimotor·y_γ), pulses/s.
   double fusimotor(double y_alpha, double y_gamma) const {
     return 150.0 * (p_.alpha_fusimotor * y_alpha + p_.gamma_fusimotor * y_gamma);

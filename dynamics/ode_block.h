@@ -105,6 +105,9 @@ class StepSense {
  public:
   virtual ~StepSense() = default;
   virtual const EvalContext& at(double t) = 0;
+  /// The block's delayed reads at t (ctx.delayed) without a sense: the rest of the context is
+  /// that of the last at(). By default a whole at(t).
+  virtual const EvalContext& readsAt(double t) { return at(t); }
 };
 
 class OdeBlock {

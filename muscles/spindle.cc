@@ -44,7 +44,7 @@ void spindleStage(const SpindleParams& p, const double* base, double c, double x
     if (g > 0) hi = Y; else lo = Y;
     if (g == 0.0 || hi - lo <= 4e-16 * std::max(1.0, std::abs(Y))) break;
     double next = Y - g / (1.0 - c * dfdy);
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (!(next >= lo && next <= hi)) next = 0.5 * (lo + hi);  // closed: the root may be an end (f clamped)
     if (std::abs(next - Y) <= 1e-16 * std::max(1.0, std::abs(Y))) {
       Y = next;
       f = intrafusalVelocity(p, x, Y, fusimotor, &dfdy);
