@@ -1,5 +1,7 @@
 #include "dynamics/spinal_circuit_block.h"
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -16,16 +18,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // s_α (D_α), then s_NO (D_NO).
 enum : std::size_t { rIa = 0, rIb = 1, rS0 = 2, rNO = 3, kReadsPerUnit = 4 };
 
-// The points whose value or slope is non-zero (a NaN slope counts: the sum's slope is then NaN).
-struct CircuitWorkspace final : BlockWorkspace {
-  std::vector<std::size_t> active_x, active_in;
-};
-
-void activePoints(const double* v, const double* s, std::size_t K, std::vector<std::size_t>& out) {
-  out.clear();  // capacity K from makeWorkspace(): no allocation
-  for (std::size_t k = 0; k < K; ++k)
-    if (v[k] != 0.0 || !(s[k] == 0.0)) out.push_back(k);
-}
 }  // namespace
 
 SpinalCircuitBlock::SpinalCircuitBlock(SpinalCircuitParams p) : p_(std::move(p)) {
@@ -137,54 +129,22 @@ std::vector<std::string> SpinalCircuitBlock::updateInputs() const {
   return learning_ ? recordedInputs() : std::vector<std::string>{};
 }
 
-std::unique_ptr<BlockWorkspace> SpinalCircuitBlock::makeWorkspace() const {
-  if (p_.tactile == 0) return nullptr;
-  auto ws = std::make_unique<CircuitWorkspace>();
-  ws->active_x.reserve(p_.tactile);
-  ws->active_in.reserve(p_.tactile);
-  return ws;
-}
-
-// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k with their slopes, over the active
-// points only (an inactive point adds exactly 0), in ascending k.
+// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k with their slopes.
 void SpinalCircuitBlock::recordedSignals(const EvalContext& ctx, const double* in, const double* in_slopes,
                                          double* values, double* slopes) const {
   const std::size_t n = p_.units, K = p_.tactile;
   if (K == 0) return;
-  auto& ws = workspaceOf<CircuitWorkspace>(ctx);
-  activePoints(in, in_slopes, K, ws.active_x);
-  activePoints(in + K, in_slopes + K, K, ws.active_in);
-  const double* W[2] = {ctx.params, ctx.params + n * K};
-  const std::vector<std::size_t>* act[2] = {&ws.active_x, &ws.active_in};
-  for (int m = 0; m < 2; ++m) {
-    const double* v = in + m * K;
-    const double* sl = in_slopes + m * K;
-    const std::size_t* idx = act[m]->data();
-    const std::size_t na = act[m]->size(), n4 = na - na % 4;
-    for (std::size_t j = 0; j < n; ++j) {
-      const double* w = W[m] + j * K;
-      // Four partial sums each (independent chains: the loop is bound by the additions'
-      // latency otherwise), added in a fixed order.
-      double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
-      std::size_t i = 0;
-      for (; i < n4; i += 4) {
-        const std::size_t k0 = idx[i], k1 = idx[i + 1], k2 = idx[i + 2], k3 = idx[i + 3];
-        a0 += w[k0] * v[k0];
-        a1 += w[k1] * v[k1];
-        a2 += w[k2] * v[k2];
-        a3 += w[k3] * v[k3];
-        b0 += w[k0] * sl[k0];
-        b1 += w[k1] * sl[k1];
-        b2 += w[k2] * sl[k2];
-        b3 += w[k3] * sl[k3];
-      }
-      for (; i < na; ++i) {
-        a0 += w[idx[i]] * v[idx[i]];
-        b0 += w[idx[i]] * sl[idx[i]];
-      }
-      values[m * n + j] = (a0 + a1) + (a2 + a3);
-      slopes[m * n + j] = (b0 + b1) + (b2 + b3);
-    }
+  // The drives and their slopes: W·x and W·ẋ for both matrices, as dense products (Eigen's
+  // vectorised GEMV). In the fetus nearly every point feels something (the wall and the
+  // fluid: 1,430-1,500 of 1,542 were non-zero over the first second), so skipping the silent
+  // ones saved nothing, and the products' cost is reading W (4.9 MB per step).
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto N = static_cast<Eigen::Index>(n), KK = static_cast<Eigen::Index>(K);
+  for (std::size_t m = 0; m < 2; ++m) {
+    const Eigen::Map<const RowMajor> W(ctx.params + m * n * K, N, KK);
+    Eigen::Map<Eigen::VectorXd>(values + m * n, N).noalias() = W * Eigen::Map<const Eigen::VectorXd>(in + m * K, KK);
+    Eigen::Map<Eigen::VectorXd>(slopes + m * n, N).noalias() =
+        W * Eigen::Map<const Eigen::VectorXd>(in_slopes + m * K, KK);
   }
 }
 

@@ -83,7 +83,6 @@ class SpinalCircuitBlock : public OdeBlock {
   std::vector<std::string> recordedInputs() const override;
   void recordedSignals(const EvalContext& ctx, const double* in_values, const double* in_slopes, double* values,
                        double* slopes) const override;
-  std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
 
   std::size_t paramSize() const override { return 2 * p_.units * p_.tactile; }

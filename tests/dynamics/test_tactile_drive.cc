@@ -1,5 +1,5 @@
 // The spinal circuit's tactile pathways at the cost of what changes: the drives W·x are
-// recorded signals (formed once per recorded step over the active points, with exact slopes),
+// recorded signals (formed once per recorded step, with exact slopes),
 // and the learning reads the delayed tactile vectors from a record of its own update times.
 #include <doctest/doctest.h>
 
@@ -17,7 +17,7 @@ using namespace fetalsim;
 using dynamics::SpinalCircuitBlock;
 using dynamics::SpinalCircuitParams;
 
-TEST_CASE("tactile drive: W·x and W·ẋ over the active points equal the dense sums") {
+TEST_CASE("tactile drive: W·x and W·ẋ equal the sums of the weights times the inputs, quiet points included") {
   SpinalCircuitParams p;
   p.units = 3;
   p.tactile = 6;
