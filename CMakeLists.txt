@@ -30,6 +30,7 @@ find_package(fcl 0.7 REQUIRED CONFIG)
 find_package(tomlplusplus 3 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED)  # the checkpoints' CRC-32
 find_package(doctest REQUIRED CONFIG)
 
 # Git revision for provenance.toml and --version, taken at every build (a stale configure-time

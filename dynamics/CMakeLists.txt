@@ -27,7 +27,7 @@ target_include_directories(fetalsim_dynamics PUBLIC ${CMAKE_SOURCE_DIR})
 # 6.4, not from the old copy Simbody exports (fetalsim_link_engine() adds --exclude-libs).
 target_link_libraries(fetalsim_dynamics PUBLIC
   fetalsim_muscles fetalsim_neuro fetalsim_contact
-  Eigen3::Eigen SUNDIALS::cvode_static SimTKsimbody SimTKmath SimTKcommon)
+  Eigen3::Eigen ZLIB::ZLIB SUNDIALS::cvode_static SimTKsimbody SimTKmath SimTKcommon)
 # The vector kernels replace SUNDIALS' unoptimised ones (nvector_ops.h); -O3 lets GCC vectorise
 # their element-wise loops (with run-time alias checks), which does not change their rounding.
 set_source_files_properties(nvector_ops.cc PROPERTIES COMPILE_OPTIONS "-O3")

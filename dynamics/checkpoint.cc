@@ -15,13 +15,23 @@
 #include <stdexcept>
 #include <vector>
 
+#include <zlib.h>
+
 namespace fetalsim::dynamics {
 
 namespace {
 constexpr char kMagic[8] = {'F', 'S', 'C', 'K', 'P', 'T', '0', '1'};
 // 2: the payload starts with the run's tag and time (Simulation::peek).
 // 3: each sampler also saves its reducers' state (event run lengths, jerk's last acceleration).
-constexpr std::uint32_t kVersion = 3;
+// 4: the checksum is zlib's CRC-32 of the payload (version 3's FNV-1a hashed a byte at a time:
+//    110 ms of a 66 MB alive-fetus checkpoint); the payload is version 3's. Both are read.
+constexpr std::uint32_t kVersion = 4;
+constexpr std::uint32_t kOldestVersion = 3;
+
+std::uint64_t crc32Of(std::uint64_t crc, const char* p, std::size_t n) {
+  // crc32_z takes a size_t length: no 4 GiB limit.
+  return ::crc32_z(static_cast<uLong>(crc), reinterpret_cast<const Bytef*>(p), n);
+}
 
 std::string fileName(std::uint64_t index) {
   char buf[64];
@@ -70,7 +80,7 @@ void syncPath(const std::string& path) {
 
 namespace {
 // A stream buffer that writes to a file descriptor through a fixed buffer and keeps the
-// FNV-1a hash and the count of every byte it passes: the payload goes straight to the file,
+// CRC-32 and the count of every byte it passes: the payload goes straight to the file,
 // never whole in memory. A failed write sets `error` (errno) and fails the stream.
 class HashingFileBuf final : public std::streambuf {
  public:
@@ -95,10 +105,7 @@ class HashingFileBuf final : public std::streambuf {
   bool drain() {
     const char* p = pbase();
     const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
-    for (std::size_t i = 0; i < n; ++i) {
-      hash_ ^= static_cast<unsigned char>(p[i]);
-      hash_ *= 1099511628211ull;
-    }
+    hash_ = crc32Of(hash_, p, n);
     std::size_t done = 0;
     while (done < n) {
       const ssize_t w = ::write(fd_, p + done, n - done);
@@ -115,7 +122,7 @@ class HashingFileBuf final : public std::streambuf {
   }
   int fd_;
   std::vector<char> buf_;
-  std::uint64_t hash_ = 1469598103934665603ull;
+  std::uint64_t hash_ = 0;  // crc32(0, nullptr, 0)
   std::uint64_t bytes_ = 0;
 };
 }  // namespace
@@ -195,14 +202,15 @@ std::string readCheckpoint(const std::filesystem::path& file) {
   std::uint64_t size, hash;
   std::memcpy(&version, bytes.data() + sizeof kMagic, sizeof version);
   std::memcpy(&size, bytes.data() + sizeof kMagic + sizeof version, sizeof size);
-  if (version != kVersion)
-    throw std::runtime_error("checkpoint " + file.string() + " has format version " +
-                             std::to_string(version) + ", this build reads " + std::to_string(kVersion));
+  if (version < kOldestVersion || version > kVersion)
+    throw std::runtime_error("checkpoint " + file.string() + " has format version " + std::to_string(version) +
+                             ", this build reads " + std::to_string(kOldestVersion) + " to " + std::to_string(kVersion));
   if (bytes.size() != header + size + sizeof hash)
     throw std::runtime_error("checkpoint " + file.string() + " is truncated");
   std::string payload = bytes.substr(header, size);
   std::memcpy(&hash, bytes.data() + header + size, sizeof hash);
-  if (hash != fnv1a64(payload)) throw std::runtime_error("checkpoint " + file.string() + " fails its checksum");
+  const std::uint64_t expected = version >= 4 ? crc32Of(0, payload.data(), payload.size()) : fnv1a64(payload);
+  if (hash != expected) throw std::runtime_error("checkpoint " + file.string() + " fails its checksum");
   return payload;
 }
 

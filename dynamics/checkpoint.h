@@ -1,6 +1,6 @@
 #pragma once
 // Checkpoint files: a run's full state as bytes, written atomically (temporary file, flush,
-// fsync, rename) with a magic header, a format version and an FNV-1a checksum, so that a file
+// fsync, rename) with a magic header, a format version and a CRC-32 checksum (zlib's; FNV-1a in version 3 files, still read), so that a file
 // is either complete and valid or not taken. The directory keeps the newest two.
 
 #include <cstdint>
@@ -18,7 +18,7 @@ namespace fetalsim::dynamics {
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
                                       const std::string& payload);
 /// The same, with the payload streamed into the file by `write_payload` (through a 1 MiB
-/// buffer, hashed as it goes): the payload is never whole in memory. The file is the same.
+/// buffer, checksummed as it goes): the payload is never whole in memory. The file is the same.
 std::filesystem::path writeCheckpoint(const std::filesystem::path& dir, std::uint64_t index,
                                       const std::function<void(std::ostream&)>& write_payload);
 

@@ -7,7 +7,7 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 PKGS=(
   build-essential cmake git pkg-config
   libeigen3-dev libsimbody-dev libsundials-dev libccd-dev libfcl-dev doctest-dev
-  libtomlplusplus-dev libcli11-dev libhdf5-dev hdf5-tools libtinyxml2-dev libmujoco-dev
+  libtomlplusplus-dev libcli11-dev libhdf5-dev hdf5-tools libtinyxml2-dev libmujoco-dev zlib1g-dev
   python3 python3-numpy python3-matplotlib python3-h5py
   clang libclang-rt-14-dev  # tools/fuzz.sh only: clang++ with libFuzzer and the sanitizers
 )

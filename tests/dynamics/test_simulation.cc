@@ -270,3 +270,49 @@ TEST_CASE("a checkpoint streamed into its file is the file of the whole payload,
   std::filesystem::remove_all("ck_stream_a", ec);
   std::filesystem::remove_all("ck_stream_b", ec);
 }
+
+TEST_CASE("a checkpoint's checksum is the CRC-32 of its payload: a flipped byte is refused, version 3 files still read") {
+  auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  auto put = [](const std::filesystem::path& p, const std::string& b) {
+    std::ofstream(p, std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));
+  };
+  // CRC-32's standard check value: "123456789" -> 0xCBF43926 (the checksum's last 8 bytes).
+  const auto f = dynamics::writeCheckpoint("ck_crc", 1, std::string("123456789"));
+  const std::string b = bytes(f);
+  REQUIRE(b.size() == 8 + 4 + 8 + 9 + 8);
+  std::uint64_t sum = 0;
+  std::memcpy(&sum, b.data() + b.size() - 8, 8);
+  CHECK(sum == 0xCBF43926ull);
+  std::uint32_t version = 0;
+  std::memcpy(&version, b.data() + 8, 4);
+  CHECK(version == 4);
+  CHECK(dynamics::readCheckpoint(f) == "123456789");
+  // One payload byte flipped: the file fails its checksum, by name.
+  std::string bad = b;
+  bad[20] ^= 0x01;
+  put("ck_crc/checkpoint_00000002.bin", bad);
+  CHECK_THROWS_WITH(dynamics::readCheckpoint("ck_crc/checkpoint_00000002.bin"), doctest::Contains("fails its checksum"));
+  // The newest file damaged: the previous one is taken, and why is reported.
+  std::vector<std::string> problems;
+  std::filesystem::path which;
+  CHECK(dynamics::readLatestCheckpoint("ck_crc", &which, &problems).value() == "123456789");
+  CHECK(which.filename() == "checkpoint_00000001.bin");
+  REQUIRE(problems.size() == 1);
+  // A version 3 file (the same payload, FNV-1a's checksum) is still read; a newer version is refused.
+  std::string v3 = b;
+  const std::uint32_t three = 3, five = 5;
+  std::memcpy(&v3[8], &three, 4);
+  const std::uint64_t fnv = dynamics::fnv1a64("123456789");
+  std::memcpy(&v3[v3.size() - 8], &fnv, 8);
+  put("ck_crc/v3.bin", v3);
+  CHECK(dynamics::readCheckpoint("ck_crc/v3.bin") == "123456789");
+  std::string v5 = b;
+  std::memcpy(&v5[8], &five, 4);
+  put("ck_crc/v5.bin", v5);
+  CHECK_THROWS_WITH(dynamics::readCheckpoint("ck_crc/v5.bin"), doctest::Contains("format version 5"));
+  std::error_code ec;
+  std::filesystem::remove_all("ck_crc", ec);
+}
