@@ -615,11 +615,12 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
        << " muscles, " << md.skins.size() << " skins (" << (skin ? skin->faces() : 0) << " physics faces, "
        << (skin ? skin->fluidFaces() : 0) << " fluid faces), " << n_tactile
        << " tactile points, " << md.sites.size() << " sites";
-  if (n_muscles > 0)
+  if (n_muscles > 0) {  // the circuit's settings: only a model with muscles has one
     desc << "; I_tonic " << cp.oscillator.i_tonic;
     if (n_tactile > 0) desc << ", G_alpha " << cp.gains.g_alpha << ", G_NO " << cp.oscillator.g_no;
     desc << ", Ib in " << sc.text("neuro.tendon_organ_units") << ", learning "
          << (cp.learn ? "on" : "frozen") << (cp.gains.ia_to_alpha == 0.0 && cp.gains.ib_to_alpha == 0.0 ? ", no muscle-to-alpha paths (M10 III-D)" : "");
+  }
 }
 
 // Per-state absolute tolerances (solver.atol_scale, solver.block_atol); empty: the scalar

@@ -17,6 +17,15 @@ for mode in between_steps solver; do
       --set skin.sensors=$mode --set output.touch_regions.rate=100 --quiet > "$tmp/${mode}_$l.log"
   done
 done
+# The passive fetus has no circuit: its model line names none of the circuit's settings.
+model=$(grep '^model:' "$tmp/between_steps_tpd.log")
+case "$model" in
+  *" 0 muscles"*) ;;
+  *) echo "FAIL: the passive fetus's model line: $model"; exit 1 ;;
+esac
+case "$model" in
+  *I_tonic*|*G_alpha*|*learning*) echo "FAIL: the passive fetus's model line names a circuit: $model"; exit 1 ;;
+esac
 /usr/bin/python3 - "$tmp" <<'PY'
 import sys, h5py, numpy as np
 d = sys.argv[1]
