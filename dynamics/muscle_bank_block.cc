@@ -113,6 +113,20 @@ void pathLengthAndRate(const MuscleSpec& m, const BodyKinematics& kin, double* l
   if (rate) *rate = Ld;
 }
 
+std::vector<Eigen::Vector3d> pathPolyline(const MuscleSpec& m, const BodyKinematics& kin) {
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t k = 0; k + 1 < m.path.size(); ++k) {
+    const Piece p = piece(m, k, kin);
+    if (k == 0) out.push_back(p.a);
+    if (p.wrapped) {
+      out.push_back(p.t1);
+      out.push_back(p.t2);
+    }
+    out.push_back(p.b);
+  }
+  return out;
+}
+
 MuscleBankBlock::MuscleBankBlock(MuscleBankParams p) : p_(std::move(p)) {
   if (p_.spindles_between_steps) {
     ns_ = 5;

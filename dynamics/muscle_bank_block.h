@@ -71,6 +71,9 @@ void pathLengthAndRate(const std::vector<PathPoint>& path, const BodyKinematics&
                        double* rate);
 /// The same for a muscle, with its wrapping surfaces.
 void pathLengthAndRate(const MuscleSpec& m, const BodyKinematics& kin, double* length, double* rate);
+/// The path as a polyline in ground: its points, with the tangent points of each wrapped piece
+/// between its ends (the arc over the surface between them is not sampled). Not for the RHS.
+std::vector<Eigen::Vector3d> pathPolyline(const MuscleSpec& m, const BodyKinematics& kin);
 
 class MuscleBankBlock : public OdeBlock {
  public:

@@ -1,7 +1,10 @@
 #include "scenarios/muscle_geometry.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "contact/mesh_query.h"
 #include "dynamics/kinematics.h"
 
 namespace fetalsim::scenarios {
@@ -52,6 +55,57 @@ std::vector<std::vector<MomentArm>> muscleMomentArms(const ModelDescription& md,
       dynamics::pathLengthAndRate(specs[j], kin, &len, &rate);
       if (std::abs(rate) > min_arm) out[j].push_back({k, -rate});
     }
+  }
+  return out;
+}
+
+std::vector<PathExcursion> musclePathExcursions(const ModelDescription& md, const dynamics::Multibody& mb,
+                                                const std::vector<double>& q, double spacing) {
+  auto scratch = mb.makeScratch();
+  dynamics::BodyKinematics kin;
+  kin.resize(mb.segments());
+  mb.setPositions(*scratch, 0.0, q.data(), kin);
+  // Each skin's bounding box in its segment's frame: a point outside it is not inside that skin.
+  struct Box {
+    Eigen::Vector3d lo, hi;
+  };
+  std::vector<Box> boxes;
+  for (const SkinDesc& sk : md.skins) {
+    Box b{Eigen::Vector3d::Constant(1e300), Eigen::Vector3d::Constant(-1e300)};
+    for (const auto& v : sk.mesh.vertices) {
+      b.lo = b.lo.cwiseMin(v);
+      b.hi = b.hi.cwiseMax(v);
+    }
+    boxes.push_back(b);
+  }
+  auto local = [&](const SkinDesc& sk, const Eigen::Vector3d& p_W) {
+    const auto s = static_cast<std::size_t>(sk.segment);
+    return Eigen::Vector3d(kin.R_WB(s).transpose() * (p_W - kin.p_WB(s)));
+  };
+  auto outside = [&](const Eigen::Vector3d& p_W) {
+    for (std::size_t i = 0; i < md.skins.size(); ++i) {
+      const Eigen::Vector3d p = local(md.skins[i], p_W);
+      if ((p.array() >= boxes[i].lo.array()).all() && (p.array() <= boxes[i].hi.array()).all() &&
+          contact::insideClosedMesh(md.skins[i].mesh, p))
+        return 0.0;
+    }
+    double d = std::numeric_limits<double>::infinity();
+    for (const SkinDesc& sk : md.skins) d = std::min(d, contact::distanceToMesh(sk.mesh, local(sk, p_W)));
+    return d;
+  };
+  std::vector<PathExcursion> out;
+  for (const MuscleDesc& m : md.muscles) {
+    const std::vector<Eigen::Vector3d> line = dynamics::pathPolyline(muscleSpec(md, m), kin);
+    PathExcursion worst;
+    for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+      const int n = std::max(1, static_cast<int>(std::ceil((line[k + 1] - line[k]).norm() / spacing)));
+      for (int i = 0; i <= n; ++i) {
+        const double f = static_cast<double>(i) / n;
+        const double d = outside(line[k] + f * (line[k + 1] - line[k]));
+        if (d > worst.outside) worst = {d, k, f};
+      }
+    }
+    out.push_back(worst);
   }
   return out;
 }

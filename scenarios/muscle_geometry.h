@@ -32,4 +32,18 @@ std::vector<double> musclePathLengths(const ModelDescription& md, const dynamics
 std::vector<std::vector<MomentArm>> muscleMomentArms(const ModelDescription& md, const dynamics::Multibody& mb,
                                                      const std::vector<double>& q, double min_arm = 1e-7);
 
+/// Where a muscle's path leaves the body: the largest distance (m) of a point of the path
+/// outside every segment's skin (0: the path lies inside the body throughout), and the
+/// polyline piece and the fraction along it where that is.
+struct PathExcursion {
+  double outside = 0;
+  std::size_t piece = 0;
+  double at = 0;
+};
+/// Each muscle's excursion at q, its path sampled at most `spacing` (m) apart (the points of
+/// dynamics::pathPolyline, their pieces' straight lines between them). Brute force over the
+/// skins' triangles: check-time code.
+std::vector<PathExcursion> musclePathExcursions(const ModelDescription& md, const dynamics::Multibody& mb,
+                                                const std::vector<double>& q, double spacing = 5e-4);
+
 }  // namespace fetalsim::scenarios

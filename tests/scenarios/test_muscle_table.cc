@@ -4,6 +4,7 @@
 // against the adult models' (an independent source: models/fetus/opensim/adult_moment_arms.csv).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <string>
 
 #include "contact/mesh_query.h"
+#include "dynamics/kinematics.h"
 #include "dynamics/multibody.h"
 #include "scenarios/model_file.h"
 #include "scenarios/muscle_geometry.h"
@@ -112,6 +114,71 @@ TEST_CASE("muscle table: the sides alike in the symmetric initial posture, every
     }
   INFO("deepest outside: " << worst * 1e3 << " mm (" << where << ")");
   CHECK(worst <= 1e-4);
+}
+
+// A path "leaves the body" where a point of it lies outside every segment's skin. The capsule
+// skins leave gaps at the joints' creases and do not fill the neck-shoulder contour, which in
+// the body the muscles themselves fill: straight pieces across them lie outside by a few mm
+// (docs/muscle_table/README.md lists them). The deepest is stated here, and the muscles beyond
+// 2 mm are listed exactly, so that a change of the table or the skins that moves a path out of
+// the body fails until the docs say so.
+TEST_CASE("muscle table: no path leaves the body in the initial posture by more than a stated depth") {
+  const scenarios::ModelDescription md = scenarios::readModelFile(kFetus + "alive_tpd.toml");
+  const dynamics::Multibody mb(md.body);
+  std::vector<double> q(mb.nq()), u(mb.nu());
+  mb.initialState(q.data(), u.data());
+  const auto ex = scenarios::musclePathExcursions(md, mb, q);
+  REQUIRE(ex.size() == md.muscles.size());
+  double deepest = 0;
+  std::string where;
+  std::set<std::string> beyond_2mm;
+  int beyond_1mm = 0;
+  for (std::size_t j = 0; j < ex.size(); ++j) {
+    if (ex[j].outside > deepest) deepest = ex[j].outside, where = md.muscles[j].name;
+    if (ex[j].outside > 1e-3) ++beyond_1mm;
+    if (ex[j].outside > 2e-3) beyond_2mm.insert(md.muscles[j].name);
+  }
+  MESSAGE("deepest outside the body: " << deepest * 1e3 << " mm (" << where << "); beyond 1 mm: " << beyond_1mm
+                                         << " muscles; beyond 2 mm: " << beyond_2mm.size());
+  CHECK(deepest <= 5e-3);
+  CHECK(beyond_1mm <= 20);
+  const std::set<std::string> expected = {"spinalis_right",         "spinalis_left",        "trapezius_superior_right",
+                                          "trapezius_superior_left", "rectus_abdominis_right", "rectus_abdominis_left",
+                                          "longissimus_right",      "longissimus_left"};
+  CHECK(beyond_2mm == expected);
+  // The measure itself: a via point put 80 mm out from the first muscle's origin (along the
+  // first of ±x, ±y, ±z of its segment's frame that ends outside every skin) lies outside by
+  // its distance to the nearest skin (a vertex of the polyline, so sampled exactly), and the
+  // path's deepest point is there.
+  auto scratch = mb.makeScratch();
+  dynamics::BodyKinematics kin;
+  kin.resize(mb.segments());
+  mb.setPositions(*scratch, 0.0, q.data(), kin);
+  const scenarios::MusclePointDesc origin = md.muscles[0].path.front();
+  const auto seg = static_cast<std::size_t>(origin.segment);
+  scenarios::MusclePointDesc via = origin;
+  double d = 0;
+  for (int axis = 0; axis < 6 && d == 0; ++axis) {
+    via.position = origin.position + Eigen::Vector3d::Unit(axis / 2) * (axis % 2 ? -0.08 : 0.08);
+    const Eigen::Vector3d p_W = kin.R_WB(seg) * via.position + kin.p_WB(seg);
+    d = 1e300;
+    for (const auto& sk : md.skins) {
+      const auto s2 = static_cast<std::size_t>(sk.segment);
+      const Eigen::Vector3d p = kin.R_WB(s2).transpose() * (p_W - kin.p_WB(s2));
+      if (contact::insideClosedMesh(sk.mesh, p)) {
+        d = 0;
+        break;
+      }
+      d = std::min(d, contact::distanceToMesh(sk.mesh, p));
+    }
+  }
+  scenarios::ModelDescription moved = md;
+  moved.muscles[0].path.insert(moved.muscles[0].path.begin() + 1, via);
+  const auto ex2 = scenarios::musclePathExcursions(moved, mb, q);
+  REQUIRE(d > 5e-3);
+  CHECK(ex2[0].outside == doctest::Approx(d).epsilon(1e-12));
+  CHECK(ex2[0].piece + ex2[0].at == doctest::Approx(1.0));  // the end of piece 0 or the start of piece 1
+  CHECK(ex2[1].outside == ex[1].outside);
 }
 
 TEST_CASE("muscle table: the moment arms' signs are the adult models' (zero posture)") {
