@@ -8,9 +8,13 @@
 # interrupted ones from their newest checkpoint (every 1 s). Then
 #   /usr/bin/python3 tools/fetal_regime_map.py OUT
 # computes the measures and draws the map.
+# M2AS and GAINS (G_α:G_NO pairs) restrict the readings and gain pairs run, so that the cells a
+# rule needs can be run first.
 # usage: tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"] [ITONICS="0.6 0.8 1.0 1.2"]
+#          [M2AS="on off"] [GAINS="0.02:0.01 0.04:0.02 0.06:0.03"]
 set -euo pipefail
 OUT="$1"; DURATION="${2:-6}"; JOBS="${3:-1}"; SEEDS="${4:-1 2}"; ITONICS="${5:-0.6 0.8 1.0 1.2}"
+M2AS="${6:-on off}"; GAINS="${7:-0.02:0.01 0.04:0.02 0.06:0.03}"
 SRC="$(cd "$(dirname "$0")/.." && pwd)"
 BIN="${FETALSIM_BIN:-$SRC/build/fetalsim}"
 SCEN="$SRC/scenarios/fetus_alive_tpd.toml"
@@ -18,9 +22,9 @@ mkdir -p "$OUT"
 jobs_list() {
   for seed in $SEEDS; do
     for it in $ITONICS; do
-      for m2a in on off; do
-        for g in "0.02 0.01" "0.04 0.02" "0.06 0.03"; do
-          echo "$it $m2a $g $seed"
+      for m2a in $M2AS; do
+        for g in $GAINS; do
+          echo "$it $m2a ${g%%:*} ${g#*:} $seed"
         done
       done
     done
