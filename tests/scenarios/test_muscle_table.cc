@@ -4,7 +4,10 @@
 // against the adult models' (an independent source: models/fetus/opensim/adult_moment_arms.csv).
 #include <doctest/doctest.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -179,6 +182,139 @@ TEST_CASE("muscle table: no path leaves the body in the initial posture by more 
   CHECK(ex2[0].outside == doctest::Approx(d).epsilon(1e-12));
   CHECK(ex2[0].piece + ex2[0].at == doctest::Approx(1.0));  // the end of piece 0 or the start of piece 1
   CHECK(ex2[1].outside == ex[1].outside);
+}
+
+namespace {
+// docs/muscle_table/ranges.md's table: per (speed, end) the muscles that flip or lose their
+// action, with their arms (mm) in the initial posture and at the end.
+struct RangeRow {
+  std::string speed, end;
+  int muscles = 0;
+  std::map<std::string, std::pair<double, double>> flips;
+};
+std::vector<RangeRow> rangesDoc(int* kept, int* total) {
+  std::ifstream in(std::string(FETALSIM_MODEL_DIR) + "/../docs/muscle_table/ranges.md");
+  REQUIRE(in.good());
+  std::vector<RangeRow> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("Kept: ", 0) == 0) std::sscanf(line.c_str(), "Kept: %d of %d", kept, total);
+    if (line.rfind("| ", 0) != 0 || line.rfind("| speed", 0) == 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line.substr(2));
+    std::string c;
+    while (std::getline(ss, c, '|')) cells.push_back(c.substr(c.find_first_not_of(' '), c.find_last_not_of(' ') - c.find_first_not_of(' ') + 1));
+    REQUIRE(cells.size() >= 4);
+    RangeRow r{cells[0], cells[1], std::stoi(cells[2]), {}};
+    if (cells[3] != "—") {
+      std::stringstream fs(cells[3]);
+      std::string f;
+      while (std::getline(fs, f, ';')) {
+        std::stringstream one(f);
+        std::string name, arrow;
+        double a = 0, b = 0;
+        one >> name >> a >> arrow >> b;
+        r.flips[name] = {a, b};
+      }
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+double euler(const Eigen::Matrix3d& R, int k) {  // R = Rx(a)·Ry(b)·Rz(c), b in (−π/2, π/2)
+  if (k == 0) return std::atan2(-R(1, 2), R(2, 2));
+  if (k == 1) return std::asin(std::clamp(R(0, 2), -1.0, 1.0));
+  return std::atan2(-R(0, 1), R(0, 0));
+}
+}  // namespace
+
+// Issue 18 item 2's range ends, recomputed here (tools/muscle_ranges.py wrote the table through
+// `fetalsim info`): every right-side (and midline) coordinate moved alone to each end of its
+// range, the rest of the body as it starts; a muscle with an arm of at least 0.2 mm about the
+// coordinate's speed in the initial posture keeps its action if the arm at the end has its sign
+// and at least 0.05 mm. The flips are known problems (docs/muscle_table/README.md); this test
+// holds the table to the model, so that a path that gains a via point or a wrap must update it.
+TEST_CASE("muscle table: the actions kept and lost at the joints' range ends are docs/muscle_table/ranges.md's") {
+  const scenarios::ModelDescription md = scenarios::readModelFile(kFetus + "alive_tpd.toml");
+  int kept_doc = 0, total_doc = 0;
+  const std::vector<RangeRow> doc = rangesDoc(&kept_doc, &total_doc);
+  REQUIRE(doc.size() > 40);
+  auto armsAt = [&](const dynamics::BodyDescription& body) {
+    const dynamics::Multibody mb(body);
+    std::vector<double> q(mb.nq()), u(mb.nu());
+    mb.initialState(q.data(), u.data());
+    std::map<std::pair<std::string, std::string>, double> out;  // (muscle, speed) -> mm
+    const auto names = mb.speedNames();
+    const auto arms = scenarios::muscleMomentArms(md, mb, q);
+    for (std::size_t j = 0; j < arms.size(); ++j)
+      for (const auto& a : arms[j]) out[{md.muscles[j].name, names[a.speed]}] = a.arm * 1e3;
+    return out;
+  };
+  const auto base = armsAt(md.body);
+  std::size_t row = 0;
+  int kept = 0, total = 0;
+  for (std::size_t s = 0; s < md.body.segments.size(); ++s) {
+    const dynamics::Segment& seg = md.body.segments[s];
+    const std::string& name = seg.name;
+    const bool right = name.size() > 6 && name.compare(name.size() - 6, 6, "_right") == 0;
+    if (!seg.limits.enabled || !(right || name == "neck" || name == "head" || name == "chest" || name == "hip")) continue;
+    std::vector<std::pair<std::string, std::pair<double, double>>> coords;  // speed suffix, range (rad)
+    if (seg.joint == dynamics::JointType::Pin) coords.push_back({"rate", {seg.limits.lower[0], seg.limits.upper[0]}});
+    if (seg.joint == dynamics::JointType::Universal)
+      for (int k = 0; k < 2; ++k) coords.push_back({k ? "rate_y" : "rate_x", {seg.limits.lower[k], seg.limits.upper[k]}});
+    if (seg.joint == dynamics::JointType::Ball && seg.limits.euler)
+      for (int k = 0; k < 3; ++k)
+        coords.push_back({std::string("w") + "xyz"[k], {seg.limits.euler_lower[k], seg.limits.euler_upper[k]}});
+    for (std::size_t k = 0; k < coords.size(); ++k) {
+      const std::string speed = name + "." + coords[k].first;
+      for (double end : {coords[k].second.first, coords[k].second.second}) {
+        dynamics::BodyDescription body = md.body;
+        dynamics::Segment& moved = body.segments[s];
+        if (seg.joint == dynamics::JointType::Ball) {
+          const double rv = seg.initial_rotation.norm();
+          const Eigen::Matrix3d R =
+              rv > 0 ? Eigen::AngleAxisd(rv, seg.initial_rotation / rv).toRotationMatrix() : Eigen::Matrix3d::Identity();
+          double e[3] = {euler(R, 0), euler(R, 1), euler(R, 2)};
+          e[k] = end;
+          const Eigen::AngleAxisd aa(Eigen::AngleAxisd(e[0], Eigen::Vector3d::UnitX()) *
+                                     Eigen::AngleAxisd(e[1], Eigen::Vector3d::UnitY()) *
+                                     Eigen::AngleAxisd(e[2], Eigen::Vector3d::UnitZ()));
+          moved.initial_rotation = aa.angle() * aa.axis();
+        } else {
+          moved.initial_angles[static_cast<int>(k)] = end;
+        }
+        const auto got = armsAt(body);
+        REQUIRE(row < doc.size());
+        const RangeRow& d = doc[row++];
+        INFO(speed << " at " << end * 180 / M_PI << "°");
+        CHECK(d.speed == speed);
+        int n = 0;
+        std::map<std::string, std::pair<double, double>> flips;
+        for (const auto& [key, a] : base) {
+          const std::string& mus = key.first;
+          if (key.second != speed || std::abs(a) < 0.2 || mus.compare(mus.size() - 5, 5, "_left") == 0) continue;
+          ++n;
+          const auto it = got.find(key);
+          const double b = it == got.end() ? 0.0 : it->second;
+          if (a * b < 0 || std::abs(b) < 0.05) flips[mus.substr(0, mus.size() - 6)] = {a, b};
+        }
+        total += n;
+        kept += n - static_cast<int>(flips.size());
+        CHECK(d.muscles == n);
+        REQUIRE(d.flips.size() == flips.size());
+        for (const auto& [mus, ab] : flips) {
+          const auto it = d.flips.find(mus);
+          REQUIRE_MESSAGE(it != d.flips.end(), mus << " flips, the table does not say so");
+          // The table prints the arms to 0.01 mm.
+          CHECK(std::abs(it->second.first - ab.first) <= 0.006);
+          CHECK(std::abs(it->second.second - ab.second) <= 0.006);
+        }
+      }
+    }
+  }
+  CHECK(row == doc.size());
+  CHECK(kept == kept_doc);
+  CHECK(total == total_doc);
 }
 
 TEST_CASE("muscle table: the moment arms' signs are the adult models' (zero posture)") {
