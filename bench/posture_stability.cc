@@ -58,6 +58,7 @@ int main(int argc, char** argv) try {
   double u0 = 0;
   for (std::size_t i = 0; i < nu; ++i) u0 = std::max(u0, std::abs(y0[nq + i]));
   std::printf("initial |u| max %.3g rad/s\n", u0);
+  if (u0 > 0) std::printf("not a start at rest: J below is the accelerations' q-derivative at the initial u\n");
   constexpr double h = 1e-6;  // rad
   Eigen::MatrixXd J(static_cast<Eigen::Index>(nu), static_cast<Eigen::Index>(nu));
   std::vector<double> ap, am;
