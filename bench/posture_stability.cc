@@ -91,12 +91,12 @@ int main(int argc, char** argv) try {
     std::sort(comp.rbegin(), comp.rend());
     const double norm = v.norm();
     std::string parts;
-    for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t c = 0; c < std::min<std::size_t>(3, comp.size()); ++c) {
       char buf[96];
       std::snprintf(buf, sizeof buf, "%s%s %.2f", c ? ", " : "", names[comp[c].second].c_str(), comp[c].first / norm);
       parts += buf;
     }
-    std::printf("  %10.4g%+10.4gi  %-14.3g %s\n", lam.real(), lam.imag(), 1e3 / std::real(std::sqrt(lam)), parts.c_str());
+    std::printf("  %12.7g%+10.4gi  %-14.3g %s\n", lam.real(), lam.imag(), 1e3 / std::real(std::sqrt(lam)), parts.c_str());
   }
   return 0;
 } catch (const std::exception& ex) {

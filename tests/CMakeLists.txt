@@ -118,6 +118,8 @@ add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/so
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.analyze_injection COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_injection.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+add_test(NAME bench.posture_stability COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/posture_stability.sh
+         $<TARGET_FILE:posture_stability> ${CMAKE_SOURCE_DIR}/scenarios/pendulum.toml)
 add_test(NAME cli.provenance COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/provenance.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
 # ctest splits a discovered test name at ';' into names that run nothing and pass: refuse them.
 add_test(NAME meta.test_names_without_semicolons
