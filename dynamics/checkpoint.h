@@ -1,7 +1,8 @@
 #pragma once
 // Checkpoint files: a run's full state as bytes, written atomically (temporary file, flush,
-// fsync, rename) with a magic header, a format version and a CRC-32 checksum (zlib's; FNV-1a in version 3 files, still read), so that a file
-// is either complete and valid or not taken. The directory keeps the newest two.
+// fsync, rename) with a magic header, a format version and a CRC-32 checksum (zlib's; FNV-1a
+// in version 3 files, still read), so that a file is either complete and valid or not taken.
+// The directory keeps the newest two.
 
 #include <cstdint>
 #include <filesystem>

@@ -385,6 +385,7 @@ void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, doub
   }
   std::copy(ws.s.begin(), ws.s.end(), to);
 }
+
 void MuscleBankBlock::advanceStepState(StepSense& sense, double t, double* z) const {
   if (ns_ == kStates) return;
   if (t < z[1]) throw std::logic_error("muscles: between-step states advanced backwards in time");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "contact/mesh_query.h"
 #include "dynamics/kinematics.h"
@@ -22,11 +23,23 @@ dynamics::MuscleSpec muscleSpec(const ModelDescription& md, const MuscleDesc& m)
 }
 
 
-std::vector<double> musclePathLengths(const ModelDescription& md, const dynamics::Multibody& mb, const std::vector<double>& q) {
-  auto scratch = mb.makeScratch();
+namespace {
+// The segments' poses at q, with the scratch that holds them (for velocities after).
+struct Posed {
+  decltype(std::declval<const dynamics::Multibody&>().makeScratch()) scratch;
   dynamics::BodyKinematics kin;
-  kin.resize(mb.segments());
-  mb.setPositions(*scratch, 0.0, q.data(), kin);
+};
+Posed posedAt(const dynamics::Multibody& mb, const std::vector<double>& q) {
+  Posed p{mb.makeScratch(), {}};
+  p.kin.resize(mb.segments());
+  mb.setPositions(*p.scratch, 0.0, q.data(), p.kin);
+  return p;
+}
+}  // namespace
+
+std::vector<double> musclePathLengths(const ModelDescription& md, const dynamics::Multibody& mb, const std::vector<double>& q) {
+  Posed posed = posedAt(mb, q);
+  dynamics::BodyKinematics& kin = posed.kin;
   std::vector<double> L;
   for (const MuscleDesc& m : md.muscles) {
     double len = 0;
@@ -38,10 +51,8 @@ std::vector<double> musclePathLengths(const ModelDescription& md, const dynamics
 
 std::vector<std::vector<MomentArm>> muscleMomentArms(const ModelDescription& md, const dynamics::Multibody& mb,
                                                      const std::vector<double>& q, double min_arm) {
-  auto scratch = mb.makeScratch();
-  dynamics::BodyKinematics kin;
-  kin.resize(mb.segments());
-  mb.setPositions(*scratch, 0.0, q.data(), kin);
+  Posed posed = posedAt(mb, q);
+  dynamics::BodyKinematics& kin = posed.kin;
   std::vector<double> u(mb.nu(), 0.0), qdot(mb.nq(), 0.0);
   std::vector<std::vector<MomentArm>> out(md.muscles.size());
   std::vector<dynamics::MuscleSpec> specs;
@@ -49,7 +60,7 @@ std::vector<std::vector<MomentArm>> muscleMomentArms(const ModelDescription& md,
   for (std::size_t k = 0; k < mb.nu(); ++k) {
     std::fill(u.begin(), u.end(), 0.0);
     u[k] = 1.0;
-    mb.setVelocities(*scratch, u.data(), kin, qdot.data());
+    mb.setVelocities(*posed.scratch, u.data(), kin, qdot.data());
     for (std::size_t j = 0; j < md.muscles.size(); ++j) {
       double len = 0, rate = 0;  // dL/dt at unit speed k
       dynamics::pathLengthAndRate(specs[j], kin, &len, &rate);
@@ -61,10 +72,8 @@ std::vector<std::vector<MomentArm>> muscleMomentArms(const ModelDescription& md,
 
 std::vector<PathExcursion> musclePathExcursions(const ModelDescription& md, const dynamics::Multibody& mb,
                                                 const std::vector<double>& q, double spacing) {
-  auto scratch = mb.makeScratch();
-  dynamics::BodyKinematics kin;
-  kin.resize(mb.segments());
-  mb.setPositions(*scratch, 0.0, q.data(), kin);
+  Posed posed = posedAt(mb, q);
+  dynamics::BodyKinematics& kin = posed.kin;
   // Each skin's bounding box in its segment's frame: a point outside it is not inside that skin.
   struct Box {
     Eigen::Vector3d lo, hi;
