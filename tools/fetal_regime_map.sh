@@ -34,8 +34,15 @@ run_one() {
   local it="$1" m2a="$2" ga="$3" gno="$4" seed="$5"
   local dir="$OUT/it${it}_m2a${m2a}_g${ga}_s${seed}"
   if [ -f "$dir/status.toml" ] && grep -q '"complete"' "$dir/status.toml"; then return 0; fi
+  # A folder whose writer still runs is left to it; a failed resume (a kill, a full disk) keeps
+  # the folder and its checkpoints for the next pass: only a run without any checkpoint starts
+  # afresh.
+  if [ -f "$dir/lock" ] && kill -0 "$(cat "$dir/lock" 2>/dev/null)" 2>/dev/null; then
+    echo "run $dir is being written by pid $(cat "$dir/lock"): skipped" >&2; return 0
+  fi
   if [ -d "$dir/checkpoints" ] && [ -n "$(ls -A "$dir/checkpoints" 2>/dev/null)" ]; then
     "$BIN" resume "$dir" --quiet >> "$dir.log" 2>&1 && return 0
+    echo "resume of $dir failed (kept; see $dir.log)" >&2; return 0
   fi
   rm -rf "$dir"
   "$BIN" run "$SCEN" --out "$dir" --duration "$DURATION" --seed "$seed" --quiet \
