@@ -294,6 +294,7 @@ Workspace Engine::makeWorkspace() const {
   ws.ydot.assign(n_, 0.0);
   ws.scratch.assign(scratch_size_, 0.0);
   for (const auto& b : blocks_) ws.blocks.push_back(b->makeWorkspace());
+  ws.params_epoch.assign(blocks_.size(), 1);
   ws.sample_ydot.assign(n_, 0.0);
   ws.accelerations.assign(6 * nb, 0.0);
   ws.y_step.assign(n_, 0.0);
@@ -343,6 +344,7 @@ EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace&
   ctx.scratch = ws.scratch.data() + block_scratch_[i].offset;
   ctx.workspace = ws.blocks[i].get();
   ctx.params = d ? d + block_params_[i].offset : nullptr;
+  ctx.params_epoch = ws.params_epoch[i];
   ctx.step_state = d && block_step_state_[i].size > 0 ? d + block_step_state_[i].offset : nullptr;
   return ctx;
 }
@@ -529,7 +531,12 @@ void Engine::update(double t, const double* y, const DelayBank& history, double*
     ctx.update_inputs = ws.update_inputs.data();
     blocks_[i]->update(ctx, y + block_slices_[i].offset, d + block_params_[i].offset,
                        d + block_update_state_[i].offset);
+    ++ws.params_epoch[i];
   }
+}
+
+void Engine::paramsChanged(Workspace& ws) const {
+  for (auto& e : ws.params_epoch) ++e;
 }
 
 std::size_t Engine::findGroup(const std::string& name) const {

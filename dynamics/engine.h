@@ -101,6 +101,7 @@ struct Workspace {
   std::vector<double> y_step;  // a state inside the last step (between-step states' sensing)
   std::vector<double> recorded_in, recorded_in_slopes;  // a block's recorded signals' inputs
   std::vector<double> update_inputs;  // a block's update inputs
+  std::vector<std::uint64_t> params_epoch;  // per block: EvalContext::params_epoch
 };
 
 class Engine {
@@ -186,6 +187,10 @@ class Engine {
   /// gives their context. `which[i]` says whether block i's update is due.
   void update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
               const std::vector<bool>& which) const;
+  /// Tell ws that every block's parameters in d may have changed (d set afresh: a start, a
+  /// restore, a caller's own edit), so that what blocks derived from them is derived again.
+  /// update() does this itself for the blocks it updates, in its own ws.
+  void paramsChanged(Workspace& ws) const;
   /// The context block i sees in an evaluation with workspace ws (for benchmarks and tests
   /// that call a block's stages one at a time, after prepare-like setup).
   EvalContext context(std::size_t block, double t, const double* d, Workspace& ws) const;

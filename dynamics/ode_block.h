@@ -11,6 +11,7 @@
 // may reject.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <random>
 #include <string>
@@ -86,6 +87,10 @@ struct EvalContext {
   double* scratch = nullptr;            ///< this block's scratch: written by sense(), read after
   BlockWorkspace* workspace = nullptr;  ///< this block's typed workspace (null if it has none)
   const double* params = nullptr;       ///< this block's discrete parameters (e.g. learned weights)
+  /// Changes whenever `params` may have changed (Engine::update, Engine::paramsChanged): a
+  /// block may keep what it derives from its parameters in its workspace while this and the
+  /// params pointer stay the same.
+  std::uint64_t params_epoch = 0;
   const double* step_state = nullptr;   ///< this block's between-step states (null if it has none)
   /// In update() only: the current values of the block's updateInputs(), in declaration order.
   const double* update_inputs = nullptr;

@@ -210,6 +210,8 @@ void Simulation::start() {
   t_ = 0;
   engine_.initialState(rng_, y_.data());
   engine_.initialDiscrete(rng_, d_.data());
+  engine_.paramsChanged(ws_);
+  engine_.paramsChanged(sample_ws_);
   engine_.normalize(y_.data());
   driver_->reinit(t_, y_.data());
   recordHistory(true);
@@ -398,6 +400,7 @@ bool Simulation::runUpdates(double t) {
   }
   if (!any) return false;
   engine_.update(t, y_.data(), bank_, d_.data(), ws_, due_);
+  engine_.paramsChanged(sample_ws_);
   for (std::size_t i = 0; i < iv.size(); ++i)
     if (due_[i]) ++updates_done_[i];
   return true;
@@ -536,6 +539,8 @@ void Simulation::restore(const std::string& payload, OutputSink& sink) {
   if (io::read<std::uint64_t>(is) != updates_done_.size())
     throw std::runtime_error("checkpoint has another set of blocks than the model");
   for (auto& n : updates_done_) n = io::read<std::uint64_t>(is);
+  engine_.paramsChanged(ws_);
+  engine_.paramsChanged(sample_ws_);
   SolverStats s;
   long* fields[] = {&s.steps, &s.rhs_evals, &s.error_test_fails, &s.nonlin_iters,
                     &s.nonlin_conv_fails, &s.lin_iters, &s.lin_conv_fails, &s.jac_evals, &s.reinits};

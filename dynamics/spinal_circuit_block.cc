@@ -2,8 +2,10 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace fetalsim::dynamics {
@@ -129,6 +131,30 @@ std::vector<std::string> SpinalCircuitBlock::updateInputs() const {
   return learning_ ? recordedInputs() : std::vector<std::string>{};
 }
 
+namespace {
+using RowMajorF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The tactile drives' single-precision operands: W_α and W_NO as floats (converted again only
+// when the weights change: a learning update, a start, a restore), and x, ẋ, IN, İN.
+struct CircuitWorkspace : BlockWorkspace {
+  RowMajorF W[2];
+  Eigen::VectorXf in, slope, out;
+  const double* source = nullptr;  // the params the copy was made from, and when
+  std::uint64_t epoch = 0;
+};
+}  // namespace
+
+std::unique_ptr<BlockWorkspace> SpinalCircuitBlock::makeWorkspace() const {
+  if (p_.tactile == 0 || !p_.single_precision_drives) return nullptr;
+  auto ws = std::make_unique<CircuitWorkspace>();
+  const auto N = static_cast<Eigen::Index>(p_.units), K = static_cast<Eigen::Index>(p_.tactile);
+  for (auto& W : ws->W) W.resize(N, K);
+  ws->in.resize(K);
+  ws->slope.resize(K);
+  ws->out.resize(N);
+  return ws;
+}
+
 // s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k with their slopes.
 void SpinalCircuitBlock::recordedSignals(const EvalContext& ctx, const double* in, const double* in_slopes,
                                          double* values, double* slopes) const {
@@ -137,14 +163,33 @@ void SpinalCircuitBlock::recordedSignals(const EvalContext& ctx, const double* i
   // The drives and their slopes: W·x and W·ẋ for both matrices, as dense products (Eigen's
   // vectorised GEMV). In the fetus nearly every point feels something (the wall and the
   // fluid: 1,430-1,500 of 1,542 were non-zero over the first second), so skipping the silent
-  // ones saved nothing, and the products' cost is reading W (4.9 MB per step).
+  // ones saved nothing. In single precision (the default) the four products take 116 µs
+  // instead of double's 311 µs on the fetus (4 lanes per SSE2 operation instead of 2, half of
+  // W's 4.9 MB to read); the sums are then within about 1e-6 of Σ|w·x| (docs/choices.md).
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const auto N = static_cast<Eigen::Index>(n), KK = static_cast<Eigen::Index>(K);
+  if (!p_.single_precision_drives) {
+    for (std::size_t m = 0; m < 2; ++m) {
+      const Eigen::Map<const RowMajor> W(ctx.params + m * n * K, N, KK);
+      Eigen::Map<Eigen::VectorXd>(values + m * n, N).noalias() = W * Eigen::Map<const Eigen::VectorXd>(in + m * K, KK);
+      Eigen::Map<Eigen::VectorXd>(slopes + m * n, N).noalias() =
+          W * Eigen::Map<const Eigen::VectorXd>(in_slopes + m * K, KK);
+    }
+    return;
+  }
+  auto& ws = workspaceOf<CircuitWorkspace>(ctx);
+  if (ws.source != ctx.params || ws.epoch != ctx.params_epoch) {
+    for (std::size_t m = 0; m < 2; ++m) ws.W[m] = Eigen::Map<const RowMajor>(ctx.params + m * n * K, N, KK).cast<float>();
+    ws.source = ctx.params;
+    ws.epoch = ctx.params_epoch;
+  }
   for (std::size_t m = 0; m < 2; ++m) {
-    const Eigen::Map<const RowMajor> W(ctx.params + m * n * K, N, KK);
-    Eigen::Map<Eigen::VectorXd>(values + m * n, N).noalias() = W * Eigen::Map<const Eigen::VectorXd>(in + m * K, KK);
-    Eigen::Map<Eigen::VectorXd>(slopes + m * n, N).noalias() =
-        W * Eigen::Map<const Eigen::VectorXd>(in_slopes + m * K, KK);
+    ws.in = Eigen::Map<const Eigen::VectorXd>(in + m * K, KK).cast<float>();
+    ws.slope = Eigen::Map<const Eigen::VectorXd>(in_slopes + m * K, KK).cast<float>();
+    ws.out.noalias() = ws.W[m] * ws.in;
+    Eigen::Map<Eigen::VectorXd>(values + m * n, N) = ws.out.cast<double>();
+    ws.out.noalias() = ws.W[m] * ws.slope;
+    Eigen::Map<Eigen::VectorXd>(slopes + m * n, N) = ws.out.cast<double>();
   }
 }
 

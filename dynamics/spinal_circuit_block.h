@@ -11,17 +11,20 @@
 // seed.
 //
 // The tactile drives are recorded signals (OdeBlock::recordedSignalNames): per unit
-// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k, formed once per accepted step
-// over the points that are active (x_k or its slope non-zero), with exact slopes, and read at
-// t − D_α and t − D_NO: the drive at t is W(t − D)·x(t − D), the weights as they were when the
-// signal was recorded (docs/choices.md, "The tactile drive"). The delay lines then carry 2n
-// columns instead of 2K, and no RHS evaluation touches W.
+// s_α,j = Σ_k W_α[j,k]·x_k and s_NO,j = Σ_k W_NO[j,k]·IN_k, formed once per recorded step as
+// dense products with their slopes, and read at t − D_α and t − D_NO: the drive at t is
+// W(t − D)·x(t − D), the weights as they were when the signal was recorded (docs/choices.md,
+// "The tactile drive"). The delay lines then carry 2n columns instead of 2K, and no RHS
+// evaluation touches W. The products run in single precision, on a float copy of W that the
+// block's workspace keeps until the weights change (docs/choices.md, "The tactile drive in
+// single precision").
 //
 // The learning reads x(t − D_α) and IN(t − D_NO) at its update times t = k·interval from a
 // record of its own (in the update state): x and IN at the last updates, read at t − D (exact
 // when D is a multiple of the interval, as by default; otherwise linear between the two
 // update times around t − D). Before t = 0 the record holds 0, the skin's rest output.
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,6 +40,8 @@ struct SpinalCircuitParams {
   std::string name = "circuit";
   std::size_t units = 12;
   std::size_t tactile = 0;  ///< number of tactile points (Merkel cells and INs)
+  /// The tactile drives as float products on a float copy of W (true) or in double.
+  bool single_precision_drives = true;
   neuro::OscillatorParams oscillator;
   double d_alpha = 0.010;   ///< s
   double d_no = 0.050;      ///< s
@@ -84,6 +89,8 @@ class SpinalCircuitBlock : public OdeBlock {
   void recordedSignals(const EvalContext& ctx, const double* in_values, const double* in_slopes, double* values,
                        double* slopes) const override;
   void derivatives(const EvalContext& ctx, const double* y, double* ydot) const override;
+  /// The float copy of W for the tactile drives (none without tactile points or in double).
+  std::unique_ptr<BlockWorkspace> makeWorkspace() const override;
 
   std::size_t paramSize() const override { return 2 * p_.units * p_.tactile; }
   std::size_t updateStateSize() const override;

@@ -537,6 +537,7 @@ void buildFromDescription(const ModelDescription& md, const Scenario& sc, Compil
     cp.oscillator.g_no = sc.number("neuro.g_no");
     cp.gains.g_alpha = sc.number("neuro.g_alpha");
     cp.d_alpha = sc.number("neuro.d_alpha");
+    cp.single_precision_drives = sc.text("neuro.tactile_precision") == "single";
     cp.d_no = sc.number("neuro.d_no");
     cp.d_lr = sc.number("neuro.d_lr");
     cp.afferent_delay = c.afferent_delay;

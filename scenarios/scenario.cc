@@ -172,6 +172,10 @@ std::vector<KeySpec> buildSchema() {
                      "[circuit] muscle_to_alpha, on = KS06's, off = M10 §III-D's reading (none)"));
   s.push_back(num("neuro.g_alpha", 0.1, 0, 100, "", "G_α, tactile gain into α [M10 Table III: 0.1 simple, 0.04 fetal]"));
   s.push_back(num("neuro.g_no", 0.1, 0, 100, "", "G_NO, tactile gain into the oscillators [0.1 simple, 0.02 fetal]"));
+  s.push_back(choice("neuro.tactile_precision", "single", {"single", "double"},
+                     "arithmetic of the tactile drives W_alpha·x and W_NO·IN, formed at each recorded step: single = "
+                     "float products on a float copy of W (about 1e-6 of the sums' magnitude; a third of double's time), "
+                     "double = as W is stored (docs/choices.md, \"The tactile drive in single precision\")"));
   s.push_back(num("neuro.d_alpha", 0.010, 0, 10, "s", "D_α, Merkel → α delay", true));
   s.push_back(num("neuro.d_no", 0.050, 0, 10, "s", "D_NO, IN → NO delay", true));
   s.push_back(num("neuro.d_lr", 0.050, 0, 10, "s", "D_LR, long-root delay S0 → NO and NO → α (CHOICE)", true));

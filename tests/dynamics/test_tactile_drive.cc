@@ -3,6 +3,7 @@
 // and the learning reads the delayed tactile vectors from a record of its own update times.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -16,6 +17,29 @@
 using namespace fetalsim;
 using dynamics::SpinalCircuitBlock;
 using dynamics::SpinalCircuitParams;
+
+namespace {
+// The drives run in single precision: a sum of K products of rounded operands is within
+// γ_{K+2}·Σ|w|·|x| of the exact one (γ_m = m·u/(1 − m·u), u = 2⁻²⁴: each operand rounded once,
+// each product and partial sum once, in any order), and the result is rounded to double exactly.
+void checkDrives(const std::vector<double>& W, const double* in, const double* sl, const double* values,
+                 const double* slopes, std::size_t n, std::size_t K) {
+  const double u = std::ldexp(1.0, -24), gamma = (K + 2) * u / (1 - (K + 2) * u);
+  for (std::size_t m = 0; m < 2; ++m)
+    for (std::size_t j = 0; j < n; ++j) {
+      const double* w = W.data() + (m * n + j) * K;
+      double v = 0, d = 0, av = 0, ad = 0;
+      for (std::size_t k = 0; k < K; ++k) {
+        v += w[k] * in[m * K + k];
+        d += w[k] * sl[m * K + k];
+        av += std::abs(w[k] * in[m * K + k]);
+        ad += std::abs(w[k] * sl[m * K + k]);
+      }
+      CHECK(std::abs(values[m * n + j] - v) <= gamma * av);
+      CHECK(std::abs(slopes[m * n + j] - d) <= gamma * ad);
+    }
+}
+}  // namespace
 
 TEST_CASE("tactile drive: W·x and W·ẋ equal the sums of the weights times the inputs, quiet points included") {
   SpinalCircuitParams p;
@@ -42,27 +66,51 @@ TEST_CASE("tactile drive: W·x and W·ẋ equal the sums of the weights times th
   const double in[12] = {0.0, 0.3, 0.0, 0.7, 0.0, 0.05, 0.0, 0.0, 0.2, 0.9, 0.0, 0.4};
   const double sl[12] = {0.0, -1.0, 2.5, 0.1, 0.0, 0.0, 0.0, 3.0, 0.0, -0.2, 0.0, 0.0};
   auto ws = block.makeWorkspace();
+  REQUIRE(ws != nullptr);
   dynamics::EvalContext ctx;
   ctx.params = W.data();
   ctx.workspace = ws.get();
+  ctx.params_epoch = 1;
   double values[6], slopes[6];
   block.recordedSignals(ctx, in, sl, values, slopes);
-  for (std::size_t j = 0; j < 3; ++j) {
-    double a, n, ad, nd;
-    neuro::tactileSums(W.data() + j * 6, W.data() + 18 + j * 6, in, in + 6, 6, &a, &n);
-    neuro::tactileSums(W.data() + j * 6, W.data() + 18 + j * 6, sl, sl + 6, 6, &ad, &nd);
-    CHECK(values[j] == doctest::Approx(a).epsilon(1e-15));
-    CHECK(values[3 + j] == doctest::Approx(n).epsilon(1e-15));
-    CHECK(slopes[j] == doctest::Approx(ad).epsilon(1e-15));
-    CHECK(slopes[3 + j] == doctest::Approx(nd).epsilon(1e-15));
+  checkDrives(W, in, sl, values, slopes, 3, 6);
+
+  SUBCASE("new weights under a new epoch are converted again; the same epoch keeps the copy") {
+    std::vector<double> W2 = W;
+    for (double& w : W2) w = -2 * w + 0.25;
+    std::copy(W2.begin(), W2.end(), W.begin());
+    double v_same[6], s_same[6];
+    block.recordedSignals(ctx, in, sl, v_same, s_same);  // the epoch said nothing changed
+    for (std::size_t j = 0; j < 6; ++j) CHECK(v_same[j] == values[j]);
+    ctx.params_epoch = 2;
+    block.recordedSignals(ctx, in, sl, values, slopes);
+    checkDrives(W2, in, sl, values, slopes, 3, 6);
   }
-  // A NaN slope (a signal whose slope the delay line estimates) makes the sum's slope NaN.
-  double sl_nan[12];
-  std::memcpy(sl_nan, sl, sizeof sl);
-  sl_nan[8] = std::nan("");
-  block.recordedSignals(ctx, in, sl_nan, values, slopes);
-  CHECK(std::isnan(slopes[3]));
-  CHECK_FALSE(std::isnan(slopes[0]));
+  SUBCASE("in double precision the sums are those of W as stored") {
+    p.single_precision_drives = false;
+    SpinalCircuitBlock dbl(p);
+    CHECK(dbl.makeWorkspace() == nullptr);
+    dynamics::EvalContext c2;
+    c2.params = W.data();
+    dbl.recordedSignals(c2, in, sl, values, slopes);
+    for (std::size_t j = 0; j < 3; ++j) {
+      double a, n, ad, nd;
+      neuro::tactileSums(W.data() + j * 6, W.data() + 18 + j * 6, in, in + 6, 6, &a, &n);
+      neuro::tactileSums(W.data() + j * 6, W.data() + 18 + j * 6, sl, sl + 6, 6, &ad, &nd);
+      CHECK(values[j] == doctest::Approx(a).epsilon(1e-15));
+      CHECK(values[3 + j] == doctest::Approx(n).epsilon(1e-15));
+      CHECK(slopes[j] == doctest::Approx(ad).epsilon(1e-15));
+      CHECK(slopes[3 + j] == doctest::Approx(nd).epsilon(1e-15));
+    }
+  }
+  SUBCASE("a NaN slope (a signal whose slope the delay line estimates) makes the sum's slope NaN") {
+    double sl_nan[12];
+    std::memcpy(sl_nan, sl, sizeof sl);
+    sl_nan[8] = std::nan("");
+    block.recordedSignals(ctx, in, sl_nan, values, slopes);
+    CHECK(std::isnan(slopes[3]));
+    CHECK_FALSE(std::isnan(slopes[0]));
+  }
 }
 
 namespace {
