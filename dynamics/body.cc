@@ -48,6 +48,11 @@ void checkBodyDescription(const BodyDescription& body) {
         throw std::invalid_argument(where + ": spring coordinate out of range (pin and universal "
                                             "joints only)");
     }
+    if (!s.ball_springs.empty() && (s.joint != JointType::Ball || s.ball_springs.size() > 1))
+      throw std::invalid_argument(where + ": a rotational spring is for a ball joint, one per joint");
+    for (const BallSpring& sp : s.ball_springs)
+      if (!(sp.stiffness >= 0) || !(sp.damping >= 0) || !(std::abs(sp.rest.norm() - 1) < 1e-9))
+        throw std::invalid_argument(where + ": a ball spring needs stiffness >= 0, damping >= 0 and a unit rest quaternion");
   }
 }
 

@@ -51,6 +51,16 @@ struct JointSpring {
   double damping = 0;
 };
 
+/// A rotational spring-damper on a ball joint: τ = −k·R₀·φ − c·u (in F, conjugate to the
+/// ball's u, the angular velocity of M in F), where R₀ is the rest rotation and φ the rotation
+/// vector of R₀ᵀ·R_FM (|φ| ≤ π); potential ½k|φ|². About a fixed axis through the rest it is a
+/// linear torsion spring at any angle.
+struct BallSpring {
+  double stiffness = 0;  ///< k, N·m/rad
+  double damping = 0;    ///< c, N·m·s/rad
+  Eigen::Quaterniond rest = Eigen::Quaterniond::Identity();  ///< R₀ (of M in F)
+};
+
 struct Segment {
   std::string name;
   int parent = -1;  ///< index of an earlier segment, -1 for ground
@@ -62,6 +72,7 @@ struct Segment {
   Eigen::Isometry3d X_BM = Eigen::Isometry3d::Identity();
   JointLimits limits;
   std::vector<JointSpring> springs;
+  std::vector<BallSpring> ball_springs;  ///< ball joints: at most one
   /// Initial joint position: pin/universal angles; ball/free rotation as a rotation vector
   /// (axis·angle, in F); free also a translation.
   Eigen::Vector3d initial_rotation = Eigen::Vector3d::Zero();

@@ -92,6 +92,18 @@ struct Coordinates {
   std::size_t q0 = 0, nq = 0, u0 = 0, nu = 0;
 };
 
+// The rotation vector φ of R₀ᵀ·R for a ball joint's q (R) and the rest R₀, |φ| ≤ π.
+Eigen::Vector3d ballSpringRotation(const double* q, const Eigen::Quaterniond& rest) {
+  double qn[4];
+  unitQuaternion(q, qn);
+  Eigen::Quaterniond e = rest.conjugate() * Eigen::Quaterniond(qn[0], qn[1], qn[2], qn[3]);
+  if (e.w() < 0) e.coeffs() = -e.coeffs();  // the shorter way round
+  const Eigen::Vector3d v = e.vec();
+  const double s = v.norm();
+  // φ = θ·v/|v| with θ = 2·atan2(|v|, w); near the rest θ/|v| → 2/w.
+  return (s > 1e-300 ? 2 * std::atan2(s, e.w()) / s : 2 / e.w()) * v;
+}
+
 }  // namespace
 
 // The intrinsic forces of the tree as a Simbody force element, used only when a Simbody
@@ -456,6 +468,10 @@ void Multibody::springForces(const double* q, const double* u, ForceBuffer& out)
       const std::size_t k = static_cast<std::size_t>(sp.coordinate);
       out.mobility[c.u0 + k] -= sp.stiffness * (q[c.q0 + k] - sp.rest) + sp.damping * u[c.u0 + k];
     }
+    for (const BallSpring& sp : m.body.segments[i].ball_springs) {
+      const Eigen::Vector3d tau = sp.stiffness * (sp.rest * ballSpringRotation(q + c.q0, sp.rest));
+      for (std::size_t k = 0; k < 3; ++k) out.mobility[c.u0 + k] -= tau[static_cast<int>(k)] + sp.damping * u[c.u0 + k];
+    }
   }
 }
 
@@ -467,6 +483,9 @@ double Multibody::springPotential(const double* q) const {
       const double d = q[m.coords[i].q0 + static_cast<std::size_t>(sp.coordinate)] - sp.rest;
       pe += 0.5 * sp.stiffness * d * d;
     }
+  for (std::size_t i = 0; i < m.mobods.size(); ++i)
+    for (const BallSpring& sp : m.body.segments[i].ball_springs)
+      pe += 0.5 * sp.stiffness * ballSpringRotation(q + m.coords[i].q0, sp.rest).squaredNorm();
   return pe;
 }
 

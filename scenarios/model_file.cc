@@ -593,12 +593,37 @@ void readSegment(Entry& e, ModelDescription& md, Names& names, std::vector<FromS
   if (const toml::array* a = e.tables("spring")) {
     for (const auto& n : *a) {
       Entry sp = e.sub(*n.as_table(), e.where() + ".spring");
+      // `rest` = "initial": the joint's initial position (a spring that holds the initial
+      // posture without pulling at t = 0).
+      const bool at_initial = sp.has("rest") && sp.node("rest")->as_string();
+      if (at_initial) sp.text("rest", "", {"initial"});
+      if (s.joint == JointType::Ball) {
+        if (!s.ball_springs.empty()) sp.fail("", "a ball joint takes one spring (about its rest rotation)");
+        if (sp.has("coordinate")) sp.fail("coordinate", "is for pin and universal joints: a ball's spring acts about its rest rotation");
+        if (sp.has("rest_deg")) sp.fail("rest_deg", "is for pin and universal joints: a ball's rest is `rest` (\"initial\" or a rotation)");
+        dynamics::BallSpring bs;
+        bs.stiffness = sp.number("stiffness", 0, 0, 1e12, false, "N·m/rad");
+        bs.damping = sp.number("damping", 0, 0, 1e12, false, "N·m·s/rad");
+        if (at_initial) {
+          const double angle = s.initial_rotation.norm();
+          if (angle > 0) bs.rest = Eigen::Quaterniond(Eigen::AngleAxisd(angle, s.initial_rotation / angle));
+        } else if (const toml::table* r = sp.table("rest")) {
+          Entry re = sp.sub(*r, sp.where() + ".rest");
+          bs.rest = rotationOf(re);
+          re.finish();
+        }
+        sp.finish();
+        s.ball_springs.push_back(bs);
+        continue;
+      }
       dynamics::JointSpring js;
       js.coordinate = static_cast<int>(sp.integer("coordinate", 0, 0, 1));
-      if (s.joint != JointType::Pin && s.joint != JointType::Universal) sp.fail("", "joint springs are for pin and universal joints");
+      if (s.joint != JointType::Pin && s.joint != JointType::Universal) sp.fail("", "joint springs are for pin, universal and ball joints");
       if (static_cast<std::size_t>(js.coordinate) >= speedsOf(s.joint)) sp.fail("coordinate", "is beyond the joint's coordinates");
       js.stiffness = sp.number("stiffness", 0, 0, 1e12, false, "N·m/rad");
-      js.rest = sp.number("rest_deg", 0, -360, 360) * kDeg;
+      if (at_initial && sp.has("rest_deg")) sp.fail("rest_deg", "cannot be given with rest = \"initial\"");
+      if (!at_initial && sp.has("rest")) sp.fail("rest", "must be \"initial\" (or give rest_deg)");
+      js.rest = at_initial ? s.initial_angles[js.coordinate] : sp.number("rest_deg", 0, -360, 360) * kDeg;
       js.damping = sp.number("damping", 0, 0, 1e12, false, "N·m·s/rad");
       sp.finish();
       s.springs.push_back(js);

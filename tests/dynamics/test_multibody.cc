@@ -172,3 +172,103 @@ TEST_CASE("small oscillations of a pendulum have the period 2π·sqrt(L/g)") {
   // After one small-angle period the angle is back to 1e-4 (amplitude error O(θ0²) ≈ 1e-9).
   CHECK(d.y()[0] == doctest::Approx(1e-4).epsilon(1e-6));
 }
+
+TEST_CASE("a ball joint's rotational spring is the gradient of ½k|φ|², φ the rotation from its rest") {
+  BodyDescription b;
+  Segment s = ballSegment(M_PI, M_PI);
+  s.limits.enabled = false;
+  BallSpring sp;
+  sp.stiffness = 0.7;
+  sp.rest = Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, -2, 0.5).normalized()));
+  s.ball_springs.push_back(sp);
+  b.segments.push_back(s);
+  Multibody mb(b);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g;
+  for (int trial = 0; trial < 6; ++trial) {
+    // Random rotations up to about 150° from the rest, and the rest itself (no torque there).
+    Eigen::Quaterniond r = sp.rest;
+    if (trial > 0) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+      r = sp.rest * Eigen::Quaterniond(Eigen::AngleAxisd(0.45 * trial, axis));
+    }
+    const double q[4] = {r.w(), r.x(), r.y(), r.z()};
+    std::vector<double> u(3, 0.0);
+    ForceBuffer f("springs", 3, 1);
+    mb.springForces(q, u.data(), f);
+    const double h = 1e-6;
+    for (int axis = 0; axis < 3; ++axis) {
+      // q' = (1, dθ/2) ⊗ q for dθ = ±h along the axis (rotation of M in F, expressed in F).
+      double dq[2][4];
+      for (int sgn = 0; sgn < 2; ++sgn) {
+        Eigen::Vector3d a = Eigen::Vector3d::Zero();
+        a[axis] = sgn ? -h : h;
+        const Eigen::Quaterniond rp = Eigen::Quaterniond(Eigen::AngleAxisd(a.norm(), a.normalized())) * r;
+        dq[sgn][0] = rp.w();
+        dq[sgn][1] = rp.x();
+        dq[sgn][2] = rp.y();
+        dq[sgn][3] = rp.z();
+      }
+      const double dV = (mb.springPotential(dq[0]) - mb.springPotential(dq[1])) / (2 * h);
+      // Central difference, h = 1e-6: truncation ~h²·k, rounding ~1e-16·V/h: both below 1e-8.
+      CHECK(std::abs(f.mobility[axis] + dV) <= 1e-8);
+      if (trial == 0) CHECK(std::abs(f.mobility[axis]) < 1e-15);
+    }
+    // The damping adds −c·u, the joint's angular velocity in F.
+    BodyDescription bd = b;
+    bd.segments[0].ball_springs[0].damping = 0.1;
+    Multibody mbd(bd);
+    const double w[3] = {1.0, -2.0, 0.5};
+    ForceBuffer fd("springs", 3, 1), f0("springs", 3, 1);
+    mbd.springForces(q, w, fd);
+    mb.springForces(q, w, f0);
+    for (int axis = 0; axis < 3; ++axis) CHECK(fd.mobility[axis] - f0.mobility[axis] == doctest::Approx(-0.1 * w[axis]));
+  }
+}
+
+TEST_CASE("a ball spring about a principal axis swings as θ0·cos(ωt), ω = sqrt(k/I), at 115°") {
+  // No gravity, the centre of mass on the joint: R = R₀·exp(θ·[x]) stays on that axis (a
+  // principal axis of the body), and I·θ̈ = −k·θ exactly at any amplitude.
+  BodyDescription b;
+  Segment s;
+  s.name = "rotor";
+  s.joint = JointType::Ball;
+  s.mass = 1;
+  s.com.setZero();
+  const double Ix = 2e-3, k = 0.5, theta0 = 2.0;
+  s.inertia = Eigen::Vector3d(Ix, 3e-3, 4e-3).asDiagonal();
+  BallSpring sp;
+  sp.stiffness = k;
+  sp.rest = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(0, 1, 1).normalized()));
+  s.ball_springs.push_back(sp);
+  const Eigen::AngleAxisd start(sp.rest * Eigen::Quaterniond(Eigen::AngleAxisd(theta0, Eigen::Vector3d::UnitX())));
+  s.initial_rotation = start.angle() * start.axis();
+  b.segments.push_back(s);
+  Engine e(std::make_unique<Multibody>(b));
+  e.finalize();
+  std::mt19937_64 rng(1);
+  std::vector<double> y(e.stateSize());
+  e.initialState(rng, y.data());
+  Workspace ws = e.makeWorkspace();
+  DelayBank none = e.makeDelayBank(0.01);
+  SolverOptions opt;
+  opt.rtol = 1e-11;
+  opt.atol = 1e-13;
+  CvodeDriver d(y.size(), opt, [&](double t, const double* yy, double* yd) {
+    e.evaluate(t, yy, none, nullptr, ws, yd);
+    return 0;
+  });
+  d.reinit(0, y.data());
+  const double w = std::sqrt(k / Ix);
+  for (double t : {0.3, 0.61, 1.7}) {
+    do d.step(t);
+    while (!d.reachedStop());
+    const double* q = d.y();
+    const Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
+    const Eigen::AngleAxisd rel(sp.rest.conjugate() * r.normalized());
+    // The rotation stays about the body's x axis, by the signed angle θ0·cos(ωt).
+    const double theta = rel.angle() * (rel.axis().x() >= 0 ? 1 : -1);
+    CHECK(std::abs(std::abs(rel.axis().x()) - 1) < 1e-7);
+    CHECK(theta == doctest::Approx(theta0 * std::cos(w * t)).epsilon(1e-6).scale(theta0));
+  }
+}

@@ -493,3 +493,44 @@ TEST_CASE("tactile rules: a segment total by area/TPD^2 and a body-wide uniform 
   CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ total = 10, tpd_mm = { front = 1.0 } }]\n"), "without a segment takes only total"));
   CHECK(contains(errorOfText(body + "[tactile]\nrule = [{ segment = \"a\", tpd_mm = { front = 1.0, back = 1.0 } }]\n"), "'total' is required"));
 }
+
+TEST_CASE("joint springs: a ball's rotational spring and rest = initial, read from the file, bad entries refused") {
+  const std::string seg = std::string(kSegment) + "initial = { axis_angle_deg = [0.0, 0.0, 1.0, 30.0] }\n";
+  // A ball spring at the initial rotation, with damping.
+  auto md = readModelText(oneSegment(seg + "spring = [{ stiffness = 0.2, damping = 0.01, rest = \"initial\" }]"),
+                          "m.toml", ".");
+  REQUIRE(md.body.segments[0].ball_springs.size() == 1);
+  const dynamics::BallSpring& bs = md.body.segments[0].ball_springs[0];
+  CHECK(bs.stiffness == 0.2);
+  CHECK(bs.damping == 0.01);
+  const Eigen::Quaterniond z30(Eigen::AngleAxisd(30 * M_PI / 180, Eigen::Vector3d::UnitZ()));
+  CHECK(std::abs(std::abs(bs.rest.dot(z30)) - 1) < 1e-14);
+  // At the initial rotation it pulls nothing; a rest given as a rotation does.
+  dynamics::Multibody mb(md.body);
+  std::vector<double> q(mb.nq()), u(mb.nu(), 0.0);
+  mb.initialState(q.data(), u.data());
+  dynamics::ForceBuffer f("springs", 3, 1);
+  mb.springForces(q.data(), u.data(), f);
+  for (int k = 0; k < 3; ++k) CHECK(std::abs(f.mobility[k]) < 1e-15);
+  md = readModelText(oneSegment(seg + "spring = [{ stiffness = 0.2, rest = { axis_angle_deg = [0.0, 0.0, 1.0, 10.0] } }]"),
+                     "m.toml", ".");
+  dynamics::Multibody mb2(md.body);
+  f.clear();
+  mb2.springForces(q.data(), u.data(), f);
+  // 20° past its rest about z: τ_z = −k·20° exactly (a torsion spring about a fixed axis).
+  CHECK(f.mobility[2] == doctest::Approx(-0.2 * 20 * M_PI / 180).epsilon(1e-12));
+  // A pin spring at its initial angle.
+  const std::string pin = "[[segment]]\nname = \"p\"\njoint = \"pin\"\n" + std::string(kSegment) +
+                          "initial = { angles_deg = [12.0] }\nspring = [{ coordinate = 0, stiffness = 1.0, rest = \"initial\" }]\n";
+  md = readModelText(pin, "m.toml", ".");
+  CHECK(md.body.segments[0].springs[0].rest == doctest::Approx(12 * M_PI / 180).epsilon(1e-15));
+  // Refused, each naming the key.
+  CHECK(contains(errorOfText(oneSegment(seg + "spring = [{ stiffness = 1.0, coordinate = 0 }]")), "'coordinate'"));
+  CHECK(contains(errorOfText(oneSegment(seg + "spring = [{ stiffness = 1.0, rest_deg = 5.0 }]")), "'rest_deg'"));
+  CHECK(contains(errorOfText(oneSegment(seg + "spring = [{ stiffness = 1.0 }, { stiffness = 2.0 }]")), "one spring"));
+  CHECK(contains(errorOfText(oneSegment(seg + "spring = [{ stiffness = 1.0, rest = \"start\" }]")), "'rest'"));
+  CHECK(contains(errorOfText(oneSegment(seg + "spring = [{ stiffness = -1.0 }]")), "'stiffness'"));
+  const std::string pin_rotation_rest = "[[segment]]\nname = \"p\"\njoint = \"pin\"\n" + std::string(kSegment) +
+                                        "spring = [{ coordinate = 0, rest = { axis_angle_deg = [0.0, 0.0, 1.0, 1.0] } }]\n";
+  CHECK(contains(errorOfText(pin_rotation_rest), "'rest'"));
+}
