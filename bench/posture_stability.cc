@@ -74,16 +74,23 @@ int main(int argc, char** argv) try {
   std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
     return es.eigenvalues()[a].real() > es.eigenvalues()[b].real();
   });
-  int unstable = 0;
-  for (Eigen::Index i : order)
-    if (es.eigenvalues()[i].real() > 0) ++unstable;
+  // Eigenvalues within kNeutral of 0 are neutral modes (e.g. the whole body turning about a
+  // free mount) at the difference quotients' resolution (rounding about 1e-16·|u̇|/1e-6 rad,
+  // seen as |λ| up to about 1e-7 /s² on the fetus): an e-folding of 100 s or more.
+  constexpr double kNeutral = 1e-4;
+  int unstable = 0, neutral = 0;
+  for (Eigen::Index i : order) {
+    if (es.eigenvalues()[i].real() > kNeutral) ++unstable;
+    else if (std::abs(es.eigenvalues()[i].real()) <= kNeutral) ++neutral;
+  }
   std::printf("J = du_dot/dtheta at rest (%zu speeds, central differences of 1e-6 rad): %d eigenvalues with a "
-              "positive real part\n", nu, unstable);
+              "positive real part, %d neutral (|Re| <= %g /s^2: e-folding 100 s or longer)\n",
+              nu, unstable, neutral, kNeutral);
   std::printf("  %-22s %-14s %s\n", "eigenvalue (1/s^2)", "e-folding (ms)", "largest components of the mode (speed: share)");
   int shown = 0;
   for (Eigen::Index i : order) {
     const std::complex<double> lam = es.eigenvalues()[i];
-    if (lam.real() <= 0 || shown >= 10) break;
+    if (lam.real() <= kNeutral || shown >= 10) break;
     ++shown;
     const Eigen::VectorXcd v = es.eigenvectors().col(i);
     std::vector<std::pair<double, std::size_t>> comp;

@@ -6,7 +6,7 @@
 set -eu
 BENCH="$1"; SCEN="$2"
 out=$("$BENCH" "$SCEN")
-echo "$out" | grep -q "1 eigenvalues with a positive real part" || { echo "FAIL: $out"; exit 1; }
+echo "$out" | grep -q "1 eigenvalues with a positive real part, 0 neutral" || { echo "FAIL: $out"; exit 1; }
 lam=$(echo "$out" | awk '/pendulum.rate/ {print $1}')
 /usr/bin/python3 - "$lam" <<'PY'
 import math, sys
