@@ -10,8 +10,10 @@
 # computes the measures and draws the map.
 # M2AS and GAINS (G_α:G_NO pairs) restrict the readings and gain pairs run, so that the cells a
 # rule needs can be run first.
-# usage: tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"] [ITONICS="0.6 0.8 1.0 1.2"]
-#          [M2AS="on off"] [GAINS="0.02:0.01 0.04:0.02 0.06:0.03"]
+# MODEL_FILE (environment) runs the map on another model file (`--set model.file=...`), e.g. a
+# variant of tools/joint_stiffness_variant.py (docs/results/joint_stiffness.md).
+# usage: [MODEL_FILE=M] tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"]
+#          [ITONICS="0.6 0.8 1.0 1.2"] [M2AS="on off"] [GAINS="0.02:0.01 0.04:0.02 0.06:0.03"]
 set -euo pipefail
 OUT="$1"; DURATION="${2:-6}"; JOBS="${3:-1}"; SEEDS="${4:-1 2}"; ITONICS="${5:-0.6 0.8 1.0 1.2}"
 M2AS="${6:-on off}"; GAINS="${7:-0.02:0.01 0.04:0.02 0.06:0.03}"
@@ -48,8 +50,10 @@ run_one() {
   "$BIN" run "$SCEN" --out "$dir" --duration "$DURATION" --seed "$seed" --quiet \
     --set neuro.i_tonic="$it" --set neuro.muscle_to_alpha="$m2a" --set neuro.g_alpha="$ga" --set neuro.g_no="$gno" \
     --set output.checkpoint_interval=1.0 --set output.circuit.rate=20.0 --set output.muscles.rate=20.0 \
-    --set output.q.rate=100.0 > "$dir.log" 2>&1 || echo "run $dir failed: see $dir.log" >&2
+    --set output.q.rate=100.0 ${MODEL_FILE:+--set model.file="$MODEL_FILE"} > "$dir.log" 2>&1 ||
+    echo "run $dir failed: see $dir.log" >&2
 }
-export -f run_one; export OUT DURATION SCEN BIN
+MODEL_FILE="${MODEL_FILE:-}"
+export -f run_one; export OUT DURATION SCEN BIN MODEL_FILE
 jobs_list | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1 $2 $3 $4'
 echo "fetal regime map runs done in $OUT"
