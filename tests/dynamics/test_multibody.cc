@@ -5,7 +5,9 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include "dynamics/cvode_driver.h"
 #include "dynamics/engine.h"
@@ -32,11 +34,11 @@ Segment ballSegment(double swing, double twist) {
 }
 
 // Generalized force conjugate to u for a ball joint: the torque in F. Its work on a small
-// rotation dθ (in F) must equal -dV.
-void checkBallGradient(const Multibody& mb, const double* q) {
-  std::vector<double> u(3, 0.0);
-  ForceBuffer f("limits", 3, 1);
-  mb.limitForces(q, u.data(), f);
+// rotation dθ (in F) must equal -dV: force(q, f) fills f, potential(q) is V.
+template <class Force, class Potential>
+void checkBallGradientOf(const Force& force, const Potential& potential, const double* q) {
+  ForceBuffer f("forces", 3, 1);
+  force(q, f);
   const double h = 1e-6;
   for (int axis = 0; axis < 3; ++axis) {
     // q' = (1, dθ/2) ⊗ q for dθ = ±h along the axis (rotation of M in F, expressed in F).
@@ -50,11 +52,45 @@ void checkBallGradient(const Multibody& mb, const double* q) {
       dq[sgn][2] = y + w * a[1] + (a[2] * x - a[0] * z);
       dq[sgn][3] = z + w * a[2] + (a[0] * y - a[1] * x);
     }
-    const double dV = (mb.limitPotential(dq[0]) - mb.limitPotential(dq[1])) / (2 * h);
+    const double dV = (potential(dq[0]) - potential(dq[1])) / (2 * h);
     // Central difference with h = 1e-6: truncation ~h², rounding ~1e-16·V/h, both < 1e-10.
     CHECK(std::abs(f.mobility[axis] + dV) <= 1e-8 + 1e-6 * std::abs(dV));
   }
 }
+
+void checkBallGradient(const Multibody& mb, const double* q) {
+  const std::vector<double> u(3, 0.0);
+  checkBallGradientOf([&](const double* qq, ForceBuffer& f) { mb.limitForces(qq, u.data(), f); },
+                      [&](const double* qq) { return mb.limitPotential(qq); }, q);
+}
+
+// A passive tree (no blocks) integrated by CVODE from its initial state.
+struct TreeRun {
+  Engine e;
+  Workspace ws;
+  DelayBank none;
+  std::unique_ptr<CvodeDriver> d;
+  TreeRun(const BodyDescription& b, double rtol, double atol)
+      : e(std::make_unique<Multibody>(b)), ws((e.finalize(), e.makeWorkspace())), none(e.makeDelayBank(0.01)) {
+    std::mt19937_64 rng(1);
+    std::vector<double> y(e.stateSize());
+    e.initialState(rng, y.data());
+    SolverOptions opt;
+    opt.rtol = rtol;
+    opt.atol = atol;
+    d = std::make_unique<CvodeDriver>(y.size(), opt, [this](double t, const double* yy, double* yd) {
+      e.evaluate(t, yy, none, nullptr, ws, yd);
+      return 0;
+    });
+    d->reinit(0, y.data());
+  }
+  /// The state at t (steps until a step ends exactly there).
+  const double* to(double t) {
+    do d->step(t);
+    while (!d->reachedStop());
+    return d->y();
+  }
+};
 
 }  // namespace
 
@@ -152,25 +188,11 @@ TEST_CASE("small oscillations of a pendulum have the period 2π·sqrt(L/g)") {
   s.inertia.setZero();
   s.initial_angles[0] = 1e-4;
   b.segments.push_back(s);
-  Engine e(std::make_unique<Multibody>(b));
-  e.finalize();
-  std::mt19937_64 rng(1);
-  std::vector<double> y(2);
-  e.initialState(rng, y.data());
-  Workspace ws = e.makeWorkspace();
-  DelayBank none = e.makeDelayBank(0.01);
-  SolverOptions opt;
-  opt.rtol = 1e-11;
-  opt.atol = 1e-16;
-  CvodeDriver d(2, opt, [&](double t, const double* yy, double* yd) {
-    e.evaluate(t, yy, none, nullptr, ws, yd);
-    return 0;
-  });
-  d.reinit(0, y.data());
+  TreeRun run(b, 1e-11, 1e-16);
   const double T = 2 * M_PI * std::sqrt(0.7 / 9.81);
-  while (!d.reachedStop()) d.step(T);
+  const double* y = run.to(T);
   // After one small-angle period the angle is back to 1e-4 (amplitude error O(θ0²) ≈ 1e-9).
-  CHECK(d.y()[0] == doctest::Approx(1e-4).epsilon(1e-6));
+  CHECK(y[0] == doctest::Approx(1e-4).epsilon(1e-6));
 }
 
 TEST_CASE("a ball joint's rotational spring is the gradient of ½k|φ|², φ the rotation from its rest") {
@@ -193,26 +215,13 @@ TEST_CASE("a ball joint's rotational spring is the gradient of ½k|φ|², φ the
       r = sp.rest * Eigen::Quaterniond(Eigen::AngleAxisd(0.45 * trial, axis));
     }
     const double q[4] = {r.w(), r.x(), r.y(), r.z()};
-    std::vector<double> u(3, 0.0);
-    ForceBuffer f("springs", 3, 1);
-    mb.springForces(q, u.data(), f);
-    const double h = 1e-6;
-    for (int axis = 0; axis < 3; ++axis) {
-      // q' = (1, dθ/2) ⊗ q for dθ = ±h along the axis (rotation of M in F, expressed in F).
-      double dq[2][4];
-      for (int sgn = 0; sgn < 2; ++sgn) {
-        Eigen::Vector3d a = Eigen::Vector3d::Zero();
-        a[axis] = sgn ? -h : h;
-        const Eigen::Quaterniond rp = Eigen::Quaterniond(Eigen::AngleAxisd(a.norm(), a.normalized())) * r;
-        dq[sgn][0] = rp.w();
-        dq[sgn][1] = rp.x();
-        dq[sgn][2] = rp.y();
-        dq[sgn][3] = rp.z();
-      }
-      const double dV = (mb.springPotential(dq[0]) - mb.springPotential(dq[1])) / (2 * h);
-      // Central difference, h = 1e-6: truncation ~h²·k, rounding ~1e-16·V/h: both below 1e-8.
-      CHECK(std::abs(f.mobility[axis] + dV) <= 1e-8);
-      if (trial == 0) CHECK(std::abs(f.mobility[axis]) < 1e-15);
+    const std::vector<double> u(3, 0.0);
+    checkBallGradientOf([&](const double* qq, ForceBuffer& f) { mb.springForces(qq, u.data(), f); },
+                        [&](const double* qq) { return mb.springPotential(qq); }, q);
+    if (trial == 0) {
+      ForceBuffer f("springs", 3, 1);
+      mb.springForces(q, u.data(), f);
+      for (int axis = 0; axis < 3; ++axis) CHECK(std::abs(f.mobility[axis]) < 1e-15);
     }
     // The damping adds −c·u, the joint's angular velocity in F.
     BodyDescription bd = b;
@@ -244,26 +253,10 @@ TEST_CASE("a ball spring about a principal axis swings as θ0·cos(ωt), ω = sq
   const Eigen::AngleAxisd start(sp.rest * Eigen::Quaterniond(Eigen::AngleAxisd(theta0, Eigen::Vector3d::UnitX())));
   s.initial_rotation = start.angle() * start.axis();
   b.segments.push_back(s);
-  Engine e(std::make_unique<Multibody>(b));
-  e.finalize();
-  std::mt19937_64 rng(1);
-  std::vector<double> y(e.stateSize());
-  e.initialState(rng, y.data());
-  Workspace ws = e.makeWorkspace();
-  DelayBank none = e.makeDelayBank(0.01);
-  SolverOptions opt;
-  opt.rtol = 1e-11;
-  opt.atol = 1e-13;
-  CvodeDriver d(y.size(), opt, [&](double t, const double* yy, double* yd) {
-    e.evaluate(t, yy, none, nullptr, ws, yd);
-    return 0;
-  });
-  d.reinit(0, y.data());
+  TreeRun run(b, 1e-11, 1e-13);
   const double w = std::sqrt(k / Ix);
   for (double t : {0.3, 0.61, 1.7}) {
-    do d.step(t);
-    while (!d.reachedStop());
-    const double* q = d.y();
+    const double* q = run.to(t);
     const Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
     const Eigen::AngleAxisd rel(sp.rest.conjugate() * r.normalized());
     // The rotation stays about the body's x axis, by the signed angle θ0·cos(ωt).
