@@ -50,16 +50,20 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--stiffness", type=float, required=True)
     ap.add_argument("--damping", type=float, default=0.0)
+    ap.add_argument("--include", action="store_true",
+                    help="write a file to `include` (no extends line): the springs alone")
     ap.add_argument("--scale", choices=["none", "mass"], default="none",
                     help="mass: K and C times the child segment's mass / 0.01 kg")
     a = ap.parse_args()
     if a.stiffness < 0 or a.damping < 0:
         sys.exit("stiffness and damping must be >= 0")
     segs = segments_of(a.base)
-    lines = [f"# Passive joint springs at the initial posture over {os.path.basename(a.base)}: "
+    lines = [f"# Passive joint springs at the initial posture of {os.path.basename(a.base)}'s joints: "
              f"k = {a.stiffness:g} N·m/rad, c = {a.damping:g} N·m·s/rad (scale: {a.scale}).",
-             f"# Written by tools/joint_stiffness_variant.py; a study, not the model.",
-             f'extends = "{os.path.relpath(os.path.abspath(a.base), os.path.dirname(os.path.abspath(a.out)))}"', ""]
+             "# Written by `python3 tools/joint_stiffness_variant.py " + " ".join(sys.argv[1:]) + "`."]
+    if not a.include:
+        lines.append(f'extends = "{os.path.relpath(os.path.abspath(a.base), os.path.dirname(os.path.abspath(a.out)))}"')
+    lines.append("")
     n = 0
     for s in segs:
         parent = s.get("parent", "ground")

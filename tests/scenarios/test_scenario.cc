@@ -455,7 +455,8 @@ TEST_CASE("the alive fetus's named variants differ from their scenario in their 
   const std::map<std::string, std::map<std::string, std::string>> variants = {
       {"m12_low", {{"neuro.g_alpha", "0.02"}, {"neuro.g_no", "0.01"}}},
       {"m12_high", {{"neuro.g_alpha", "0.06"}, {"neuro.g_no", "0.03"}}},
-      {"m10_start", {{"neuro.osc_start", "uniform"}, {"muscles.natural_length", "initial"}, {"muscles.spindles", "solver"}}}};
+      {"m10_start", {{"neuro.osc_start", "uniform"}, {"muscles.natural_length", "initial"}, {"muscles.spindles", "solver"}}},
+      {"free_joints", {{"model.file", "LAYOUT_FREE"}}}};
   for (const char* layout : {"tpd", "uniform"}) {
     const Scenario base = Scenario::fromFile(dir + "fetus_alive_" + layout + ".toml");
     for (const auto& [name, keys] : variants) {
@@ -463,7 +464,13 @@ TEST_CASE("the alive fetus's named variants differ from their scenario in their 
       INFO(what);
       const Scenario v = Scenario::fromFile(dir + "fetus_alive_" + layout + "_" + name + ".toml");
       Scenario expect = base;
-      for (const auto& [key, value] : keys) expect.set(key + "=" + value);  // a bare word is a string
+      for (const auto& [key, value] : keys) {
+        // The model file, as the variant's own relative path resolves it.
+        const std::string v = value == "LAYOUT_FREE"
+                                  ? std::string(FETALSIM_MODEL_DIR) + "/fetus/alive_" + layout + "_free_joints.toml"
+                                  : value;
+        expect.set(key + "=" + v);  // a bare word is a string
+      }
       // Equal but for the first line, which names the source file.
       const auto body = [](const std::string& t) { return t.substr(t.find('\n')); };
       CHECK(body(v.toToml()) == body(expect.toToml()));
