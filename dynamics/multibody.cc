@@ -238,6 +238,24 @@ std::string Multibody::summary() const {
   os << segments() << " segments, " << nu() << " DOF (nq " << nq() << "); joints: " << n[1]
      << " pin, " << n[2] << " universal, " << n[3] << " ball, " << n[4] << " free, " << n[0]
      << " weld";
+  // Joint springs: how many joints have one, and their stiffnesses' range.
+  int sprung = 0;
+  double k_lo = 0, k_hi = 0;
+  for (const Segment& s : impl_->body.segments) {
+    std::vector<double> ks;
+    for (const JointSpring& sp : s.springs) ks.push_back(sp.stiffness);
+    for (const BallSpring& sp : s.ball_springs) ks.push_back(sp.stiffness);
+    if (ks.empty()) continue;
+    const auto [lo, hi] = std::minmax_element(ks.begin(), ks.end());
+    k_lo = sprung ? std::min(k_lo, *lo) : *lo;
+    k_hi = sprung ? std::max(k_hi, *hi) : *hi;
+    ++sprung;
+  }
+  if (sprung > 0) {
+    os << "; springs on " << sprung << (sprung == 1 ? " joint" : " joints") << ", k " << k_lo;
+    if (k_hi > k_lo) os << "-" << k_hi;
+    os << " N·m/rad";
+  }
   return os.str();
 }
 

@@ -507,6 +507,7 @@ TEST_CASE("joint springs: a ball's rotational spring and rest = initial, read fr
   CHECK(std::abs(std::abs(bs.rest.dot(z30)) - 1) < 1e-14);
   // At the initial rotation it pulls nothing; a rest given as a rotation does.
   dynamics::Multibody mb(md.body);
+  CHECK(contains(mb.summary(), "; springs on 1 joint, k 0.2 N·m/rad"));
   std::vector<double> q(mb.nq()), u(mb.nu(), 0.0);
   mb.initialState(q.data(), u.data());
   dynamics::ForceBuffer f("springs", 3, 1);
