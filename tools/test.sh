@@ -32,7 +32,10 @@ cmake -S . -B build-san -DCMAKE_BUILD_TYPE=Sanitize \
 cmake --build build-san -j"$(nproc)" >> build-san.log 2>&1 || { tail -60 build-san.log; exit 1; }
 echo "built build-san/ with ASan/LSan/UBSan in $(( $(date +%s) - start )) s (log: build-san.log)"
 # A guard against flags that stopped reaching the link: a run without the runtimes finds nothing.
-ldd build-san/fetalsim | grep -q libasan || { echo "build-san/fetalsim is not linked with ASan"; exit 1; }
+# Not `ldd | grep -q`: under pipefail, grep -q leaving at the first match can end ldd with
+# SIGPIPE and fail the guard on a build that is linked (it did, once, in CI).
+ldd build-san/fetalsim > build-san/ldd.txt
+grep -q libasan build-san/ldd.txt || { echo "build-san/fetalsim is not linked with ASan"; exit 1; }
 # halt_on_error and abort_on_error: the first finding ends the process with a non-zero exit
 # (a crash for the command-line tests' exit-code checks, a failure for ctest).
 # detect_leaks=1 checks at every exit; an exit through _exit (the --abort-after-checkpoint

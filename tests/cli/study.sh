@@ -74,7 +74,7 @@ expect missing_scenario "nope.toml" -- "$FETALSIM" study integrators "$tmp/nope.
 expect bad_rtol "'solver.rtol' = 5.0 is out of range" -- \
   "$FETALSIM" study integrators "$SCENARIO" --out "$tmp/b5" --rtols 1e-6,5
 # A family this build lacks is skipped with a note; asking for nothing but such families is an error.
-if ! "$FETALSIM" keys | grep -q "semi_implicit_euler"; then
+if ! "$FETALSIM" keys | grep "semi_implicit_euler" > /dev/null; then
   expect only_absent "none of the families given (semi_implicit_euler" -- \
     "$FETALSIM" study integrators "$SCENARIO" --out "$tmp/b6" --methods semi_implicit_euler
 fi
