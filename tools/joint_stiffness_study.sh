@@ -7,7 +7,7 @@
 # in STARTS. Prints markdown tables (docs/results/joint_stiffness.md).
 # usage: bash tools/joint_stiffness_study.sh OUT ["K ..."] ["I_TONIC ..."] ["I_TONIC:K ..."]
 #   defaults: K 0 1e-4 3e-4 1e-3 3e-3 1e-2 3e-2 1e-1; I_tonic 0.6 0.8 1.0 1.2; starts 0.6:0
-#   0.6:1e-3 1.2:0 1.2:1e-1 (K 0 = the model as it is)
+#   0.6:1e-3 1.2:0 1.2:1e-1 (K 0 = the model without springs, alive_tpd_free_joints.toml)
 set -euo pipefail
 OUT="$1"
 KS="${2:-0 1e-4 3e-4 1e-3 3e-3 1e-2 3e-2 1e-1}"
@@ -16,10 +16,11 @@ STARTS="${4:-0.6:0 0.6:1e-3 1.2:0 1.2:1e-1}"
 SRC="$(cd "$(dirname "$0")/.." && pwd)"
 BENCH="${BENCH:-$SRC/build/bench/posture_stability}"
 SCEN="$SRC/scenarios/fetus_alive_tpd.toml"
-BASE="$SRC/models/fetus/alive_tpd.toml"
+# The variants add springs to the model without them (alive_tpd.toml has its own, 1e-3).
+BASE="$SRC/models/fetus/alive_tpd_free_joints.toml"
 mkdir -p "$OUT"
-model_for() {  # the model file for stiffness $1 (empty for 0: the scenario's own)
-  if [ "$1" = 0 ]; then return; fi
+model_for() {  # the model file for stiffness $1 (0: the model without springs)
+  if [ "$1" = 0 ]; then echo "$BASE"; return; fi
   python3 "$SRC/tools/joint_stiffness_variant.py" "$BASE" "$OUT/joints_k$1.toml" --stiffness "$1" > /dev/null
   echo "$OUT/joints_k$1.toml"
 }
