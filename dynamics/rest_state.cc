@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dynamics/root_finding.h"
+
 namespace fetalsim::dynamics {
 
 namespace {
@@ -32,24 +34,21 @@ UnitRest quiescentUnit(const UnitRestInputs& in) {
   const auto h = [&](double A) { return alphaOf(in, evaluate(in, A)) - A; };
   // h(0) >= 0 and h(1) <= 0 (A's image is in [0, 1]): scan upwards for the first sign change.
   constexpr int kScan = 2000;
-  double lo = 0.0, hi = 1.0;
-  if (h(0.0) > 0) {
+  double root = 0.0;
+  const double h0 = h(0.0);
+  if (h0 > 0) {
+    double lo = 0.0, h_lo = h0, hi = 1.0, h_hi = h(1.0);
     for (int k = 1; k <= kScan; ++k) {
-      const double A = static_cast<double>(k) / kScan;
-      if (h(A) <= 0) {
-        hi = A;
-        lo = static_cast<double>(k - 1) / kScan;
+      const double A = static_cast<double>(k) / kScan, h_A = h(A);
+      if (h_A <= 0) {
+        hi = A, h_hi = h_A;
         break;
       }
+      lo = A, h_lo = h_A;
     }
-    for (int k = 0; k < 200 && hi - lo > 1e-14; ++k) {
-      const double m = 0.5 * (lo + hi);
-      (h(m) > 0 ? lo : hi) = m;
-    }
-  } else {
-    hi = 0.0;
+    root = bracketedRoot(h, lo, hi, h_lo, h_hi, 1e-14);
   }
-  UnitRest r = evaluate(in, hi);
+  UnitRest r = evaluate(in, root);
   // Stability of the oscillator's fixed point: the Jacobian of (dv/dt, du/dt)·τ at (v, u),
   //   [[c·(1 − v²) − δ, −c], [1/c, −b/c]]: stable iff trace < 0 and det > 0.
   const auto& p = in.oscillator;

@@ -9,7 +9,7 @@
 //   a = u(150·A),  F̄ = F(a, l, v = 0)/Fmax,  Ib = F̄ (÷100 in nA),  S0 = clip(g_IaS0·Ia),
 //   I_muscle = g_S0NO·S0 + offset,  (v, u) = the oscillator's fixed point,  y_NO = clip(0.25·v + 0.34),
 //   A = clip(y_NO + g_Iaα·Ia + g_Ibα·Ib).
-// The lowest root of A − G(A) on [0, 1] is taken (a scan from A = 0, then bisection to 1e-14):
+// The lowest root of A − G(A) on [0, 1] is taken (a scan from A = 0, then Brent's method to 1e-14):
 // the state the circuit reaches from silence. Whether the oscillator is stable there is a
 // separate question (MODEL.md: silent for I_muscle ≳ 5); `oscillator_stable` reports it.
 

@@ -19,6 +19,7 @@
 #include "dynamics/linear_delay_block.h"
 #include "dynamics/muscle_bank_block.h"
 #include "dynamics/rest_state.h"
+#include "dynamics/root_finding.h"
 #include "scenarios/muscle_geometry.h"
 #include "dynamics/skin_block.h"
 #include "dynamics/spinal_circuit_block.h"
@@ -67,7 +68,7 @@ UnitRestInputs unitRestInputs(const MuscleBankParams& mp, const SpinalCircuitPar
 // F̂ the slack tone (an equality-constrained least-squares step, F = F̂ − D·Rᵀ·(R·D·Rᵀ)⁺·R·F̂,
 // D = diag(F̂²)); tensions below the lowest the unit can hold (its tone at l = l_lo) are fixed
 // there and the step repeated on the others. Then each muscle's l solves F_j(l) = F_j (the
-// quiescent tension rises with l; bisection on [l_lo, l_hi]), and L0 = L_initial / l.
+// quiescent tension rises with l; Brent's method on [l_lo, l_hi]), and L0 = L_initial / l.
 // Returns the largest |τ_k| left (N·m) and counts the muscles held at a bound.
 double balanceTone(const ModelDescription& md, const Multibody& mb, MuscleBankParams& mp, const SpinalCircuitParams& cp,
                    std::size_t* at_bound) {
@@ -115,13 +116,10 @@ double balanceTone(const ModelDescription& md, const Multibody& mb, MuscleBankPa
   for (std::size_t j = 0; j < n; ++j) {
     if (own_l0[j]) continue;
     const double target = F(static_cast<Eigen::Index>(j));
-    double lo = l_lo, hi = l_hi;
-    for (int it = 0; it < 100 && hi - lo > 1e-15; ++it) {
-      const double m = 0.5 * (lo + hi);
-      (tension(j, m) < target ? lo : hi) = m;
-    }
+    const auto excess = [&](double l) { return tension(j, l) - target; };
+    const double l = bracketedRoot(excess, l_lo, l_hi, Fmin(static_cast<Eigen::Index>(j)) - target,
+                                   Fmax(static_cast<Eigen::Index>(j)) - target, 1e-15);
     MuscleSpec& ms = mp.muscles[j];
-    const double l = 0.5 * (lo + hi);
     ms.params.l0 *= ms.l_init / l;  // L_initial / l
     ms.l_init = l;
   }

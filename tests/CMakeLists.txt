@@ -7,6 +7,7 @@ add_executable(fetalsim_tests
   dynamics/test_solver_tolerances.cc
   dynamics/test_delay_bank.cc
   dynamics/test_tactile_drive.cc
+  dynamics/test_root_finding.cc
   dynamics/test_integrators.cc
   dynamics/test_measures.cc
   dynamics/test_multibody.cc
