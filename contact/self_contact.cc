@@ -3,6 +3,7 @@
 #include "contact/triangle_distance.h"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -388,6 +389,11 @@ SelfContactScratch SelfContact::makeScratch() const {
   s.touched.assign(faces_, 0);
   s.n_touched = 0;
   s.last_p_self = nullptr;
+  s.pair_index.assign(allowed_.size(), 0);
+  s.geometry.assign(2 * allowed_.size(), SelfContactScratch::PairGeometry{});
+  // One entry per face: a face inside two skins at once is rare; a pool that overflows only
+  // leaves the pairs beyond it uncached.
+  for (auto& pool : s.pool) pool.assign(faces_, SelfContactScratch::InsideFace{});
   return s;
 }
 
@@ -409,12 +415,14 @@ void SelfContact::findCandidates(const PartMotion* motion, SelfContactScratch& s
     }
   }
   std::size_t n = 0;
-  for (const auto& [a, b] : allowed_) {
+  for (std::size_t k = 0; k < allowed_.size(); ++k) {
+    const auto [a, b] = allowed_[k];
     const double* ba = &s.box_W[6 * a];
     const double* bb = &s.box_W[6 * b];
     if (ba[0] <= bb[3] && bb[0] <= ba[3] && ba[1] <= bb[4] && bb[1] <= ba[4] && ba[2] <= bb[5] && bb[2] <= ba[5]) {
       s.pairs[2 * n] = a;
       s.pairs[2 * n + 1] = b;
+      s.pair_index[n] = static_cast<int>(k);
       ++n;
     }
   }
@@ -439,12 +447,16 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
     s.last_p_self = out.p_self;
   }
   s.n_touched = 0;
+  ++s.epoch;
+  s.pool_used[1 - s.pool_last] = 0;
   SelfContactTotals tot;
   for (std::size_t c = 0; c < s.candidates; ++c) {
     const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
-    oneWay(a, b, motion, p, out, tot, s);
-    oneWay(b, a, motion, p, out, tot, s);
+    const std::size_t k = static_cast<std::size_t>(s.pair_index[c]);
+    oneWay(a, b, motion, p, out, tot, s, s.geometry[2 * k]);
+    oneWay(b, a, motion, p, out, tot, s, s.geometry[2 * k + 1]);
   }
+  s.pool_last = 1 - s.pool_last;
   return tot;
 }
 
@@ -476,14 +488,12 @@ bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const Pa
 // ≤ h), plus one spacing for the swept (not exact) node distances away from the surface and one
 // for the tricubic interpolant used near it (it stays within a fraction of a spacing of the
 // trilinear one there).
-template <class Visit>
-void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
-                              const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit) const {
+template <class Inside>
+void SelfContact::insidePoints(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
+                               SelfContactTotals* counters, Inside&& inside) const {
   const Part& B = parts_[b];
-  const double *RA = motion[a].R_WB, *RB = motion[b].R_WB, *pA = motion[a].p_WB, *pB = motion[b].p_WB;
   double R[9], t[3];  // R_BA (row-major), t_BA
   if (S.size == 0 || !relativePose(S, B, motion[a], motion[b], R, t)) return;
-  const double *wA = motion[a].w_WB, *wB = motion[b].w_WB, *vA = motion[a].v_WB, *vB = motion[b].v_WB;
   const double* cx = S.rows.data();
   const double* cy = cx + S.size;
   const double* cz = cy + S.size;
@@ -514,36 +524,56 @@ void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size
       int tri;
       const double phi = B.sdf.query(x, g, &tri);
       if (!(phi < 0)) continue;
-      const double delta = -phi;
-      // Ground: the gradient, the point, and the velocities of the point on A and on B.
-      double gw[3], c[3], rA[3], rB[3];
-      for (int i = 0; i < 3; ++i) {
-        gw[i] = RB[3 * i] * g[0] + RB[3 * i + 1] * g[1] + RB[3 * i + 2] * g[2];
-        rA[i] = RA[3 * i] * cx[f] + RA[3 * i + 1] * cy[f] + RA[3 * i + 2] * cz[f];
-        c[i] = pA[i] + rA[i];
-        rB[i] = c[i] - pB[i];
-      }
-      const double dv[3] = {vA[0] + wA[1] * rA[2] - wA[2] * rA[1] - (vB[0] + wB[1] * rB[2] - wB[2] * rB[1]),
-                            vA[1] + wA[2] * rA[0] - wA[0] * rA[2] - (vB[1] + wB[2] * rB[0] - wB[0] * rB[2]),
-                            vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
-      const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
-      const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
-      visit(f, delta, pr, gw, rA, rB, tri);
+      inside(f, phi, g, tri);
     }
   }
+}
+
+template <class Visit>
+void SelfContact::contactAt(const ContactPointSet& S, std::size_t f, double phi, const double* g, int tri,
+                            const PartMotion& ma, const PartMotion& mb, const SelfContactParams& prm, Visit&& visit) {
+  const double *RA = ma.R_WB, *RB = mb.R_WB, *pA = ma.p_WB, *pB = mb.p_WB;
+  const double *wA = ma.w_WB, *wB = mb.w_WB, *vA = ma.v_WB, *vB = mb.v_WB;
+  const double* cx = S.rows.data();
+  const double* cy = cx + S.size;
+  const double* cz = cy + S.size;
+  const double delta = -phi;
+  // Ground: the gradient, the point, and the velocities of the point on A and on B.
+  double gw[3], c[3], rA[3], rB[3];
+  for (int i = 0; i < 3; ++i) {
+    gw[i] = RB[3 * i] * g[0] + RB[3 * i + 1] * g[1] + RB[3 * i + 2] * g[2];
+    rA[i] = RA[3 * i] * cx[f] + RA[3 * i + 1] * cy[f] + RA[3 * i + 2] * cz[f];
+    c[i] = pA[i] + rA[i];
+    rB[i] = c[i] - pB[i];
+  }
+  const double dv[3] = {vA[0] + wA[1] * rA[2] - wA[2] * rA[1] - (vB[0] + wB[1] * rB[2] - wB[2] * rB[1]),
+                        vA[1] + wA[2] * rA[0] - wA[0] * rA[2] - (vB[1] + wB[2] * rB[0] - wB[0] * rB[2]),
+                        vA[2] + wA[0] * rA[1] - wA[1] * rA[0] - (vB[2] + wB[0] * rB[1] - wB[1] * rB[0])};
+  const double delta_dot = -(gw[0] * dv[0] + gw[1] * dv[1] + gw[2] * dv[2]);
+  const double pr = prm.stiffness * delta * std::max(0.0, 1.0 + prm.damping * delta_dot);
+  visit(f, delta, pr, gw, rA, rB, tri);
+}
+
+template <class Visit>
+void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
+                              const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit) const {
+  insidePoints(S, a, b, motion, counters, [&](std::size_t f, double phi, const double* g, int tri) {
+    contactAt(S, f, phi, g, tri, motion[a], motion[b], prm, visit);
+  });
 }
 
 // Faces of A inside B: a face at centroid c (ground) with depth δ gets f = ½·p·A·∇φ_B on A at
 // c and −f on B at c.
 void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
-                         const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const {
+                         const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s,
+                         SelfContactScratch::PairGeometry& cache) const {
   const Part& A = parts_[a];
   const Part& B = parts_[b];
   const double* area = A.faces.rows.data() + 3 * A.faces.size;
   double F[3] = {0, 0, 0}, TA[3] = {0, 0, 0}, TB[3] = {0, 0, 0};  // force on A; torques about p_A, p_B
   bool touched_pair = false;
-  narrowPhase(A.faces, a, b, motion, prm, &tot,
-              [&](std::size_t f, double delta, double pr, const double* gw, const double* rA, const double* rB, int tri) {
+  const auto visit = [&](std::size_t f, double delta, double pr, const double* gw, const double* rA, const double* rB,
+                         int tri) {
                 const double Af = area[f];
                 tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
                 if (!(pr > 0)) return;
@@ -570,7 +600,54 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
                 TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
                 TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
                 TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
-              });
+  };
+  // The geometry: replayed if both parts are where they were at the last evaluation, else
+  // found afresh (and kept for the next one). Either way the same faces, in the same order,
+  // with the same depths and gradients: the same arithmetic follows, bit for bit.
+  const PartMotion &ma = motion[a], &mb = motion[b];
+  double pose[24];
+  std::copy(ma.R_WB, ma.R_WB + 9, pose);
+  std::copy(ma.p_WB, ma.p_WB + 3, pose + 9);
+  std::copy(mb.R_WB, mb.R_WB + 9, pose + 12);
+  std::copy(mb.p_WB, mb.p_WB + 3, pose + 21);
+  const int cur = 1 - s.pool_last;
+  std::vector<SelfContactScratch::InsideFace>& pool = s.pool[cur];
+  std::size_t& used = s.pool_used[cur];
+  const std::size_t begin = used;
+  if (cache.epoch != 0 && cache.epoch + 1 == s.epoch && std::memcmp(cache.pose, pose, sizeof pose) == 0) {
+    tot.tested += cache.tested;
+    tot.in_box += cache.in_box;
+    const bool fits = used + cache.count <= pool.size();
+    const SelfContactScratch::InsideFace* kept = s.pool[s.pool_last].data() + cache.begin;
+    for (std::size_t i = 0; i < cache.count; ++i) {
+      const SelfContactScratch::InsideFace& e = kept[i];
+      if (fits) pool[used++] = e;
+      contactAt(A.faces, e.f, e.phi, e.g, e.tri, ma, mb, prm, visit);
+    }
+    cache.epoch = fits ? s.epoch : 0;
+    cache.begin = begin;
+  } else {
+    const std::size_t tested = tot.tested, in_box = tot.in_box;
+    bool fits = true;
+    insidePoints(A.faces, a, b, motion, &tot, [&](std::size_t f, double phi, const double* g, int tri) {
+      if (fits && used < pool.size())
+        pool[used++] = {static_cast<std::uint32_t>(f), static_cast<std::int32_t>(tri), phi, {g[0], g[1], g[2]}};
+      else
+        fits = false;
+      contactAt(A.faces, f, phi, g, tri, ma, mb, prm, visit);
+    });
+    if (fits) {
+      std::copy(pose, pose + 24, cache.pose);
+      cache.epoch = s.epoch;
+      cache.begin = begin;
+      cache.count = used - begin;
+      cache.tested = tot.tested - tested;
+      cache.in_box = tot.in_box - in_box;
+    } else {
+      cache.epoch = 0;
+      used = begin;
+    }
+  }
   if (!touched_pair) return;
   double* fa = out.part_force + 6 * a;
   double* fb = out.part_force + 6 * b;

@@ -25,6 +25,7 @@
 
 #include <cstddef>
 #include <utility>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -86,7 +87,30 @@ struct SelfContactParams {
 struct SelfContactScratch {
   std::vector<double> box_W;  ///< per part: min xyz, max xyz (ground)
   std::vector<int> pairs;     ///< candidate pairs: part a, part b
+  std::vector<int> pair_index;  ///< per candidate pair: its index in SelfContact::allowedPairs()
   std::size_t candidates = 0;
+  /// The narrow phase's geometry of the last evaluation, per direction of each allowed pair
+  /// (2k: a in b, 2k + 1: b in a): the two parts' poses it was computed at, and the faces found
+  /// inside with their depth, gradient and triangle. An evaluation at the same two poses, bit
+  /// for bit, replays it and computes only what depends on the velocities: the finite-difference
+  /// columns of a Newton Jacobian move few segments, or none (the speeds' columns). The faces
+  /// live in two pools, the last evaluation's and the one being written (a pair found again is
+  /// copied across); a pool that would overflow leaves its pair uncached. Nothing allocates.
+  struct InsideFace {
+    std::uint32_t f;  ///< place in the point set's cluster order
+    std::int32_t tri;
+    double phi, g[3];
+  };
+  struct PairGeometry {
+    double pose[24];        ///< R_WB and p_WB of both parts
+    std::uint64_t epoch = 0;  ///< the evaluation that wrote it (0: never)
+    std::size_t begin = 0, count = 0, tested = 0, in_box = 0;
+  };
+  std::vector<PairGeometry> geometry;
+  std::vector<InsideFace> pool[2];
+  std::size_t pool_used[2] = {0, 0};
+  int pool_last = 0;        ///< the pool the last evaluation wrote (its entries' epoch: `epoch`)
+  std::uint64_t epoch = 0;  ///< evaluations of calcDepths so far
   std::vector<std::size_t> touched;  ///< faces with p_self > 0 at the last calcDepths (capacity: all faces)
   std::size_t n_touched = 0;
   const double* last_p_self = nullptr;  ///< the outputs of the last calcDepths (null: none yet)
@@ -205,9 +229,19 @@ class SelfContact {
   template <class Visit>
   void narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
                    const SelfContactParams& p, SelfContactTotals* counters, Visit&& visit) const;
+  // The geometric half of narrowPhase: inside(f, phi, g, tri) for each point of S inside b
+  // (g in b's frame).
+  template <class Inside>
+  void insidePoints(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
+                    SelfContactTotals* counters, Inside&& inside) const;
+  // Its other half for one point: the velocities, the pressure law and visit.
+  template <class Visit>
+  static void contactAt(const ContactPointSet& S, std::size_t f, double phi, const double* g, int tri,
+                        const PartMotion& ma, const PartMotion& mb, const SelfContactParams& prm, Visit&& visit);
   // Faces of part a inside part b: adds into out and the totals.
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
-              const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s) const;
+              const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s,
+              SelfContactScratch::PairGeometry& cache) const;
 
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;

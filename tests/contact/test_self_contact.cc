@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -275,6 +276,59 @@ TEST_CASE("self-contact: reusing outputs and scratch gives what fresh ones give,
     SelfContact::touchedFaces(s, &n);
     CHECK(n == tot.faces);
     if (z < 0.03) CHECK(tot.faces > 10);
+  }
+}
+
+TEST_CASE("self-contact: the geometry kept from the last evaluation gives what a fresh one gives, bit for bit") {
+  // Three skins, the first touching both others. A sequence as a Newton Jacobian's difference quotients
+  // makes it: the same poses with other velocities (every pair's geometry replayed), one part
+  // moved (its pairs found afresh, the third pair replayed), the poses back, a pair's boxes
+  // apart and together again. Each evaluation against a fresh scratch at the same motion.
+  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
+  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
+  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
+  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002);
+  Motion m[3];
+  m[1].p = Eigen::Vector3d(0.025, 0.003, 0.001);
+  m[1].R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 0, 0)).toRotationMatrix();
+  m[2].p = Eigen::Vector3d(-0.03, 0.004, -0.002);
+  SelfContactScratch s = sc.makeScratch();
+  Out out(sc.faces(), 3);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d p1 = m[1].p;
+  int step = 0;
+  for (const double dx : {0.0, 0.0, 1e-7, 0.0, 0.0, 0.05, 0.0, 0.0}) {
+    INFO("evaluation " << step++ << ", part 1 moved by " << dx);
+    m[1].p = p1 + Eigen::Vector3d(dx, 0, 0);
+    for (Motion& k : m) {
+      k.w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+      k.v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+    }
+    const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+    std::fill(out.force.begin(), out.force.end(), 0.0);
+    const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
+    SelfContactScratch fresh_s = sc.makeScratch();
+    Out fresh(sc.faces(), 3);
+    const SelfContactTotals fresh_tot = sc.calc(mo, SelfContactParams{}, fresh_s, fresh.view());
+    CHECK(out.p_self == fresh.p_self);
+    CHECK(out.other == fresh.other);
+    CHECK(out.region == fresh.region);
+    CHECK(out.force == fresh.force);
+    CHECK(tot.faces == fresh_tot.faces);
+    CHECK(tot.energy == fresh_tot.energy);
+    CHECK(tot.force == fresh_tot.force);
+    CHECK(tot.tested == fresh_tot.tested);
+    CHECK(tot.in_box == fresh_tot.in_box);
+    if (dx == 0.0) {  // part 0 touches part 1 (moved) and part 2 (not)
+      std::set<std::pair<int, int>> touching;
+      for (std::size_t f = 0; f < sc.faces(); ++f) {
+        const int part = f < e.faces.size() ? 0 : f < e.faces.size() + c.faces.size() ? 1 : 2;
+        if (out.p_self[f] > 0) touching.insert({std::min(part, out.other[f]), std::max(part, out.other[f])});
+      }
+      CHECK(touching.count({0, 1}) == 1);
+      CHECK(touching.count({0, 2}) == 1);
+    }
   }
 }
 
