@@ -32,6 +32,27 @@ struct Out {
   SelfContactOutput view() { return {p_self.data(), other.data(), region.data(), force.data()}; }
 };
 
+// sc.calc with the kept scratch s into out (its forces zeroed first), and with a fresh scratch
+// into fresh outputs: every output and total must agree bit for bit. Returns the kept totals.
+SelfContactTotals calcAgainstFresh(const SelfContact& sc, const PartMotion* mo, std::size_t parts,
+                                   SelfContactScratch& s, Out& out) {
+  std::fill(out.force.begin(), out.force.end(), 0.0);
+  const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
+  SelfContactScratch fresh_s = sc.makeScratch();
+  Out fresh(sc.faces(), parts);
+  const SelfContactTotals fresh_tot = sc.calc(mo, SelfContactParams{}, fresh_s, fresh.view());
+  CHECK(out.p_self == fresh.p_self);
+  CHECK(out.other == fresh.other);
+  CHECK(out.region == fresh.region);
+  CHECK(out.force == fresh.force);
+  CHECK(tot.faces == fresh_tot.faces);
+  CHECK(tot.energy == fresh_tot.energy);
+  CHECK(tot.force == fresh_tot.force);
+  CHECK(tot.tested == fresh_tot.tested);
+  CHECK(tot.in_box == fresh_tot.in_box);
+  return tot;
+}
+
 // Distance from x to a capsule along z (cap centres at ±l/2, radius r).
 double capsuleDistance(const Eigen::Vector3d& x, double r, double l) {
   const double z = std::clamp(x.z(), -l / 2, l / 2);
@@ -262,16 +283,7 @@ TEST_CASE("self-contact: reusing outputs and scratch gives what fresh ones give,
     ms.p = Eigen::Vector3d(0.0011, -0.0004, z);
     ms.v = Eigen::Vector3d(0.0, 0.0, -0.01);
     const PartMotion mo[2] = {mb.view(), ms.view()};
-    std::fill(out.force.begin(), out.force.end(), 0.0);
-    const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
-    SelfContactScratch fresh_s = sc.makeScratch();
-    Out fresh(sc.faces(), 2);
-    const SelfContactTotals fresh_tot = sc.calc(mo, SelfContactParams{}, fresh_s, fresh.view());
-    CHECK(out.p_self == fresh.p_self);
-    CHECK(out.other == fresh.other);
-    CHECK(out.region == fresh.region);
-    CHECK(out.force == fresh.force);
-    CHECK(tot.faces == fresh_tot.faces);
+    const SelfContactTotals tot = calcAgainstFresh(sc, mo, 2, s, out);
     std::size_t n = 0;
     SelfContact::touchedFaces(s, &n);
     CHECK(n == tot.faces);
@@ -306,20 +318,7 @@ TEST_CASE("self-contact: the geometry kept from the last evaluation gives what a
       k.v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
     }
     const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
-    std::fill(out.force.begin(), out.force.end(), 0.0);
-    const SelfContactTotals tot = sc.calc(mo, SelfContactParams{}, s, out.view());
-    SelfContactScratch fresh_s = sc.makeScratch();
-    Out fresh(sc.faces(), 3);
-    const SelfContactTotals fresh_tot = sc.calc(mo, SelfContactParams{}, fresh_s, fresh.view());
-    CHECK(out.p_self == fresh.p_self);
-    CHECK(out.other == fresh.other);
-    CHECK(out.region == fresh.region);
-    CHECK(out.force == fresh.force);
-    CHECK(tot.faces == fresh_tot.faces);
-    CHECK(tot.energy == fresh_tot.energy);
-    CHECK(tot.force == fresh_tot.force);
-    CHECK(tot.tested == fresh_tot.tested);
-    CHECK(tot.in_box == fresh_tot.in_box);
+    calcAgainstFresh(sc, mo, 3, s, out);
     if (dx == 0.0) {  // part 0 touches part 1 (moved) and part 2 (not)
       std::set<std::pair<int, int>> touching;
       for (std::size_t f = 0; f < sc.faces(); ++f) {
