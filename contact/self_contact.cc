@@ -574,32 +574,32 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
   bool touched_pair = false;
   const auto visit = [&](std::size_t f, double delta, double pr, const double* gw, const double* rA, const double* rB,
                          int tri) {
-                const double Af = area[f];
-                tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
-                if (!(pr > 0)) return;
-                touched_pair = true;
-                const std::size_t gf = A.first_face + A.faces.index[f];
-                if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
-                  out.other_segment[gf] = B.segment;
-                  out.other_region[gf] = tri >= 0 && static_cast<std::size_t>(tri) < B.face_region.size()
-                                             ? B.face_region[static_cast<std::size_t>(tri)]
-                                             : -1;
-                }
-                if (out.p_self[gf] == 0) {
-                  ++tot.faces;
-                  s.touched[s.n_touched++] = gf;
-                }
-                out.p_self[gf] += pr;
-                tot.force += pr * Af;
-                const double k = 0.5 * pr * Af;
-                const double fw[3] = {k * gw[0], k * gw[1], k * gw[2]};
-                F[0] += fw[0], F[1] += fw[1], F[2] += fw[2];
-                TA[0] += rA[1] * fw[2] - rA[2] * fw[1];
-                TA[1] += rA[2] * fw[0] - rA[0] * fw[2];
-                TA[2] += rA[0] * fw[1] - rA[1] * fw[0];
-                TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
-                TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
-                TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
+    const double Af = area[f];
+    tot.energy += 0.25 * prm.stiffness * Af * delta * delta;
+    if (!(pr > 0)) return;
+    touched_pair = true;
+    const std::size_t gf = A.first_face + A.faces.index[f];
+    if (pr > out.p_self[gf]) {  // the deeper contact names the other skin
+      out.other_segment[gf] = B.segment;
+      out.other_region[gf] = tri >= 0 && static_cast<std::size_t>(tri) < B.face_region.size()
+                                 ? B.face_region[static_cast<std::size_t>(tri)]
+                                 : -1;
+    }
+    if (out.p_self[gf] == 0) {
+      ++tot.faces;
+      s.touched[s.n_touched++] = gf;
+    }
+    out.p_self[gf] += pr;
+    tot.force += pr * Af;
+    const double k = 0.5 * pr * Af;
+    const double fw[3] = {k * gw[0], k * gw[1], k * gw[2]};
+    F[0] += fw[0], F[1] += fw[1], F[2] += fw[2];
+    TA[0] += rA[1] * fw[2] - rA[2] * fw[1];
+    TA[1] += rA[2] * fw[0] - rA[0] * fw[2];
+    TA[2] += rA[0] * fw[1] - rA[1] * fw[0];
+    TB[0] += rB[1] * fw[2] - rB[2] * fw[1];
+    TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
+    TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
   };
   // The geometry: replayed if both parts are where they were at the last evaluation, else
   // found afresh (and kept for the next one). Either way the same faces, in the same order,

@@ -37,16 +37,16 @@ UnitRest quiescentUnit(const UnitRestInputs& in) {
   double root = 0.0;
   const double h0 = h(0.0);
   if (h0 > 0) {
-    double lo = 0.0, h_lo = h0, hi = 1.0, h_hi = h(1.0);
+    root = 1.0;  // the scan's last point, where h ≤ 0 always
+    double lo = 0.0, h_lo = h0;
     for (int k = 1; k <= kScan; ++k) {
       const double A = static_cast<double>(k) / kScan, h_A = h(A);
       if (h_A <= 0) {
-        hi = A, h_hi = h_A;
+        root = bracketedRoot(h, lo, A, h_lo, h_A, 1e-14);
         break;
       }
       lo = A, h_lo = h_A;
     }
-    root = bracketedRoot(h, lo, hi, h_lo, h_hi, 1e-14);
   }
   UnitRest r = evaluate(in, root);
   // Stability of the oscillator's fixed point: the Jacobian of (dv/dt, du/dt)·τ at (v, u),

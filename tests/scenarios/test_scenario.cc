@@ -466,10 +466,10 @@ TEST_CASE("the alive fetus's named variants differ from their scenario in their 
       Scenario expect = base;
       for (const auto& [key, value] : keys) {
         // The model file, as the variant's own relative path resolves it.
-        const std::string v = value == "LAYOUT_FREE"
-                                  ? std::string(FETALSIM_MODEL_DIR) + "/fetus/alive_" + layout + "_free_joints.toml"
-                                  : value;
-        expect.set(key + "=" + v);  // a bare word is a string
+        const std::string resolved = value == "LAYOUT_FREE"
+                                         ? std::string(FETALSIM_MODEL_DIR) + "/fetus/alive_" + layout + "_free_joints.toml"
+                                         : value;
+        expect.set(key + "=" + resolved);  // a bare word is a string
       }
       // Equal but for the first line, which names the source file.
       const auto body = [](const std::string& t) { return t.substr(t.find('\n')); };
