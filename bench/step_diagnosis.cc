@@ -46,14 +46,7 @@ int main(int argc, char** argv) {
   sc.setValue("output.checkpoint_interval", 0.0, "step_diagnosis");
   scenarios::CompiledModel cm = scenarios::compile(sc);
   const dynamics::Engine& e = *cm.engine;
-  // Names of the state components.
-  std::vector<std::string> names;
-  if (e.hasMultibody()) {
-    for (const auto& n : e.multibody().coordinateNames()) names.push_back("q:" + n);
-    for (const auto& n : e.multibody().speedNames()) names.push_back("u:" + n);
-  }
-  for (std::size_t b = 0; b < e.numBlocks(); ++b)
-    for (const auto& n : e.block(b).stateNames()) names.push_back(e.block(b).name() + ":" + n);
+  const std::vector<std::string> names = e.stateComponentNames();
   dynamics::Simulation sim(e, cm.settings, cm.seed);
   dynamics::MemorySink sink(e.outputGroups());
   dynamics::SolverStats before;
@@ -82,7 +75,8 @@ int main(int argc, char** argv) {
   };
   const double cpu0 = cpu();
   sim.run(sink, "", [&](double, double) {
-    ++count[sim.stepLimitingComponent()];
+    const std::size_t limiting = sim.stepLimitingComponent();
+    if (limiting < count.size()) ++count[limiting];
     const double h = sim.lastStep();
     if (h > 0) ++hist[static_cast<int>(std::floor(std::log2(h)))];
     ++steps;

@@ -34,6 +34,14 @@ void checkBodyDescription(const BodyDescription& body) {
             throw std::invalid_argument(where + ": Euler-angle limit lower must be below upper");
         if (!(L.euler_lower[1] > -M_PI / 2 && L.euler_upper[1] < M_PI / 2))
           throw std::invalid_argument(where + ": the middle Euler-angle limits must lie within (-pi/2, pi/2)");
+      } else if (s.joint == JointType::Ball && L.elliptic_swing) {
+        if (L.twist_axis < 0 || L.twist_axis > 2)
+          throw std::invalid_argument(where + ": the twist axis must be 0 (x), 1 (y) or 2 (z)");
+        for (int c = 0; c < 2; ++c)
+          if (!(L.swing_lower[c] >= -M_PI && L.swing_lower[c] < 0 && L.swing_upper[c] > 0 && L.swing_upper[c] <= M_PI))
+            throw std::invalid_argument(where + ": swing limits need -pi <= lower < 0 < upper <= pi");
+        if (!(L.min_twist < L.max_twist))
+          throw std::invalid_argument(where + ": ball limits need min_twist < max_twist");
       } else if (s.joint == JointType::Ball) {
         if (!(L.max_swing > 0 && L.max_swing <= M_PI) || !(L.min_twist < L.max_twist))
           throw std::invalid_argument(where + ": ball limits need 0 < max_swing <= pi and "

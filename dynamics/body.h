@@ -33,6 +33,17 @@ struct JointLimits {
   /// decomposition), radians.
   double max_swing = 0;
   double min_twist = 0, max_twist = 0;
+  /// ball, swing-twist about the axis twist_axis of F (0 x, 1 y, 2 z; the twist limits are
+  /// min_twist, max_twist about it) with a swing limit that depends on the swing's direction:
+  /// the swing rotation φ·n (n ⊥ the twist axis) is limited by the ellipse through the four
+  /// bounds swing_lower[i] < 0 < swing_upper[i] about the axes (twist_axis + 1 + i) mod 3, each
+  /// quadrant its own quarter ellipse (C¹ where they meet). Outside it, δ = φ − φ_lim(n), the
+  /// angle beyond the limit along the swing's own direction. Used when elliptic_swing is set
+  /// (max_swing is then ignored); regular over the whole range up to a swing of π.
+  bool elliptic_swing = false;
+  int twist_axis = 2;
+  Eigen::Vector2d swing_lower = Eigen::Vector2d::Zero();
+  Eigen::Vector2d swing_upper = Eigen::Vector2d::Zero();
   /// ball, instead of swing and twist: independent limits on the x-y-z Euler angles (a, b, c)
   /// of the joint's rotation R_FM = Rx(a)·Ry(b)·Rz(c), radians; b must stay within (-π/2, π/2),
   /// where the angles are defined.

@@ -616,7 +616,7 @@ SolverStats CvodeDriver::stats() const {
 
 std::size_t CvodeDriver::largestErrorComponent() const {
   N_Vector ele = N_VClone(h_->y), ewt = N_VClone(h_->y);
-  std::size_t best = 0;
+  std::size_t best = n_;
   if (CVodeGetEstLocalErrors(h_->mem, ele) == CV_SUCCESS && CVodeGetErrWeights(h_->mem, ewt) == CV_SUCCESS) {
     const double* e = N_VGetArrayPointer(ele);
     const double* w = N_VGetArrayPointer(ewt);

@@ -708,4 +708,16 @@ void Engine::normalize(double* y) const {
   if (body_) body_->normalizeQuaternions(y);
 }
 
+std::vector<std::string> Engine::stateComponentNames() const {
+  std::vector<std::string> names;
+  names.reserve(n_);
+  if (body_) {
+    for (const auto& n : body_->coordinateNames()) names.push_back("q:" + n);
+    for (const auto& n : body_->speedNames()) names.push_back("u:" + n);
+  }
+  for (const auto& b : blocks_)
+    for (const auto& n : b->stateNames()) names.push_back(b->name() + ":" + n);
+  return names;
+}
+
 }  // namespace fetalsim::dynamics

@@ -129,6 +129,9 @@ class Engine {
   std::size_t numBlocks() const { return blocks_.size(); }
   const OdeBlock& block(std::size_t i) const { return *blocks_[i]; }
   Slice blockSlice(std::size_t i) const { return block_slices_[i]; }
+  /// The name of every integrator state component, in state order: "q:<coordinate>",
+  /// "u:<speed>", "<block>:<state>" (for messages and diagnostics; built on each call).
+  std::vector<std::string> stateComponentNames() const;
   std::size_t numSignals() const { return signal_names_.size(); }
   const std::vector<std::string>& signalNames() const { return signal_names_; }
   std::size_t numDelayedSignals() const { return bank_columns_; }

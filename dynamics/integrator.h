@@ -41,7 +41,7 @@ class Integrator {
   /// Counters so far (all segments since construction); 0 where a counter does not apply.
   virtual SolverStats stats() const = 0;
   /// Index of the component with the largest weighted local error estimate of the last step
-  /// (0 for an integrator that does not say).
+  /// attempted (size() for an integrator that does not say).
   virtual std::size_t largestErrorComponent() const = 0;
   /// Last step size taken and current order (0 where the integrator does not say).
   virtual double lastStep() const = 0;

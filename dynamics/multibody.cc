@@ -65,6 +65,48 @@ bool twistAngle(const double* q, double* psi, double* g) {
   return true;
 }
 
+// The unit quaternion q in the frame whose z axis is F's axis k (x' = axis k + 1, y' = axis
+// k + 2, z' = axis k, mod 3: a cyclic permutation, so a rotation), and a gradient in that
+// frame back in F.
+void toAxisFrame(const double* q, int k, double* qp) {
+  qp[0] = q[0];
+  qp[1] = q[1 + (k + 1) % 3];
+  qp[2] = q[1 + (k + 2) % 3];
+  qp[3] = q[1 + k];
+}
+void fromAxisFrame(const double* gp, int k, double* g) {
+  g[(k + 1) % 3] = gp[0];
+  g[(k + 2) % 3] = gp[1];
+  g[k] = gp[2];
+}
+
+// Depth δ = φ − φ_lim(n) of the swing beyond an elliptic limit about the twist axis z of the
+// unit quaternion q (all in the twist axis's frame), and its gradient g (dδ = g·dθ). The swing
+// takes z to b = R·z: φ = acos(c), c = b_z, along n = v/|v|, v = z × b = (−b_y, b_x, 0). The
+// limit in the direction n is φ_lim = 1/r(n), r² = (n_x/A_x)² + (n_y/A_y)², A the bound on
+// n's side. With db = dθ × b: dc = (b × z)·dθ and dv = c·dθ − b·(z·dθ), so
+// g = c·∇_v δ − z·(b·∇_v δ) − (b × z)/sin φ, where ∇_v δ = (∇r − r·n)/(r²·sin φ). Returns a
+// negative δ (and no g) inside the limit, and within 1e-12 of zero swing.
+double ellipticSwingDepth(const double* q, const Eigen::Vector2d& lower, const Eigen::Vector2d& upper, double* g) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double bx = 2 * (x * z + w * y), by = 2 * (y * z - w * x), c = 1 - 2 * (x * x + y * y);
+  const double s = std::hypot(bx, by);
+  if (s < 1e-12) return -1.0;  // no swing, or a swing of π (no direction; the twist is undefined)
+  const double phi = std::atan2(s, c);
+  const double n0 = -by / s, n1 = bx / s;
+  const double A0 = n0 > 0 ? upper[0] : -lower[0], A1 = n1 > 0 ? upper[1] : -lower[1];
+  const double r = std::sqrt((n0 / A0) * (n0 / A0) + (n1 / A1) * (n1 / A1));
+  const double delta = phi - 1 / r;
+  if (delta <= 0) return delta;
+  const double gr0 = n0 / (A0 * A0 * r), gr1 = n1 / (A1 * A1 * r);
+  const double dv0 = (gr0 - r * n0) / (r * r * s), dv1 = (gr1 - r * n1) / (r * r * s);
+  // b × z = (b_y, −b_x, 0)
+  g[0] = c * dv0 - by / s;
+  g[1] = c * dv1 + bx / s;
+  g[2] = -(bx * dv0 + by * dv1);
+  return delta;
+}
+
 // x-y-z Euler angles (a, b, c) of the unit quaternion's rotation R = Rx(a)·Ry(b)·Rz(c), and
 // their gradients with respect to a rotation increment of M in F (dθ in F): row k of N⁻¹,
 // where ω = N·(ȧ, ḃ, ċ) with N = [x, Rx(a)·y, Rx(a)·Ry(b)·z]. Valid for |b| < π/2.
@@ -418,6 +460,27 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
         else if (ang[a] < L.euler_lower[a]) f = limitMagnitude(L.stiffness, L.damping, L.euler_lower[a] - ang[a], -rate);
         for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * G[a][k];
       }
+    } else if (seg.joint == JointType::Ball && L.elliptic_swing) {
+      double qn[4], qa[4], ga[3], g[3];
+      unitQuaternion(q + c.q0, qn);
+      toAxisFrame(qn, L.twist_axis, qa);
+      const double* w = u + c.u0;
+      const double delta = ellipticSwingDepth(qa, L.swing_lower, L.swing_upper, ga);
+      if (delta > 0) {
+        fromAxisFrame(ga, L.twist_axis, g);
+        const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
+        const double f = limitMagnitude(L.stiffness, L.damping, delta, rate);
+        for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] -= f * g[k];
+      }
+      double psi;
+      if (twistAngle(qa, &psi, ga)) {
+        fromAxisFrame(ga, L.twist_axis, g);
+        const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
+        double f = 0;
+        if (psi > L.max_twist) f = -limitMagnitude(L.stiffness, L.damping, psi - L.max_twist, rate);
+        else if (psi < L.min_twist) f = limitMagnitude(L.stiffness, L.damping, L.min_twist - psi, -rate);
+        for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * g[k];
+      }
     } else if (seg.joint == JointType::Ball) {
       double qn[4];
       unitQuaternion(q + c.q0, qn);
@@ -463,6 +526,16 @@ double Multibody::limitPotential(const double* q) const {
       for (int a = 0; a < 3; ++a) {
         if (ang[a] > L.euler_upper[a]) pe += cube(ang[a] - L.euler_upper[a], L.stiffness);
         if (ang[a] < L.euler_lower[a]) pe += cube(L.euler_lower[a] - ang[a], L.stiffness);
+      }
+    } else if (seg.joint == JointType::Ball && L.elliptic_swing) {
+      double qn[4], qa[4], g[3], psi;
+      unitQuaternion(q + c.q0, qn);
+      toAxisFrame(qn, L.twist_axis, qa);
+      const double delta = ellipticSwingDepth(qa, L.swing_lower, L.swing_upper, g);
+      if (delta > 0) pe += cube(delta, L.stiffness);
+      if (twistAngle(qa, &psi, g)) {
+        if (psi > L.max_twist) pe += cube(psi - L.max_twist, L.stiffness);
+        if (psi < L.min_twist) pe += cube(L.min_twist - psi, L.stiffness);
       }
     } else if (seg.joint == JointType::Ball) {
       double qn[4], g[3], psi;

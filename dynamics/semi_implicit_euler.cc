@@ -111,7 +111,7 @@ class SemiImplicitEuler final : public Integrator {
     s.reinits = reinits_;
     return s;
   }
-  std::size_t largestErrorComponent() const override { return 0; }
+  std::size_t largestErrorComponent() const override { return size(); }
   double lastStep() const override { return t_ - t_prev_; }
   int lastOrder() const override { return 1; }
 

@@ -228,7 +228,7 @@ class SimbodyIntegrator final : public Integrator, private ZOwner {
     }
     return s;
   }
-  std::size_t largestErrorComponent() const override { return 0; }
+  std::size_t largestErrorComponent() const override { return size(); }
   double lastStep() const override { return stepped_ ? t1_ - t0_ : 0.0; }
   int lastOrder() const override { return options_.method == Method::RkMerson ? 4 : 0; }
 

@@ -420,13 +420,18 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     if (++steps_since_stop > settings_.solver.max_num_steps)
       throw SolverError("more than solver.max_steps = " + std::to_string(settings_.solver.max_num_steps) +
                             " steps between t = " + num(last_stop) + " and t = " + num(t_) +
-                            " s (the step size collapsed; last step " + num(driver_->lastStep()) + " s)",
+                            " s (the step size collapsed; last step " + num(driver_->lastStep()) + " s)" +
+                            limitingComponentNote(),
                         -1, t_);
     const double t_before = t_;
-    t_ = driver_->step(stop);
+    try {
+      t_ = driver_->step(stop);
+    } catch (const SolverError& e) {
+      throw SolverError(e.what() + limitingComponentNote(), e.flag(), e.time());
+    }
     if (!(t_ > t_before))  // CVODE goes on when t + h == t; a step without progress is a failure
       throw SolverError("the step size fell below the floating-point resolution of t = " + num(t_) +
-                            " s (last step " + num(driver_->lastStep()) + " s)",
+                            " s (last step " + num(driver_->lastStep()) + " s)" + limitingComponentNote(),
                         -1, t_);
     std::copy(driver_->y(), driver_->y() + y_.size(), y_.begin());
     endStepRecord(false);
@@ -470,6 +475,15 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
         abort_at = t_ + 0.5 * settings_.checkpoint_interval;
     }
   }
+}
+
+std::string Simulation::limitingComponentNote() const {
+  const std::size_t i = driver_->largestErrorComponent();
+  if (i >= y_.size()) return "";
+  const std::vector<std::string> names = engine_.stateComponentNames();
+  if (i >= names.size()) return "";
+  return "; the largest weighted local error estimate of the last step tried is in " + names[i] +
+         " (last accepted value " + num(y_[i]) + ")";
 }
 
 std::string Simulation::checkpoint(const OutputSink& sink) const {

@@ -131,6 +131,9 @@ class Simulation {
   std::vector<double> breakpoints() const;
 
  private:
+  /// "; the largest weighted local error ... is in <state>" for a solver failure's message
+  /// (empty when the integrator does not say).
+  std::string limitingComponentNote() const;
   std::string checkpoint_tag_;
   struct Sampler {
     std::uint64_t next = 0;          // index of the next sample (time = next / rate)

@@ -436,8 +436,10 @@ void readSolid(Entry& e, dynamics::Segment& s, std::size_t index, std::vector<Fr
 }
 
 // limits = { stiffness, damping, and per joint type: ranges_deg = [[lo, hi], ...] (pin: 1,
-// universal: 2); ball: swing_deg (cone) and twist_deg = [lo, hi], or euler_xyz_deg =
-// [[lo, hi] × 3] (independent limits on the x-y-z Euler angles of the joint's rotation) }.
+// universal: 2); ball: twist_axis ("x", "y" or "z", default "z"), swing_deg (a cone, or a table
+// of [lo, hi] about the two other axes: an elliptic limit per direction) and twist_deg =
+// [lo, hi], or euler_xyz_deg = [[lo, hi] × 3] (independent limits on the x-y-z Euler angles of
+// the joint's rotation) }.
 void readLimits(Entry& e, dynamics::Segment& s) {
   dynamics::JointLimits& L = s.limits;
   L.enabled = true;
@@ -469,7 +471,8 @@ void readLimits(Entry& e, dynamics::Segment& s) {
     }
     case dynamics::JointType::Ball:
       if (e.has("euler_xyz_deg")) {
-        if (e.has("swing_deg") || e.has("twist_deg")) e.fail("euler_xyz_deg", "cannot be combined with swing_deg or twist_deg");
+        if (e.has("swing_deg") || e.has("twist_deg") || e.has("twist_axis"))
+          e.fail("euler_xyz_deg", "cannot be combined with swing_deg, twist_deg or twist_axis");
         const auto r = ranges("euler_xyz_deg", 3, -180, 180);
         if (r[1].first <= -M_PI / 2 || r[1].second >= M_PI / 2)
           e.fail("euler_xyz_deg", "must keep the middle (y) angle within (-90, 90) degrees (the x-y-z Euler angles are singular at ±90)");
@@ -479,7 +482,35 @@ void readLimits(Entry& e, dynamics::Segment& s) {
           L.euler_upper[k] = r[static_cast<std::size_t>(k)].second;
         }
       } else {
-        L.max_swing = e.number("swing_deg", 180, 0, 180, true, "deg") * kDeg;
+        const std::string axis = e.text("twist_axis", "z", {"x", "y", "z"});
+        L.twist_axis = axis[0] - 'x';
+        const toml::node* sw = e.has("swing_deg") ? e.node("swing_deg") : nullptr;
+        if ((sw && sw->as_table()) || L.twist_axis != 2) {
+          // An elliptic swing limit: a table of per-axis bounds, or a cone about another axis.
+          L.elliptic_swing = true;
+          const std::string other[2] = {std::string(1, "xyz"[(L.twist_axis + 1) % 3]),
+                                        std::string(1, "xyz"[(L.twist_axis + 2) % 3])};
+          if (sw && sw->as_table()) {
+            Entry se = e.sub(*sw->as_table(), e.where() + ".swing_deg");
+            for (int i = 0; i < 2; ++i) {
+              const std::string& k = other[i];
+              if (!se.has(k))
+                se.fail("", "needs the swing bounds [lower, upper] (degrees) about " + other[0] + " and " + other[1] +
+                                " (the axes other than the twist axis " + axis + ")");
+              const auto v = se.numbers(k, 2, -180, 180);
+              if (!(v[0] < 0 && v[1] > 0)) se.fail(k, "must have its lower bound below 0 and its upper bound above 0 degrees");
+              L.swing_lower[i] = v[0] * kDeg;
+              L.swing_upper[i] = v[1] * kDeg;
+            }
+            se.finish();
+          } else {
+            const double cone = e.number("swing_deg", 180, 0, 180, true, "deg") * kDeg;
+            L.swing_lower = Eigen::Vector2d::Constant(-cone);
+            L.swing_upper = Eigen::Vector2d::Constant(cone);
+          }
+        } else {
+          L.max_swing = e.number("swing_deg", 180, 0, 180, true, "deg") * kDeg;
+        }
         if (e.has("twist_deg")) {
           const toml::node* n = e.node("twist_deg");
           const auto r = range(*n, "twist_deg", -180, 180);

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Do the fetus's muscles keep their action over each joint's range? For every right-side joint
 coordinate of models/fetus/body.toml with a range (pin and universal `ranges_deg`, a ball's
-`euler_xyz_deg`), the moment arms of every muscle in the initial posture and with that one
+`euler_xyz_deg`, or its swing-twist bounds about each axis), the moment arms of every muscle in the initial posture and with that one
 coordinate moved to each end of its range (the rest of the body as it starts), from `fetalsim
 info` on a model that extends MODEL (default models/fetus/alive_tpd.toml) with the segment's
 `initial` overridden. A muscle whose arm about the coordinate's speed is at least 0.2 mm in
@@ -73,6 +73,13 @@ def main():
         elif 'euler_xyz_deg' in lim:
             key, start = 'euler_xyz_deg', list(init.get('euler_xyz_deg', [0.0, 0.0, 0.0]))
             speeds, ranges = ['wx', 'wy', 'wz'], lim['euler_xyz_deg']
+        elif isinstance(lim.get('swing_deg'), dict):
+            # A swing-twist limit: the swing's bounds about the two other axes and the twist's
+            # about the twist axis, each end reached by that one Euler angle.
+            key, start = 'euler_xyz_deg', list(init.get('euler_xyz_deg', [0.0, 0.0, 0.0]))
+            axis = lim.get('twist_axis', 'z')
+            speeds = ['wx', 'wy', 'wz']
+            ranges = [lim.get('twist_deg', [-180, 180]) if c == axis else lim['swing_deg'][c] for c in 'xyz']
         else:
             continue
         for k, (lo, hi) in enumerate(ranges):

@@ -124,6 +124,77 @@ TEST_CASE("ball-joint limits: zero inside, the gradient of k·δ³/3 outside") {
   }
 }
 
+// A ball joint with an elliptic swing limit about the twist axis k: bounds (lower, upper) about
+// the axes k + 1 and k + 2 (mod 3), twist within ±twist.
+Segment ellipticSegment(int k, Eigen::Vector2d lower, Eigen::Vector2d upper, double twist) {
+  Segment s = ballSegment(0, twist);
+  s.limits.elliptic_swing = true;
+  s.limits.twist_axis = k;
+  s.limits.swing_lower = lower;
+  s.limits.swing_upper = upper;
+  return s;
+}
+
+TEST_CASE("elliptic swing limits: the depth along each direction, zero inside, the gradient of k·δ³/3") {
+  const Eigen::Vector2d lower(-0.4, -1.2), upper(1.1, 0.3);
+  const double twist = 0.5, k = 3.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    CAPTURE(axis);
+    BodyDescription b;
+    b.segments.push_back(ellipticSegment(axis, lower, upper, twist));
+    Multibody mb(b);
+    const Eigen::Vector3d e1 = Eigen::Vector3d::Unit((axis + 1) % 3), e2 = Eigen::Vector3d::Unit((axis + 2) % 3),
+                          ez = Eigen::Vector3d::Unit(axis);
+    auto potentialAt = [&](const Eigen::Quaterniond& qe) {
+      double q[4] = {qe.w(), qe.x(), qe.y(), qe.z()};
+      return mb.limitPotential(q);
+    };
+    // A swing φ along the direction at angle α from e1 (towards e2): the limit there is the
+    // quarter ellipse's radius 1/sqrt(cos²α/A1² + sin²α/A2²), A the bounds on that side.
+    for (double alpha : {0.0, 0.7, M_PI / 2, 2.0, M_PI, 4.0, 3 * M_PI / 2, 5.5}) {
+      CAPTURE(alpha);
+      const double c = std::cos(alpha), sn = std::sin(alpha);
+      const double A1 = c > 0 ? upper[0] : -lower[0], A2 = sn > 0 ? upper[1] : -lower[1];
+      const double lim = 1 / std::sqrt(c * c / (A1 * A1) + sn * sn / (A2 * A2));
+      const Eigen::Vector3d n = c * e1 + sn * e2;
+      CHECK(potentialAt(Eigen::Quaterniond(Eigen::AngleAxisd(0.98 * lim, n))) == 0.0);
+      const double over = std::min(lim + 0.2, 3.0);
+      const double expect = k * std::pow(over - lim, 3) / 3;
+      CHECK(potentialAt(Eigen::Quaterniond(Eigen::AngleAxisd(over, n))) == doctest::Approx(expect).epsilon(1e-9));
+    }
+    // Pure twist: the twist limits, whatever the swing bounds.
+    CHECK(potentialAt(Eigen::Quaterniond(Eigen::AngleAxisd(0.45, ez))) == 0.0);
+    CHECK(potentialAt(Eigen::Quaterniond(Eigen::AngleAxisd(-0.7, ez))) == doctest::Approx(k * std::pow(0.2, 3) / 3).epsilon(1e-9));
+    // The force is the potential's gradient past the swing limit, the twist limit, both, and
+    // far along the range: a swing of 170° and a twist of 89°, where x-y-z Euler angles about
+    // this axis would be singular.
+    BodyDescription wide;
+    wide.segments.push_back(ellipticSegment(axis, Eigen::Vector2d(-0.2, -0.2), Eigen::Vector2d(2.9, 2.9), 1.5));
+    Multibody mbw(wide);
+    const Eigen::Quaterniond cases[] = {
+        Eigen::Quaterniond(Eigen::AngleAxisd(1.0, (0.3 * e1 + e2).normalized())),
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.8, -e1 + 0.5 * e2)),
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.9, ez)) * Eigen::Quaterniond(Eigen::AngleAxisd(1.4, (e1 - 0.2 * e2).normalized())),
+        Eigen::Quaterniond(Eigen::AngleAxisd(-0.65, ez)) * Eigen::Quaterniond(Eigen::AngleAxisd(0.5, (-e1 - e2).normalized())),
+    };
+    for (const auto& qe : cases) {
+      double q[4] = {qe.w(), qe.x(), qe.y(), qe.z()};
+      CHECK(mb.limitPotential(q) > 0.0);
+      checkBallGradient(mb, q);
+    }
+    const Eigen::Quaterniond far[] = {
+        Eigen::Quaterniond(Eigen::AngleAxisd(89 * M_PI / 180, ez)) * Eigen::Quaterniond(Eigen::AngleAxisd(-0.5, e1)),
+        Eigen::Quaterniond(Eigen::AngleAxisd(170 * M_PI / 180, (-e1 + 0.1 * e2).normalized())),
+        Eigen::Quaterniond(Eigen::AngleAxisd(1.6, ez)) * Eigen::Quaterniond(Eigen::AngleAxisd(170 * M_PI / 180, (e1 - e2).normalized())),
+    };
+    for (const auto& qe : far) {
+      double q[4] = {qe.w(), qe.x(), qe.y(), qe.z()};
+      CHECK(mbw.limitPotential(q) > 0.0);
+      checkBallGradient(mbw, q);
+    }
+  }
+}
+
 TEST_CASE("pin limit force is C1 at the limit and pushes back") {
   BodyDescription b;
   Segment s;

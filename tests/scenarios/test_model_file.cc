@@ -84,6 +84,21 @@ TEST_CASE("model file errors name the file, the line, the table and the key") {
   CHECK(contains(e, "lower bound above its upper bound"));
   e = errorOfText(oneSegment(std::string(kSegment) + "limits = { stiffness = 10.0, euler_xyz_deg = [[-10, 10], [-95, 10], [-10, 10]] }"));
   CHECK(contains(e, "(-90, 90)"));
+  // Elliptic swing limits: both other axes, bounds on both sides of 0, no twist axis's own key.
+  const std::string lim = std::string(kSegment) + "limits = { stiffness = 10.0, twist_axis = \"y\", ";
+  e = errorOfText(oneSegment(lim + "swing_deg = { x = [-50, 170] } }"));
+  CHECK(contains(e, "limits.swing_deg"));
+  CHECK(contains(e, "about z and x"));
+  e = errorOfText(oneSegment(lim + "swing_deg = { x = [-50, 170], z = [-10, 20], y = [-5, 5] } }"));
+  CHECK(contains(e, "key 'y' is unknown"));
+  e = errorOfText(oneSegment(lim + "swing_deg = { x = [10, 170], z = [-10, 20] } }"));
+  CHECK(contains(e, "key 'x' must have its lower bound below 0"));
+  e = errorOfText(oneSegment(lim + "swing_deg = { x = [-50, 190], z = [-10, 20] } }"));
+  CHECK(contains(e, "out of range"));
+  e = errorOfText(oneSegment(lim + "swing_deg = { x = [-50, 170], z = [-10, 20] }, euler_xyz_deg = [[-1, 1], [-1, 1], [-1, 1]] }"));
+  CHECK(contains(e, "cannot be combined with swing_deg, twist_deg or twist_axis"));
+  e = errorOfText(oneSegment(std::string(kSegment) + "limits = { stiffness = 10.0, twist_axis = \"w\" }"));
+  CHECK(contains(e, "'twist_axis' = \"w\" must be one of"));
   e = errorOfText("[[segment]]\nname = \"a\"\njoint = \"hinge\"\n");
   CHECK(contains(e, "'joint' = \"hinge\" must be one of"));
   e = errorOfText(oneSegment(std::string(kSegment) + "initial = { quat = [0, 0, 0, 0] }"));
@@ -207,6 +222,45 @@ TEST_CASE("a user's chain: given masses, inertias and initial rotations build th
     CHECK(fine.first < 1e-3 * fine.second);
     CHECK(coarse.first / fine.first == doctest::Approx(4.0).epsilon(0.1));
   }
+}
+
+TEST_CASE("elliptic swing-twist limits of a ball joint from a model file: what they read, energy is conserved") {
+  // A segment along y twisted about y, swung past the bounds about z and x; undamped, it
+  // bounces off them with kinetic + limit energy conserved.
+  const std::string text = oneSegment("mass = 1.0\ncom = [0.0, 0.3, 0.0]\ninertia = [0.03, 0.01, 0.02]\n"
+                                      "initial = { euler_xyz_deg = [40.0, 70.0, -10.0], speeds = [0.3, -0.4, 0.5] }\n"
+                                      "limits = { stiffness = 30.0, damping = 0.0, twist_axis = \"y\", twist_deg = [-60, 60], "
+                                      "swing_deg = { z = [-15, 30], x = [-10, 20] } }");
+  const auto md = readModelText(text, "swing.toml", ".");
+  const dynamics::JointLimits& L = md.body.segments[0].limits;
+  CHECK(L.elliptic_swing);
+  CHECK(L.twist_axis == 1);
+  const double deg = M_PI / 180;
+  CHECK(L.swing_lower[0] == doctest::Approx(-15 * deg));  // about z (the axis after y)
+  CHECK(L.swing_upper[1] == doctest::Approx(20 * deg));   // about x
+  CHECK(L.max_twist == doctest::Approx(60 * deg));
+  TempDir dir;
+  const std::string file = dir.write("swing.toml", text);
+  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
+  for (const char* s : {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.checkpoint_interval=0",
+                        "output.energy.rate=100"})
+    sc.set(s);
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const std::size_t g = cm.engine->findGroup("energy");
+  const std::size_t c_total = cm.engine->outputGroups()[g].findColumn("total");
+  const std::size_t c_limits = cm.engine->outputGroups()[g].findColumn("limits");
+  const double E0 = sink.at(g, 0, c_total);
+  double drift = 0, limit_max = 0;
+  for (std::size_t r = 0; r < sink.times(g).size(); ++r) {
+    drift = std::max(drift, std::abs(sink.at(g, r, c_total) - E0));
+    limit_max = std::max(limit_max, sink.at(g, r, c_limits));
+  }
+  CHECK(limit_max > 0.1 * E0);  // the limits are hit
+  CHECK(drift < 1e-7 * E0);
 }
 
 TEST_CASE("Euler-angle limits of a ball joint: the force is the potential's gradient, energy is conserved") {

@@ -265,6 +265,12 @@ TEST_CASE("muscle table: the actions kept and lost at the joints' range ends are
     if (seg.joint == dynamics::JointType::Ball && seg.limits.euler)
       for (int k = 0; k < 3; ++k)
         coords.push_back({std::string("w") + "xyz"[k], {seg.limits.euler_lower[k], seg.limits.euler_upper[k]}});
+    if (seg.joint == dynamics::JointType::Ball && seg.limits.elliptic_swing)  // the bounds about each axis
+      for (int k = 0; k < 3; ++k) {
+        const int t = seg.limits.twist_axis, i = (k - t + 2) % 3;  // axis t + 1 + i is k
+        coords.push_back({std::string("w") + "xyz"[k], k == t ? std::make_pair(seg.limits.min_twist, seg.limits.max_twist)
+                                                             : std::make_pair(seg.limits.swing_lower[i], seg.limits.swing_upper[i])});
+      }
     for (std::size_t k = 0; k < coords.size(); ++k) {
       const std::string speed = name + "." + coords[k].first;
       for (double end : {coords[k].second.first, coords[k].second.second}) {
