@@ -172,7 +172,11 @@ SdfGrid::SdfGrid(const SkinMesh& mesh, double h, double margin) {
   phi_.assign(phi.begin(), phi.end());
 }
 
-double SdfGrid::query(const double* p, double* grad, int* tri) const {
+// kFarGradient: whether the trilinear gradient and the triangle are wanted where the value is
+// above half a spacing (query) or not (queryNear: the self-contact's candidates, most of which
+// lie there, skip their arithmetic).
+template <bool kFarGradient>
+double SdfGrid::lookup(const double* p, double* grad, int* tri) const {
   const double fx = (p[0] - origin_[0]) * inv_h_, fy = (p[1] - origin_[1]) * inv_h_, fz = (p[2] - origin_[2]) * inv_h_;
   if (!(fx >= 0 && fy >= 0 && fz >= 0 && fx <= ni_ - 1 && fy <= nj_ - 1 && fz <= nk_ - 1))
     return std::numeric_limits<double>::infinity();
@@ -188,6 +192,7 @@ double SdfGrid::query(const double* p, double* grad, int* tri) const {
   const double e01 = v001 + tx * (v101 - v001), e11 = v011 + tx * (v111 - v011);
   const double f0 = e00 + ty * (e10 - e00), f1 = e01 + ty * (e11 - e01);
   const double phi = f0 + tz * (f1 - f0);
+  if (!kFarGradient && phi > 0.5 * h_) return phi;
   const double dx00 = v100 - v000, dx10 = v110 - v010, dx01 = v101 - v001, dx11 = v111 - v011;
   const double gx0 = dx00 + ty * (dx10 - dx00), gx1 = dx01 + ty * (dx11 - dx01);
   grad[0] = (gx0 + tz * (gx1 - gx0)) * inv_h_;
@@ -246,6 +251,9 @@ double SdfGrid::query(const double* p, double* grad, int* tri) const {
   grad[2] = Gz * inv_h_;
   return P;
 }
+
+double SdfGrid::query(const double* p, double* grad, int* tri) const { return lookup<true>(p, grad, tri); }
+double SdfGrid::queryNear(const double* p, double* grad, int* tri) const { return lookup<false>(p, grad, tri); }
 
 // ---------------------------------------------------------------------------------------------
 
@@ -511,7 +519,7 @@ void SelfContact::insidePoints(const ContactPointSet& S, std::size_t a, std::siz
     }
     if (apart) continue;
     double gc[3];
-    const double phi_c = B.sdf.query(xc, gc);  // +inf outside B's grid: not a reason to skip
+    const double phi_c = B.sdf.queryNear(xc, gc);  // +inf outside B's grid: not a reason to skip
     if (std::isfinite(phi_c) && phi_c > 1.7320508075688772 * cl.radius + slack) continue;
     if (counters) counters->tested += cl.end - cl.begin;
     for (std::size_t f = cl.begin; f < cl.end; ++f) {
@@ -522,7 +530,7 @@ void SelfContact::insidePoints(const ContactPointSet& S, std::size_t a, std::siz
       if (counters) ++counters->in_box;
       double g[3];
       int tri;
-      const double phi = B.sdf.query(x, g, &tri);
+      const double phi = B.sdf.queryNear(x, g, &tri);
       if (!(phi < 0)) continue;
       inside(f, phi, g, tri);
     }

@@ -51,6 +51,10 @@ class SdfGrid {
   /// contact acts. Outside the grid's box returns +infinity (grad untouched).
   /// If tri is not null, the closest triangle at the nearest node.
   double query(const double* p, double* grad, int* tri = nullptr) const;
+  /// As query(), for a caller that uses grad and tri only near the surface: where the trilinear
+  /// value exceeds half a spacing (no contact) it returns that value alone, grad and tri left
+  /// untouched; elsewhere it returns and writes what query() does, bit for bit.
+  double queryNear(const double* p, double* grad, int* tri = nullptr) const;
 
   const Eigen::Vector3d& origin() const { return origin_; }
   double spacing() const { return h_; }
@@ -62,6 +66,8 @@ class SdfGrid {
   int nodeTriangle(int i, int j, int k) const { return tri_[index(i, j, k)]; }
 
  private:
+  template <bool kFarGradient>
+  double lookup(const double* p, double* grad, int* tri) const;
   std::size_t index(int i, int j, int k) const {
     return static_cast<std::size_t>(i) + static_cast<std::size_t>(ni_) * (static_cast<std::size_t>(j) + static_cast<std::size_t>(nj_) * k);
   }

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <set>
 #include <vector>
@@ -114,6 +115,33 @@ TEST_CASE("self-contact SDF: the interpolated signed distance against a sphere a
     MESSAGE("capsule r = 12 mm, h = 1 mm: max |phi - exact| = " << worst << " m");
     CHECK(worst < 1e-4);
   }
+}
+
+TEST_CASE("SDF grid: queryNear gives query's value everywhere, and its gradient and triangle near the surface, bit for bit") {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double h = 0.001, r = 0.012, l = 0.03;
+  const SkinMesh m = capsuleSkin(r, l, 64, 8, 16, "skin");
+  const SdfGrid sdf(m, h, 2 * h);
+  int near = 0, far = 0;
+  for (int s = 0; s < 20000; ++s) {
+    const Eigen::Vector3d x(0.016 * u(rng), 0.016 * u(rng), 0.031 * u(rng));  // beyond the grid too
+    double g[3] = {7, 7, 7}, gn[3] = {7, 7, 7};
+    int tri = -7, tri_n = -7;
+    const double phi = sdf.query(x.data(), g, &tri), phi_n = sdf.queryNear(x.data(), gn, &tri_n);
+    CHECK(std::memcmp(&phi, &phi_n, sizeof phi) == 0);
+    if (std::isfinite(phi) && phi <= 0.5 * h) {
+      ++near;
+      CHECK(std::memcmp(g, gn, sizeof g) == 0);
+      CHECK(tri == tri_n);
+    } else {
+      ++far;
+      CHECK(gn[0] == 7.0);  // untouched
+      CHECK(tri_n == -7);
+    }
+  }
+  CHECK(near > 1000);
+  CHECK(far > 1000);
 }
 
 TEST_CASE("self-contact: a sphere pressed into a flat skin patch gives E times the integral of the depth") {
