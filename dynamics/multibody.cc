@@ -30,6 +30,17 @@ double limitMagnitude(double k, double c, double delta, double ddelta) {
   return std::max(0.0, k * delta * delta + c * delta * ddelta);
 }
 
+// The generalized force along a coordinate x (rate ẋ) of limits [lo, hi], and their potential.
+double rangeLimitForce(const JointLimits& L, double x, double lo, double hi, double rate) {
+  if (x > hi) return -limitMagnitude(L.stiffness, L.damping, x - hi, rate);
+  if (x < lo) return limitMagnitude(L.stiffness, L.damping, lo - x, -rate);
+  return 0.0;
+}
+double rangeLimitPotential(const JointLimits& L, double x, double lo, double hi) {
+  auto cube = [&](double d) { return L.stiffness * d * d * d / 3.0; };
+  return (x > hi ? cube(x - hi) : 0.0) + (x < lo ? cube(lo - x) : 0.0);
+}
+
 // Swing angle φ (between F's and M's z axes) of the unit quaternion (w, x, y, z) and its
 // gradient with respect to a rotation increment of M in F (expressed in F): dφ = g·dθ.
 double swingAngle(const double* q, double* g) {
@@ -442,11 +453,8 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
     const Coordinates& c = m.coords[i];
     if (seg.joint == JointType::Pin || seg.joint == JointType::Universal) {
       for (std::size_t k = 0; k < c.nq; ++k) {
-        const double a = q[c.q0 + k], rate = u[c.u0 + k];
-        if (a > L.upper[static_cast<int>(k)])
-          out.mobility[c.u0 + k] -= limitMagnitude(L.stiffness, L.damping, a - L.upper[static_cast<int>(k)], rate);
-        else if (a < L.lower[static_cast<int>(k)])
-          out.mobility[c.u0 + k] += limitMagnitude(L.stiffness, L.damping, L.lower[static_cast<int>(k)] - a, -rate);
+        const int j = static_cast<int>(k);
+        out.mobility[c.u0 + k] += rangeLimitForce(L, q[c.q0 + k], L.lower[j], L.upper[j], u[c.u0 + k]);
       }
     } else if (seg.joint == JointType::Ball && L.euler) {
       double qn[4], ang[3], G[3][3];
@@ -455,9 +463,7 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
       const double* w = u + c.u0;
       for (int a = 0; a < 3; ++a) {
         const double rate = G[a][0] * w[0] + G[a][1] * w[1] + G[a][2] * w[2];
-        double f = 0;
-        if (ang[a] > L.euler_upper[a]) f = -limitMagnitude(L.stiffness, L.damping, ang[a] - L.euler_upper[a], rate);
-        else if (ang[a] < L.euler_lower[a]) f = limitMagnitude(L.stiffness, L.damping, L.euler_lower[a] - ang[a], -rate);
+        const double f = rangeLimitForce(L, ang[a], L.euler_lower[a], L.euler_upper[a], rate);
         for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * G[a][k];
       }
     } else if (seg.joint == JointType::Ball && L.elliptic_swing) {
@@ -476,9 +482,7 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
       if (twistAngle(qa, &psi, ga)) {
         fromAxisFrame(ga, L.twist_axis, g);
         const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
-        double f = 0;
-        if (psi > L.max_twist) f = -limitMagnitude(L.stiffness, L.damping, psi - L.max_twist, rate);
-        else if (psi < L.min_twist) f = limitMagnitude(L.stiffness, L.damping, L.min_twist - psi, -rate);
+        const double f = rangeLimitForce(L, psi, L.min_twist, L.max_twist, rate);
         for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * g[k];
       }
     } else if (seg.joint == JointType::Ball) {
@@ -495,9 +499,7 @@ void Multibody::limitForces(const double* q, const double* u, ForceBuffer& out) 
       double psi;
       if (twistAngle(qn, &psi, g)) {
         const double rate = g[0] * w[0] + g[1] * w[1] + g[2] * w[2];
-        double f = 0;
-        if (psi > L.max_twist) f = -limitMagnitude(L.stiffness, L.damping, psi - L.max_twist, rate);
-        else if (psi < L.min_twist) f = limitMagnitude(L.stiffness, L.damping, L.min_twist - psi, -rate);
+        const double f = rangeLimitForce(L, psi, L.min_twist, L.max_twist, rate);
         for (int k = 0; k < 3; ++k) out.mobility[c.u0 + k] += f * g[k];
       }
     }
@@ -516,16 +518,14 @@ double Multibody::limitPotential(const double* q) const {
     if (seg.joint == JointType::Pin || seg.joint == JointType::Universal) {
       for (std::size_t k = 0; k < c.nq; ++k) {
         const double a = q[c.q0 + k];
-        if (a > L.upper[static_cast<int>(k)]) pe += cube(a - L.upper[static_cast<int>(k)], L.stiffness);
-        if (a < L.lower[static_cast<int>(k)]) pe += cube(L.lower[static_cast<int>(k)] - a, L.stiffness);
+        pe += rangeLimitPotential(L, a, L.lower[static_cast<int>(k)], L.upper[static_cast<int>(k)]);
       }
     } else if (seg.joint == JointType::Ball && L.euler) {
       double qn[4], ang[3], G[3][3];
       unitQuaternion(q + c.q0, qn);
       eulerXyz(qn, ang, G);
       for (int a = 0; a < 3; ++a) {
-        if (ang[a] > L.euler_upper[a]) pe += cube(ang[a] - L.euler_upper[a], L.stiffness);
-        if (ang[a] < L.euler_lower[a]) pe += cube(L.euler_lower[a] - ang[a], L.stiffness);
+        pe += rangeLimitPotential(L, ang[a], L.euler_lower[a], L.euler_upper[a]);
       }
     } else if (seg.joint == JointType::Ball && L.elliptic_swing) {
       double qn[4], qa[4], g[3], psi;
@@ -534,8 +534,7 @@ double Multibody::limitPotential(const double* q) const {
       const double delta = ellipticSwingDepth(qa, L.swing_lower, L.swing_upper, g);
       if (delta > 0) pe += cube(delta, L.stiffness);
       if (twistAngle(qa, &psi, g)) {
-        if (psi > L.max_twist) pe += cube(psi - L.max_twist, L.stiffness);
-        if (psi < L.min_twist) pe += cube(L.min_twist - psi, L.stiffness);
+        pe += rangeLimitPotential(L, psi, L.min_twist, L.max_twist);
       }
     } else if (seg.joint == JointType::Ball) {
       double qn[4], g[3], psi;
@@ -543,8 +542,7 @@ double Multibody::limitPotential(const double* q) const {
       const double phi = swingAngle(qn, g);
       if (phi > L.max_swing) pe += cube(phi - L.max_swing, L.stiffness);
       if (twistAngle(qn, &psi, g)) {
-        if (psi > L.max_twist) pe += cube(psi - L.max_twist, L.stiffness);
-        if (psi < L.min_twist) pe += cube(L.min_twist - psi, L.stiffness);
+        pe += rangeLimitPotential(L, psi, L.min_twist, L.max_twist);
       }
     }
   }

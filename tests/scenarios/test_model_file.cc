@@ -49,6 +49,33 @@ const char* kSegment = "mass = 1.0\ninertia = [0.1, 0.1, 0.1]\n";
 
 using fetalsim::testing::TempDir;
 
+// An undamped run of 3 s of the model `text` that bounces off its limits: the limits' energy
+// reaches a tenth of the total, and kinetic + limit energy is conserved to 1e-7.
+void checkLimitEnergy(const std::string& text, const std::string& name) {
+  TempDir dir;
+  const std::string file = dir.write(name, text);
+  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
+  for (const char* s : {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.checkpoint_interval=0",
+                        "output.energy.rate=100"})
+    sc.set(s);
+  auto cm = scenarios::compile(sc);
+  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
+  dynamics::MemorySink sink(cm.engine->outputGroups());
+  sim.start();
+  sim.run(sink, "");
+  const std::size_t g = cm.engine->findGroup("energy");
+  const std::size_t c_total = cm.engine->outputGroups()[g].findColumn("total");
+  const std::size_t c_limits = cm.engine->outputGroups()[g].findColumn("limits");
+  const double E0 = sink.at(g, 0, c_total);
+  double drift = 0, limit_max = 0;
+  for (std::size_t r = 0; r < sink.times(g).size(); ++r) {
+    drift = std::max(drift, std::abs(sink.at(g, r, c_total) - E0));
+    limit_max = std::max(limit_max, sink.at(g, r, c_limits));
+  }
+  CHECK(limit_max > 0.1 * E0);  // the limits are hit
+  CHECK(drift < 1e-7 * E0);
+}
+
 }  // namespace
 
 TEST_CASE("model file errors name the file, the line, the table and the key") {
@@ -239,28 +266,7 @@ TEST_CASE("elliptic swing-twist limits of a ball joint from a model file: what t
   CHECK(L.swing_lower[0] == doctest::Approx(-15 * deg));  // about z (the axis after y)
   CHECK(L.swing_upper[1] == doctest::Approx(20 * deg));   // about x
   CHECK(L.max_twist == doctest::Approx(60 * deg));
-  TempDir dir;
-  const std::string file = dir.write("swing.toml", text);
-  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
-  for (const char* s : {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.checkpoint_interval=0",
-                        "output.energy.rate=100"})
-    sc.set(s);
-  auto cm = scenarios::compile(sc);
-  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
-  dynamics::MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  sim.run(sink, "");
-  const std::size_t g = cm.engine->findGroup("energy");
-  const std::size_t c_total = cm.engine->outputGroups()[g].findColumn("total");
-  const std::size_t c_limits = cm.engine->outputGroups()[g].findColumn("limits");
-  const double E0 = sink.at(g, 0, c_total);
-  double drift = 0, limit_max = 0;
-  for (std::size_t r = 0; r < sink.times(g).size(); ++r) {
-    drift = std::max(drift, std::abs(sink.at(g, r, c_total) - E0));
-    limit_max = std::max(limit_max, sink.at(g, r, c_limits));
-  }
-  CHECK(limit_max > 0.1 * E0);  // the limits are hit
-  CHECK(drift < 1e-7 * E0);
+  checkLimitEnergy(text, "swing.toml");
 }
 
 TEST_CASE("Euler-angle limits of a ball joint: the force is the potential's gradient, energy is conserved") {
@@ -289,28 +295,7 @@ TEST_CASE("Euler-angle limits of a ball joint: the force is the potential's grad
     CHECK(fb.mobility[static_cast<std::size_t>(k)] == doctest::Approx(-dVdtheta).epsilon(1e-6));
   }
   // Undamped limits conserve kinetic + limit energy over a run that bounces off them.
-  TempDir dir;
-  const std::string file = dir.write("euler.toml", text);
-  auto sc = scenarios::Scenario::fromString("[model]\nfile = \"" + file + "\"\n", "test");
-  for (const char* s : {"run.duration=3", "solver.rtol=1e-11", "solver.atol=1e-13", "output.checkpoint_interval=0",
-                        "output.energy.rate=100"})
-    sc.set(s);
-  auto cm = scenarios::compile(sc);
-  dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
-  dynamics::MemorySink sink(cm.engine->outputGroups());
-  sim.start();
-  sim.run(sink, "");
-  const std::size_t g = cm.engine->findGroup("energy");
-  const std::size_t c_total = cm.engine->outputGroups()[g].findColumn("total");
-  const std::size_t c_limits = cm.engine->outputGroups()[g].findColumn("limits");
-  const double E0 = sink.at(g, 0, c_total);
-  double drift = 0, limit_max = 0;
-  for (std::size_t r = 0; r < sink.times(g).size(); ++r) {
-    drift = std::max(drift, std::abs(sink.at(g, r, c_total) - E0));
-    limit_max = std::max(limit_max, sink.at(g, r, c_limits));
-  }
-  CHECK(limit_max > 0.1 * E0);  // the limits are hit
-  CHECK(drift < 1e-7 * E0);
+  checkLimitEnergy(text, "euler.toml");
 }
 
 TEST_CASE("the one-joint model from its files: 12 muscles, 109 points, the skin regions") {
