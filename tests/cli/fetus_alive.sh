@@ -7,10 +7,12 @@
 # that the test can fail. Short runs: 0.1 s and 0.03 s (the full-size circuit, 3,366 states).
 #
 # The start at rest (issue 18, item 4): in the deaf runs' first 0.1 s no joint turns faster than
-# 2 rad/s and the mean activation stays within 5 % of its start. The bound: the jitter of the
-# oscillators (U[-0.005, 0.005] in v, 15 % of the resting y_NO) alone moves the hands and feet at
-# 1.0 rad/s by 0.1 s (0 without jitter, 0.019 rad/s at 1e-4: linear in it); the slack lengths
-# without the balance reach 13 rad/s, M10's start 54 rad/s (docs/choices.md).
+# 2 rad/s and the mean activation stays within 5 % of its start. The bound, at the scenarios'
+# tone (I_tonic 1.4) on their 0.1 N·m/rad joints: the hands ring in their springs from the first
+# millisecond (1.48 rad/s at 2 ms, about 0.5 mrad at √(k/I) ≈ 2,000 rad/s), and the shoulders
+# creep at up to 1.37 rad/s under the torque the balance leaves at this tone (0.019 N·m, 98
+# muscles at a length bound; `info`), without growth. On free joints the same start snaps
+# (38 rad/s at 50 ms); M10's tone on its own joints (the _m10_tone scenarios) stays under 0.22.
 set -eu
 FETALSIM="$1"; ROOT="$2"
 tmp=$(mktemp -d)

@@ -455,8 +455,11 @@ TEST_CASE("the alive fetus's named variants differ from their scenario in their 
   const std::map<std::string, std::map<std::string, std::string>> variants = {
       {"m12_low", {{"neuro.g_alpha", "0.02"}, {"neuro.g_no", "0.01"}}},
       {"m12_high", {{"neuro.g_alpha", "0.06"}, {"neuro.g_no", "0.03"}}},
-      {"m10_start", {{"neuro.osc_start", "uniform"}, {"muscles.natural_length", "initial"}, {"muscles.spindles", "solver"}}},
-      {"free_joints", {{"model.file", "LAYOUT_FREE"}}}};
+      {"m10_tone", {{"neuro.i_tonic", "0.6"}, {"model.file", "LAYOUT_m10_tone"}}},
+      {"m10_start",
+       {{"neuro.i_tonic", "0.6"}, {"model.file", "LAYOUT_m10_tone"}, {"neuro.osc_start", "uniform"},
+        {"muscles.natural_length", "initial"}, {"muscles.spindles", "solver"}}},
+      {"free_joints", {{"model.file", "LAYOUT_free_joints"}}}};
   for (const char* layout : {"tpd", "uniform"}) {
     const Scenario base = Scenario::fromFile(dir + "fetus_alive_" + layout + ".toml");
     for (const auto& [name, keys] : variants) {
@@ -466,8 +469,9 @@ TEST_CASE("the alive fetus's named variants differ from their scenario in their 
       Scenario expect = base;
       for (const auto& [key, value] : keys) {
         // The model file, as the variant's own relative path resolves it.
-        const std::string resolved = value == "LAYOUT_FREE"
-                                         ? std::string(FETALSIM_MODEL_DIR) + "/fetus/alive_" + layout + "_free_joints.toml"
+        const std::string resolved = value.rfind("LAYOUT_", 0) == 0
+                                         ? std::string(FETALSIM_MODEL_DIR) + "/fetus/alive_" + layout + "_" +
+                                               value.substr(7) + ".toml"
                                          : value;
         expect.set(key + "=" + resolved);  // a bare word is a string
       }
