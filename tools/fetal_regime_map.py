@@ -3,6 +3,8 @@
 
 usage: fetal_regime_map.py OUT [--skip 1.0] [--min-t T] [--csv FILE] [--png FILE]
        fetal_regime_map.py RUN [--skip 1.0]     (one run folder: its measures, one per line)
+       fetal_regime_map.py RUN --windows W      (one run folder: its measures per window of W s,
+                                                 from --skip on, as a Markdown table)
 
 For each run OUT/it<I>_m2a<on|off>_g<G_alpha>_s<seed>/ (complete or not: what it has written),
 after the first SKIP seconds:
@@ -58,30 +60,32 @@ def cols(g):
     return [c.decode() if isinstance(c, bytes) else str(c) for c in g.attrs["columns"]]
 
 
-def group(f, name, skip):
+def group(f, name, skip, until=float("inf")):
     t = f[name + "/time"][()]
     d = f[name + "/data"][()]
-    keep = t >= skip
+    keep = (t >= skip) & (t < until)
     return t[keep], d[keep], cols(f[name])
 
 
-def excursion_deg(q, c, seg):
-    """Largest rotation of segment seg's joint from its first sample (deg)."""
+def excursion_deg(q, c, seg, q0=None):
+    """Largest rotation of segment seg's joint from q0 (default: its first sample; deg)."""
+    q0 = q[0] if q0 is None else q0
     if seg + ".qw" in c:
         i = [c.index(seg + k) for k in (".qw", ".qx", ".qy", ".qz")]
-        Q = q[:, i]
-        dots = np.clip(np.abs(Q @ Q[0]) / (np.linalg.norm(Q, axis=1) * np.linalg.norm(Q[0])), 0, 1)
+        Q, Q0 = q[:, i], q0[i]
+        dots = np.clip(np.abs(Q @ Q0) / (np.linalg.norm(Q, axis=1) * np.linalg.norm(Q0)), 0, 1)
         return np.degrees(2 * np.arccos(dots)).max()
     angles = [k for k, name in enumerate(c) if name.startswith(seg + ".")]
     if not angles:
         return 0.0
-    return np.degrees(np.abs(q[:, angles] - q[0, angles]).max())
+    return np.degrees(np.abs(q[:, angles] - q0[angles]).max())
 
 
-def measure(run, skip):
+def measure(run, skip, until=float("inf")):
+    """The measures over [skip, until) (the excursions from the initial posture, t = 0)."""
     r = {}
     with h5py.File(os.path.join(run, "results.h5"), "r") as f:
-        t, C, cc = group(f, "circuit", skip)
+        t, C, cc = group(f, "circuit", skip, until)
         r["t_end"] = float(f["q/time"][()][-1]) if f["q/time"].shape[0] else 0.0
         if len(t) < 2:
             return None
@@ -91,24 +95,25 @@ def measure(run, skip):
         win = max(1, int(round(2.0 / np.median(np.diff(t)))))
         swings = [np.ptp(y[k:k + win], axis=0) > 0.05 for k in range(0, len(t) - win + 1, win)]
         r["osc_fraction"] = float(np.mean(swings)) if swings else float("nan")
-        _, M, mc = group(f, "muscles", skip)
+        _, M, mc = group(f, "muscles", skip, until)
         a = M[:, [k for k, n in enumerate(mc) if n.endswith(".activation")]]
         r["mean_act"], r["sat_fraction"] = a.mean(), (a > 0.5).mean()
-        _, q, qc = group(f, "q", 0.0)
-        _, u, uc = group(f, "u", skip)
+        _, q_all, qc = group(f, "q", 0.0)
+        _, q, _ = group(f, "q", 0.0 if until == float("inf") else skip, until)
+        _, u, uc = group(f, "u", skip, until)
         for limb, segs in LIMBS.items():
-            r["exc_" + limb] = max(excursion_deg(q, qc, s) for s in segs)
+            r["exc_" + limb] = max(excursion_deg(q, qc, s, q_all[0]) for s in segs)
             w = [k for k, n in enumerate(uc) if n.startswith(segs[-1] + ".")]
             r["speed_" + limb] = float(np.abs(u[:, w]).max(axis=1).mean()) if w else float("nan")
-        _, J, jc = group(f, "jerk_windows", skip)
+        _, J, jc = group(f, "jerk_windows", skip, until)
         for limb, site in SITES.items():
             k = jc.index(site + ".jerk_mean")
             r["jerk_" + limb] = float(J[:, k].mean()) if len(J) else float("nan")
-        _, K, kc = group(f, "contact", skip)
+        _, K, kc = group(f, "contact", skip, until)
         r["wall_fraction"] = float((K[:, kc.index("wall_contact")] > 0).mean())
         r["self_fraction"] = float((K[:, kc.index("self_force")] > 0).mean())
         r["hfc_fraction"] = float(np.mean([(K[:, kc.index(h)] > 0).mean() for h in ("hfc_hand_left", "hfc_hand_right")]))
-        _, W, wc = group(f, "contact_windows", 0.0)
+        _, W, wc = group(f, "contact_windows", 0.0 if until == float("inf") else skip, until)
         r["hfc_events"] = float(W[:, [wc.index("hfc_hand_left_events"), wc.index("hfc_hand_right_events")]].sum()) if len(W) else 0.0
     return r
 
@@ -128,7 +133,28 @@ def main():
     ap.add_argument("--min-t", type=float, default=0.0)
     ap.add_argument("--csv")
     ap.add_argument("--png")
+    ap.add_argument("--windows", type=float, help="one run: its measures per window of this many seconds")
     args = ap.parse_args()
+    if args.windows is not None and not args.windows > 0:
+        ap.error(f"--windows {args.windows:g}: a window must be longer than 0 s")
+    if args.windows and os.path.exists(os.path.join(args.out, "results.h5")):
+        with h5py.File(os.path.join(args.out, "results.h5"), "r") as f:
+            t_end = float(f["q/time"][()][-1])
+        print("| window (s) | oscillating | mean a | saturated | excursion arms, legs (deg) | jerk hands (m/s³) | wall | HFC | HFC events |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        lo = args.skip
+        while lo < t_end - 1e-9:
+            hi = min(lo + args.windows, t_end + 1e-9)
+            r = measure(args.out, lo, hi)
+            if r is None:
+                raise SystemExit(f"fetal_regime_map.py: {args.out}: the window {lo:g}-{hi:g} s has fewer than 2 circuit samples")
+            arms = max(r["exc_arm_l"], r["exc_arm_r"])
+            legs = max(r["exc_leg_l"], r["exc_leg_r"])
+            print(f"| {lo:g}-{min(hi, t_end):g} | {r['osc_fraction']:.2f} | {r['mean_act']:.3f} | {r['sat_fraction']:.2f} | "
+                  f"{arms:.1f}, {legs:.1f} | {r['jerk_arm_l']:.3g}, {r['jerk_arm_r']:.3g} | {r['wall_fraction']:.2f} | "
+                  f"{r['hfc_fraction']:.3f} | {r['hfc_events']:g} |")
+            lo = hi
+        return
     if os.path.exists(os.path.join(args.out, "results.h5")):
         r = measure(args.out, args.skip)
         if r is None:

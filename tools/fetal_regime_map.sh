@@ -12,7 +12,10 @@
 # rule needs can be run first.
 # MODEL_FILE (environment) runs the map on another model file (`--set model.file=...`), e.g. a
 # variant of tools/joint_stiffness_variant.py (docs/results/joint_stiffness.md).
-# usage: [MODEL_FILE=M] tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"]
+# EXTRA_SETS (environment): more key=value overrides for every run, e.g. the tolerance the maps
+# of docs/results/ were made at before the scenario's became rtol 1e-4:
+# EXTRA_SETS="solver.rtol=1e-6 solver.atol=1e-8".
+# usage: [MODEL_FILE=M] [EXTRA_SETS="k=v ..."] tools/fetal_regime_map.sh OUT [DURATION=6] [JOBS=1] [SEEDS="1 2"]
 #          [ITONICS="0.6 0.8 1.0 1.2"] [M2AS="on off"] [GAINS="0.02:0.01 0.04:0.02 0.06:0.03"]
 set -euo pipefail
 OUT="$1"; DURATION="${2:-6}"; JOBS="${3:-1}"; SEEDS="${4:-1 2}"; ITONICS="${5:-0.6 0.8 1.0 1.2}"
@@ -47,13 +50,16 @@ run_one() {
     echo "resume of $dir failed (kept; see $dir.log)" >&2; return 0
   fi
   rm -rf "$dir"
+  local extra=()
+  for kv in $EXTRA_SETS; do extra+=(--set "$kv"); done
   "$BIN" run "$SCEN" --out "$dir" --duration "$DURATION" --seed "$seed" --quiet \
     --set neuro.i_tonic="$it" --set neuro.muscle_to_alpha="$m2a" --set neuro.g_alpha="$ga" --set neuro.g_no="$gno" \
     --set output.checkpoint_interval=1.0 --set output.circuit.rate=20.0 --set output.muscles.rate=20.0 \
-    --set output.q.rate=100.0 ${MODEL_FILE:+--set model.file="$MODEL_FILE"} > "$dir.log" 2>&1 ||
+    --set output.q.rate=100.0 ${MODEL_FILE:+--set model.file="$MODEL_FILE"} ${extra[@]+"${extra[@]}"} > "$dir.log" 2>&1 ||
     echo "run $dir failed: see $dir.log" >&2
 }
 MODEL_FILE="${MODEL_FILE:-}"
-export -f run_one; export OUT DURATION SCEN BIN MODEL_FILE
+EXTRA_SETS="${EXTRA_SETS:-}"
+export -f run_one; export OUT DURATION SCEN BIN MODEL_FILE EXTRA_SETS
 jobs_list | xargs -P "$JOBS" -L 1 bash -c 'run_one $0 $1 $2 $3 $4'
 echo "fetal regime map runs done in $OUT"

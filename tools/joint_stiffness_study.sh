@@ -16,7 +16,7 @@ STARTS="${4:-0.6:0 0.6:1e-3 1.2:0 1.2:1e-1}"
 SRC="$(cd "$(dirname "$0")/.." && pwd)"
 BENCH="${BENCH:-$SRC/build/bench/posture_stability}"
 SCEN="$SRC/scenarios/fetus_alive_tpd.toml"
-# The variants add springs to the model without them (alive_tpd.toml has its own, 1e-3).
+# The variants add springs to the model without them (alive_tpd.toml has its own, 0.1).
 BASE="$SRC/models/fetus/alive_tpd_free_joints.toml"
 mkdir -p "$OUT"
 model_for() {  # the model file for stiffness $1 (0: the model without springs)

@@ -8,11 +8,12 @@
 #
 # The start at rest (issue 18, item 4): in the deaf runs' first 0.1 s no joint turns faster than
 # 2 rad/s and the mean activation stays within 5 % of its start. The bound, at the scenarios'
-# tone (I_tonic 1.4) on their 0.1 N·m/rad joints: the hands ring in their springs from the first
-# millisecond (1.48 rad/s at 2 ms, about 0.5 mrad at √(k/I) ≈ 2,000 rad/s), and the shoulders
-# creep at up to 1.37 rad/s under the torque the balance leaves at this tone (0.019 N·m, 98
-# muscles at a length bound; `info`), without growth. On free joints the same start snaps
-# (38 rad/s at 50 ms); M10's tone on its own joints (the _m10_tone scenarios) stays under 0.22.
+# tone (I_tonic 1.3) on their 0.1 N·m/rad joints: the shoulder girdles and upper arms jump to
+# 1.06 rad/s within the first millisecond under the torque the balance leaves at this tone
+# (0.0033 N·m, 96 muscles at a length bound; `info`), then slow to 0.07 rad/s by 100 ms: no
+# growth (at I_tonic 1.4, 0.019 N·m: 1.48 rad/s, the hands ringing in their springs). On free
+# joints the start snaps (38 rad/s at 50 ms at 1.4); M10's tone on its own joints (the
+# _m10_tone scenarios) stays under 0.22.
 set -eu
 FETALSIM="$1"; ROOT="$2"
 tmp=$(mktemp -d)
@@ -54,6 +55,12 @@ assert x.shape != y.shape or not np.array_equal(x, y), "with touch the layouts m
 print("deaf: identical for the two layouts (largest speed %.3g rad/s or m/s, tone drift %.3g); with M10's gains: muscles differ by up to %.3g"
       % (speed, drift, np.max(np.abs(x - y))))
 PY
+# The regime map's measures per window of one run (tools/fetal_regime_map.py --windows): two
+# windows of 0.05 s, and a window of 0 s refused with exit 2.
+rows=$(/usr/bin/python3 "$ROOT/tools/fetal_regime_map.py" "$tmp/deaf_tpd" --windows 0.05 --skip 0 | grep -c '^| 0')
+[ "$rows" -eq 2 ] || { echo "FAIL: fetal_regime_map.py --windows 0.05 printed $rows windows, not 2"; exit 1; }
+rc=0; /usr/bin/python3 "$ROOT/tools/fetal_regime_map.py" "$tmp/deaf_tpd" --windows 0 > /dev/null 2>&1 || rc=$?
+[ "$rc" -eq 2 ] || { echo "FAIL: fetal_regime_map.py --windows 0 exited $rc, not 2"; exit 1; }
 "$FETALSIM" analyze "$tmp/deaf_tpd" > /dev/null
 for fig in posture.png tactile.png movement.png; do
   [ -s "$tmp/deaf_tpd/analysis/$fig" ] || { echo "FAIL: analyze did not write $fig"; exit 1; }
