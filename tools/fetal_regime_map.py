@@ -82,7 +82,10 @@ def excursion_deg(q, c, seg, q0=None):
 
 
 def measure(run, skip, until=float("inf")):
-    """The measures over [skip, until) (the excursions from the initial posture, t = 0)."""
+    """The measures over [skip, until) (the excursions from the initial posture, t = 0). With
+    `until` given, the window reducers' rows (stamped at their windows' ends) are those of the
+    windows inside (skip, until]."""
+    windows = (skip, until) if until == float("inf") else (skip + 1e-9, until + 1e-9)
     r = {}
     with h5py.File(os.path.join(run, "results.h5"), "r") as f:
         t, C, cc = group(f, "circuit", skip, until)
@@ -105,7 +108,7 @@ def measure(run, skip, until=float("inf")):
             r["exc_" + limb] = max(excursion_deg(q, qc, s, q_all[0]) for s in segs)
             w = [k for k, n in enumerate(uc) if n.startswith(segs[-1] + ".")]
             r["speed_" + limb] = float(np.abs(u[:, w]).max(axis=1).mean()) if w else float("nan")
-        _, J, jc = group(f, "jerk_windows", skip, until)
+        _, J, jc = group(f, "jerk_windows", *windows)
         for limb, site in SITES.items():
             k = jc.index(site + ".jerk_mean")
             r["jerk_" + limb] = float(J[:, k].mean()) if len(J) else float("nan")
@@ -113,7 +116,7 @@ def measure(run, skip, until=float("inf")):
         r["wall_fraction"] = float((K[:, kc.index("wall_contact")] > 0).mean())
         r["self_fraction"] = float((K[:, kc.index("self_force")] > 0).mean())
         r["hfc_fraction"] = float(np.mean([(K[:, kc.index(h)] > 0).mean() for h in ("hfc_hand_left", "hfc_hand_right")]))
-        _, W, wc = group(f, "contact_windows", 0.0 if until == float("inf") else skip, until)
+        _, W, wc = group(f, "contact_windows", *((0.0, until) if until == float("inf") else windows))
         r["hfc_events"] = float(W[:, [wc.index("hfc_hand_left_events"), wc.index("hfc_hand_right_events")]].sum()) if len(W) else 0.0
     return r
 
