@@ -19,6 +19,8 @@ struct MuscleWorkspace final : BlockWorkspace {
   // The extrafusal lengths x = 0.05·l and their rates: as the last senseStepState() found them,
   // and at the two ends of the span that advanceSpindles() interpolates.
   std::vector<double> x_sensed, xdot_sensed, x0, xdot0, x1, xdot1;
+  std::vector<double> err;        // advanceSpindles: per muscle, its last step's error over spindle_tol
+  std::vector<std::size_t> rest;  // advanceSpindles: the muscles still stepped
 };
 // Scratch layout of one muscle: normalised length, normalised velocity, tension, F/Fmax.
 enum : std::size_t { sLen = 0, sVel = 1, sForce = 2, sForceNorm = 3 };
@@ -329,19 +331,21 @@ std::unique_ptr<BlockWorkspace> MuscleBankBlock::makeWorkspace() const {
   auto ws = std::make_unique<MuscleWorkspace>();
   const std::size_t n = p_.muscles.size();
   for (auto* v : {&ws->x_a, &ws->i_a, &ws->x_b, &ws->i_b, &ws->x_sensed, &ws->xdot_sensed, &ws->x0, &ws->xdot0, &ws->x1,
-                  &ws->xdot1})
+                  &ws->xdot1, &ws->err})
     v->assign(n, 0.0);
+  ws->rest.assign(n, 0);
   ws->s.assign(kSpindle * n, 0.0);
   ws->s_new.assign(kSpindle * n, 0.0);
   return ws;
 }
 
-// Adaptive steps over [t0, t1], shared by all muscles: the error estimate's largest ratio to
-// spindle_tol decides, with the usual controller for an order-2 pair (h·0.9/√err, within
-// [0.2, 4]); the first try spans the whole interval. A step's stage drives are taken at
-// t + γ·h and t + h: the extrafusal lengths from the cubic Hermite interpolant of the lengths
-// and rates sensed at the ends of the span [t0, t_span] (the accepted CVODE step: two senses
-// per step, whatever the sub-steps), the delayed fusimotor drive from the delay lines.
+// Adaptive steps over [t0, t1]: the first try spans the whole interval for every muscle, and
+// each spindle whose error estimate is within spindle_tol keeps it; the others are stepped
+// together from t0 by the usual controller for an order-2 pair (h·0.9/√err, within [0.2, 4]),
+// their largest ratio to spindle_tol deciding. A step's stage drives are taken at t + γ·h and
+// t + h: the extrafusal lengths from the cubic Hermite interpolant of the lengths and rates
+// sensed at the ends of the span [t0, t_span] (the accepted CVODE step: two senses per step,
+// whatever the sub-steps), the delayed fusimotor drive from the delay lines.
 void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, double t0, double t1, double t_span,
                                       double* to) const {
   const std::size_t n = p_.muscles.size();
@@ -353,32 +357,68 @@ void MuscleBankBlock::advanceSpindles(StepSense& sense, const double* from, doub
   std::copy(ws.xdot_sensed.begin(), ws.xdot_sensed.end(), ws.xdot1.begin());
   std::copy(from, from + kSpindle * n, ws.s.begin());
   const double H = t_span - t0;
+  std::size_t* rest = ws.rest.data();
+  std::size_t m = n;  // the muscles stepped: rest[0, m)
+  for (std::size_t j = 0; j < n; ++j) rest[j] = j;
   const auto drive = [&](double t, double* x, double* i) {
     // Hermite basis on τ = (t − t0)/H (a span of 0: the sensed value).
     const double tau = H > 0 ? (t - t0) / H : 1.0, tau2 = tau * tau, tau3 = tau2 * tau;
     const double h00 = 2 * tau3 - 3 * tau2 + 1, h10 = (tau3 - 2 * tau2 + tau) * H;
     const double h01 = -2 * tau3 + 3 * tau2, h11 = (tau3 - tau2) * H;
     const EvalContext& ctx = sense.readsAt(t);
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t r = 0; r < m; ++r) {
+      const std::size_t j = rest[r];
       x[j] = h00 * ws.x0[j] + h10 * ws.xdot0[j] + h01 * ws.x1[j] + h11 * ws.xdot1[j];
       i[j] = fusimotor(ctx.delayed[2 * j], ctx.delayed[2 * j + 1]);
     }
   };
+  // One step of the muscles in rest[0, m) from t to tb: their new states into s_new, the
+  // errors' ratios to spindle_tol into err_j (per muscle).
+  const auto stepAll = [&](double t, double tb) {
+    const double h = tb - t;
+    drive(t + muscles::kSpindleSdirkGamma * h, ws.x_a.data(), ws.i_a.data());
+    drive(tb, ws.x_b.data(), ws.i_b.data());
+    for (std::size_t r = 0; r < m; ++r) {
+      const std::size_t j = rest[r];
+      ws.err[j] = muscles::spindleStep(p_.spindle, ws.s.data() + kSpindle * j, h, ws.x_a[j], ws.i_a[j], ws.x_b[j],
+                                       ws.i_b[j], ws.s_new.data() + kSpindle * j) /
+                  p_.spindle_tol;
+    }
+  };
+  const auto accept = [&](std::size_t j) {
+    std::copy(ws.s_new.begin() + static_cast<std::ptrdiff_t>(kSpindle * j),
+              ws.s_new.begin() + static_cast<std::ptrdiff_t>(kSpindle * (j + 1)),
+              ws.s.begin() + static_cast<std::ptrdiff_t>(kSpindle * j));
+  };
   double t = t0, h = t1 - t0;
+  if (t < t1) {
+    // The whole interval for every muscle; those within the tolerance are done.
+    stepAll(t0, t1);
+    double err = 0;
+    std::size_t kept = 0;
+    for (std::size_t r = 0; r < m; ++r) {
+      const std::size_t j = rest[r];
+      if (ws.err[j] <= 1.0) {
+        accept(j);
+      } else {
+        err = std::max(err, ws.err[j]);
+        rest[kept++] = j;
+      }
+    }
+    m = kept;
+    if (m == 0) t = t1;
+    h *= err > 0 ? std::clamp(0.9 / std::sqrt(err), 0.2, 4.0) : 4.0;
+  }
   for (int tries = 0; t < t1; ++tries) {
     if (tries > 100000) throw std::runtime_error("muscles: the spindles' between-step integration did not reach the step's end");
     const bool last = t + h >= t1 || t1 - (t + h) <= 1e-12 * (t1 - t0);
     const double tb = last ? t1 : t + h;
     h = tb - t;
-    drive(t + muscles::kSpindleSdirkGamma * h, ws.x_a.data(), ws.i_a.data());
-    drive(tb, ws.x_b.data(), ws.i_b.data());
+    stepAll(t, tb);
     double err = 0;
-    for (std::size_t j = 0; j < n; ++j)
-      err = std::max(err, muscles::spindleStep(p_.spindle, ws.s.data() + kSpindle * j, h, ws.x_a[j], ws.i_a[j], ws.x_b[j],
-                                               ws.i_b[j], ws.s_new.data() + kSpindle * j));
-    err /= p_.spindle_tol;
+    for (std::size_t r = 0; r < m; ++r) err = std::max(err, ws.err[rest[r]]);
     if (err <= 1.0) {
-      std::swap(ws.s, ws.s_new);
+      for (std::size_t r = 0; r < m; ++r) accept(rest[r]);
       t = tb;
     }
     h *= err > 0 ? std::clamp(0.9 / std::sqrt(err), 0.2, 4.0) : 4.0;
