@@ -3,6 +3,9 @@
 #include "contact/triangle_distance.h"
 
 #include <algorithm>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #include <cstring>
 #include <cmath>
 #include <limits>
@@ -220,6 +223,42 @@ double SdfGrid::lookup(const double* p, double* grad, int* tri) const {
   weights(tx, wx, dwx);
   weights(ty, wy, dwy);
   weights(tz, wz, dwz);
+#ifdef __SSE2__
+  if (i >= 1 && j >= 1 && k >= 1 && i + 2 <= ni_ - 1 && j + 2 <= nj_ - 1 && k + 2 <= nk_ - 1) {
+    // Inside the grid (no node clamped): the same sums in the same order, two lanes at a time
+    // ((value, d/dx) along x, (value, d/dx) along y, (value, d/dx) and (d/dy, d/dz) along z);
+    // SSE2's packed products and sums round as the scalar ones do, so the result is the
+    // scalar loop's below bit for bit (tests/contact/test_self_contact.cc).
+    __m128d wdx[4];
+    for (int a = 0; a < 4; ++a) wdx[a] = _mm_set_pd(dwx[a], wx[a]);
+    const float* base = phi_.data() + index(i - 1, j - 1, k - 1);
+    __m128d PGx = _mm_setzero_pd(), GyGz = _mm_setzero_pd();
+    for (int c3 = 0; c3 < 4; ++c3) {
+      __m128d pg = _mm_setzero_pd();  // (pz, gxz)
+      double gyz = 0;
+      for (int b = 0; b < 4; ++b) {
+        const __m128 f = _mm_loadu_ps(base + sj * static_cast<std::size_t>(b) + sk * static_cast<std::size_t>(c3));
+        const __m128d lo = _mm_cvtps_pd(f), hi = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+        __m128d x = _mm_setzero_pd();  // (v, dv)
+        x = _mm_add_pd(x, _mm_mul_pd(wdx[0], _mm_unpacklo_pd(lo, lo)));
+        x = _mm_add_pd(x, _mm_mul_pd(wdx[1], _mm_unpackhi_pd(lo, lo)));
+        x = _mm_add_pd(x, _mm_mul_pd(wdx[2], _mm_unpacklo_pd(hi, hi)));
+        x = _mm_add_pd(x, _mm_mul_pd(wdx[3], _mm_unpackhi_pd(hi, hi)));
+        pg = _mm_add_pd(pg, _mm_mul_pd(_mm_set1_pd(wy[b]), x));
+        gyz += dwy[b] * _mm_cvtsd_f64(x);
+      }
+      PGx = _mm_add_pd(PGx, _mm_mul_pd(_mm_set1_pd(wz[c3]), pg));
+      GyGz = _mm_add_pd(GyGz, _mm_mul_pd(_mm_set_pd(dwz[c3], wz[c3]), _mm_set_pd(_mm_cvtsd_f64(pg), gyz)));
+    }
+    double pgx[2], gygz[2];
+    _mm_storeu_pd(pgx, PGx);
+    _mm_storeu_pd(gygz, GyGz);
+    grad[0] = pgx[1] * inv_h_;
+    grad[1] = gygz[0] * inv_h_;
+    grad[2] = gygz[1] * inv_h_;
+    return pgx[0];
+  }
+#endif
   int ii[4], jj[4], kk[4];
   for (int a = 0; a < 4; ++a) {
     ii[a] = std::clamp(i - 1 + a, 0, ni_ - 1);
@@ -370,6 +409,12 @@ SelfContact::SelfContact(const std::vector<const SkinMesh*>& parts, const std::v
       p.probes = ContactPointSet(probes[pi], std::vector<double>(probes[pi].size(), 0.0));
       for (std::size_t& i : p.probes.index) i += probes_;
       probes_ += p.probes.size;
+      p.first_probe_cluster = probe_clusters_;
+      probe_cluster_.resize(probes_);
+      for (std::size_t c = 0; c < p.probes.clusters.size(); ++c)
+        for (std::size_t f = p.probes.clusters[c].begin; f < p.probes.clusters[c].end; ++f)
+          probe_cluster_[p.probes.index[f]] = static_cast<std::uint32_t>(probe_clusters_ + c);
+      probe_clusters_ += p.probes.clusters.size();
       for (const auto& v : probes[pi]) {  // the broad phase's box holds the probes too
         p.box_lo = p.box_lo.cwiseMin(v);
         p.box_hi = p.box_hi.cwiseMax(v);
@@ -402,6 +447,7 @@ SelfContactScratch SelfContact::makeScratch() const {
   // One entry per face: a face inside two skins at once is rare; a pool that overflows only
   // leaves the pairs beyond it uncached.
   for (auto& pool : s.pool) pool.assign(faces_, SelfContactScratch::InsideFace{});
+  s.probe_cluster_on.assign(probe_clusters_, 1);
   return s;
 }
 
@@ -498,7 +544,7 @@ bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const Pa
 // trilinear one there).
 template <class Inside>
 void SelfContact::insidePoints(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
-                               SelfContactTotals* counters, Inside&& inside) const {
+                               SelfContactTotals* counters, Inside&& inside, const unsigned char* cluster_on) const {
   const Part& B = parts_[b];
   double R[9], t[3];  // R_BA (row-major), t_BA
   if (S.size == 0 || !relativePose(S, B, motion[a], motion[b], R, t)) return;
@@ -508,7 +554,9 @@ void SelfContact::insidePoints(const ContactPointSet& S, std::size_t a, std::siz
   const double lo0 = B.box_lo[0], lo1 = B.box_lo[1], lo2 = B.box_lo[2], hi0 = B.box_hi[0], hi1 = B.box_hi[1],
                hi2 = B.box_hi[2];
   const double slack = 2.0 * B.sdf.spacing();
-  for (const ContactPointSet::Cluster& cl : S.clusters) {
+  for (std::size_t ci = 0; ci < S.clusters.size(); ++ci) {
+    if (cluster_on && !cluster_on[ci]) continue;
+    const ContactPointSet::Cluster& cl = S.clusters[ci];
     const double xc[3] = {t[0] + R[0] * cl.c[0] + R[1] * cl.c[1] + R[2] * cl.c[2],
                           t[1] + R[3] * cl.c[0] + R[4] * cl.c[1] + R[5] * cl.c[2],
                           t[2] + R[6] * cl.c[0] + R[7] * cl.c[1] + R[8] * cl.c[2]};
@@ -564,10 +612,12 @@ void SelfContact::contactAt(const ContactPointSet& S, std::size_t f, double phi,
 
 template <class Visit>
 void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
-                              const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit) const {
-  insidePoints(S, a, b, motion, counters, [&](std::size_t f, double phi, const double* g, int tri) {
-    contactAt(S, f, phi, g, tri, motion[a], motion[b], prm, visit);
-  });
+                              const SelfContactParams& prm, SelfContactTotals* counters, Visit&& visit,
+                              const unsigned char* cluster_on) const {
+  insidePoints(
+      S, a, b, motion, counters,
+      [&](std::size_t f, double phi, const double* g, int tri) { contactAt(S, f, phi, g, tri, motion[a], motion[b], prm, visit); },
+      cluster_on);
 }
 
 // Faces of A inside B: a face at centroid c (ground) with depth δ gets f = ½·p·A·∇φ_B on A at
@@ -671,19 +721,26 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
 // Probe points (the tactile points): the pressure law at the points themselves.
 
 void SelfContact::calcProbes(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
-                             double* p_self) const {
+                             double* p_self, const unsigned char* parts, const unsigned char* probes) const {
   std::fill(p_self, p_self + probes_, 0.0);
+  if (probes) {  // the clusters of the probes asked for
+    std::fill(s.probe_cluster_on.begin(), s.probe_cluster_on.end(), 0);
+    for (std::size_t k = 0; k < probes_; ++k)
+      if (probes[k]) s.probe_cluster_on[probe_cluster_[k]] = 1;
+  }
   findCandidates(motion, s);
   for (std::size_t c = 0; c < s.candidates; ++c) {
     const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
     for (int dir = 0; dir < 2; ++dir) {
       const std::size_t x = dir == 0 ? a : b, y = dir == 0 ? b : a;
       const ContactPointSet& S = parts_[x].probes;
-      if (S.size == 0) continue;
-      narrowPhase(S, x, y, motion, p, nullptr,
-                  [&](std::size_t f, double, double pr, const double*, const double*, const double*, int) {
-                    if (pr > 0) p_self[S.index[f]] += pr;
-                  });
+      if (S.size == 0 || (parts && !parts[x])) continue;
+      narrowPhase(
+          S, x, y, motion, p, nullptr,
+          [&](std::size_t f, double, double pr, const double*, const double*, const double*, int) {
+            if (pr > 0) p_self[S.index[f]] += pr;
+          },
+          probes ? s.probe_cluster_on.data() + parts_[x].first_probe_cluster : nullptr);
     }
   }
 }

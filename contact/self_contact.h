@@ -120,6 +120,7 @@ struct SelfContactScratch {
   std::vector<std::size_t> touched;  ///< faces with p_self > 0 at the last calcDepths (capacity: all faces)
   std::size_t n_touched = 0;
   const double* last_p_self = nullptr;  ///< the outputs of the last calcDepths (null: none yet)
+  std::vector<unsigned char> probe_cluster_on;  ///< calcProbes: per cluster of probes, whether it is computed
 };
 
 /// Where one evaluation writes, all indexed by global face (faces numbered part after part, as
@@ -205,8 +206,12 @@ class SelfContact {
   /// both directions of E_body·δ·(1 + d_body·δ̇)₊ for the point inside the other skin (δ = −φ at
   /// the point, δ̇ from both segments' velocities there): the law and arithmetic a face centroid
   /// at the same point gets in calcDepths, bit for bit. Broad-phase scratch from s (its boxes
-  /// and pairs only; calcDepths' reset bookkeeping is not touched).
-  void calcProbes(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s, double* p_self) const;
+  /// and pairs only; calcDepths' reset bookkeeping is not touched). parts (optional, one flag
+  /// per part): only the probes of the parts flagged are computed, the others' p_self are 0.
+  /// probes (optional, one flag per probe): of those, only the flagged probes are sure to be
+  /// computed (with the others of their clusters); the rest may be 0.
+  void calcProbes(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s, double* p_self,
+                  const unsigned char* parts = nullptr, const unsigned char* probes = nullptr) const;
   /// Both.
   SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
                          const SelfContactOutput& out) const {
@@ -221,6 +226,7 @@ class SelfContact {
     std::size_t first_face = 0;
     ContactPointSet faces;         // the face centroids and areas (index: the part's triangle)
     ContactPointSet probes;        // the probe points (index: the caller's numbering)
+    std::size_t first_probe_cluster = 0;  // its clusters' place in the numbering over all parts
     std::vector<int> face_region;  // per triangle of the grid's mesh: region index (of the part's mesh)
     Eigen::Vector3d box_lo, box_hi, box_c, box_e;  // the skin's bounding box (segment frame)
   };
@@ -232,14 +238,16 @@ class SelfContact {
   // point inside, for the energy) visit(f, delta, p, gw, rA, rB, tri) with f its place in S's
   // cluster order, the gradient gw (ground), its offsets from both segments' origins (ground)
   // and B's closest triangle; counters (optional) count the points transformed and looked up.
+  // cluster_on (optional): per cluster of S, whether it is visited.
   template <class Visit>
   void narrowPhase(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
-                   const SelfContactParams& p, SelfContactTotals* counters, Visit&& visit) const;
+                   const SelfContactParams& p, SelfContactTotals* counters, Visit&& visit,
+                   const unsigned char* cluster_on = nullptr) const;
   // The geometric half of narrowPhase: inside(f, phi, g, tri) for each point of S inside b
   // (g in b's frame).
   template <class Inside>
   void insidePoints(const ContactPointSet& S, std::size_t a, std::size_t b, const PartMotion* motion,
-                    SelfContactTotals* counters, Inside&& inside) const;
+                    SelfContactTotals* counters, Inside&& inside, const unsigned char* cluster_on = nullptr) const;
   // Its other half for one point: the velocities, the pressure law and visit.
   template <class Visit>
   static void contactAt(const ContactPointSet& S, std::size_t f, double phi, const double* g, int tri,
@@ -252,6 +260,8 @@ class SelfContact {
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;
   std::size_t faces_ = 0, probes_ = 0;
+  std::size_t probe_clusters_ = 0;            // over all parts' probe sets
+  std::vector<std::uint32_t> probe_cluster_;  // per probe (the caller's numbering): its cluster in that numbering
 };
 
 }  // namespace fetalsim::contact

@@ -95,6 +95,9 @@ std::unique_ptr<BlockWorkspace> SkinBlock::makeWorkspace() const {
   if (betweenSteps()) {
     ws->held_states.assign(kStates * points_, 0.0);
     ws->held_drives.assign((2 + static_cast<std::size_t>(p_.sensor_refine)) * points_, 0.0);
+    ws->sense_point.assign(points_, 1);
+    ws->sense_part.assign(p_.parts.size(), 1);
+    ws->held_points.assign((1 + static_cast<std::size_t>(p_.sensor_refine)) * points_, 0);
   }
   return ws;
 }
@@ -135,20 +138,24 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
 
 // Each point as a face of zero area in the probe field (wall and fluid at the point), plus the
 // self-contact pressure at the point (zero but where it lies inside another segment's skin).
+// Between steps, of the points the workspace's sense mask names only (their parts' wall and
+// fluid, their clusters' self-contact; the others' may be left as they were).
 void SkinBlock::sensePoints(const EvalContext& ctx) const {
   if (points_ == 0) return;
   const BodyKinematics& kin = *ctx.kinematics;
   SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
+  const unsigned char* mask = ws.sense_all ? nullptr : ws.sense_part.data();
+  const unsigned char* point_mask = ws.sense_all ? nullptr : ws.sense_point.data();
   double* pp = ws.p_point.data();
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
-    if (p_.parts[pi].points.empty()) continue;
+    if (p_.parts[pi].points.empty() || (mask && !mask[pi])) continue;
     point_field_.calcPart(pi, ws.motion[pi], field_params_, pp, ws.p_point_wall.data(), ws.point_force.data());
   }
   if (self_) {
     double* ps = ws.p_point_self.data();
-    self_->calcProbes(ws.motion.data(), p_.self_contact_params, ws.tactile_scratch, ps);
+    self_->calcProbes(ws.motion.data(), p_.self_contact_params, ws.tactile_scratch, ps, mask, point_mask);
     for (std::size_t k = 0; k < points_; ++k)
       if (ps[k] > 0) pp[k] += ps[k];
   }
@@ -243,11 +250,13 @@ void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) 
 // s(0)), the same Φ, Γ for every point (dynamics/first_order_hold.h).
 //
 // The drive is linear only approximately: it bends at contact onsets (s' jumps where the
-// pressure starts) and saturates. So each step [t0, t1] is cut into pieces by halving: the drive
-// is sensed at a piece's midpoint, and if some point's drive there is farther than sensor_tol
-// from the mean of its ends, both halves are halved again, down to pieces of h/2^sensor_refine;
-// otherwise the two halves are held linear. (sensor_refine = 0: one piece per step, no
-// midpoint.) The pieces depend on the drives only, never on the solver's steps inside the
+// pressure starts) and saturates. So each step [t0, t1] is cut into pieces by halving, per
+// point: the drive is sensed at a piece's midpoint, and the points whose drive there is
+// farther than sensor_tol from the mean of its ends have both halves halved again, down to
+// pieces of h/2^sensor_refine; the other points' two halves are held linear, and deeper
+// midpoints sense the refined points alone (their parts' wall and fluid, their clusters'
+// self-contact; the kinematics are the whole body's), the others' drives taken linear there. (sensor_refine = 0: one piece per step,
+// no midpoint.) The pieces depend on the drives only, never on the solver's steps inside the
 // physics, so the physics stays independent of the sensors.
 namespace {
 void cascade(const contact::MerkelParams& m, Eigen::Matrix3d& A, Eigen::Vector3d& B) {
@@ -285,9 +294,10 @@ void holdPiece(const FirstOrderHold<3>& f, std::size_t n, const double* s0, cons
 
 void SkinBlock::initialStepState(double* z) const { std::fill(z, z + stepStateSize(), 0.0); }
 
-void SkinBlock::drives(const EvalContext& ctx, double* s) const {
+void SkinBlock::drives(const EvalContext& ctx, double* s, const unsigned char* points) const {
   const double* p_point = workspaceOf<SkinWorkspace>(ctx).p_point.data();
-  for (std::size_t k = 0; k < points_; ++k) s[k] = contact::merkelDrive(p_.merkel, p_point[k]);
+  for (std::size_t k = 0; k < points_; ++k)
+    if (!points || points[k]) s[k] = contact::merkelDrive(p_.merkel, p_point[k]);
 }
 
 void SkinBlock::holdStep(StepSense& sense, const double* from, double t0, double t1, double* to,
@@ -309,22 +319,49 @@ void SkinBlock::holdStep(StepSense& sense, const double* from, double t0, double
     if (p_.sensor_refine == 0) {
       holdPiece(hold.at(t1 - t0), n, s0, s1, z);
     } else {
-      // Depth-first over the pieces, left to right: [a, b] with drives sa, sb at level L.
-      const auto piece = [&](const auto& self, double a, double b, const double* sa, const double* sb, int level) -> void {
+      // Depth-first over the pieces, left to right: [a, b] with drives sa, sb at level L, where
+      // the points with active[k] set are refined; the others' drives are linear over [a, b]
+      // (their midpoint drive the mean of the ends: held as one piece, in exact arithmetic).
+      const std::size_t np = p_.parts.size();
+      const auto piece = [&](const auto& self, double a, double b, const double* sa, const double* sb, int level,
+                             const unsigned char* active) -> void {
         const double m = 0.5 * (a + b);
         double* sm = s1 + n * static_cast<std::size_t>(level + 1);
-        drives(sense.at(m), sm);
-        double dev = 0;
-        for (std::size_t k = 0; k < n; ++k) dev = std::max(dev, std::abs(sm[k] - 0.5 * (sa[k] + sb[k])));
-        if (dev <= p_.sensor_tol || level + 1 >= p_.sensor_refine) {
+        unsigned char* failed = ws.held_points.data() + n * static_cast<std::size_t>(level + 1);
+        ws.sense_all = level == 0;
+        if (level > 0) {
+          std::copy(active, active + n, ws.sense_point.begin());
+          for (std::size_t pi = 0; pi < np; ++pi) {
+            const std::size_t k0 = point_field_.firstFace(pi), k1 = k0 + p_.parts[pi].points.size();
+            ws.sense_part[pi] = std::any_of(active + k0, active + k1, [](unsigned char f) { return f != 0; });
+          }
+        }
+        drives(sense.at(m), sm, level == 0 ? nullptr : active);
+        bool refine = false;
+        for (std::size_t k = 0; k < n; ++k) {
+          const double mean = 0.5 * (sa[k] + sb[k]);
+          if (!active[k]) {
+            sm[k] = mean;
+            failed[k] = 0;
+            continue;
+          }
+          failed[k] = std::abs(sm[k] - mean) > p_.sensor_tol;
+          refine = refine || failed[k];
+        }
+        if (!refine || level + 1 >= p_.sensor_refine) {
           holdPiece(hold.at(m - a), n, sa, sm, z);
           holdPiece(hold.at(b - m), n, sm, sb, z);
         } else {
-          self(self, a, m, sa, sm, level + 1);
-          self(self, m, b, sm, sb, level + 1);
+          self(self, a, m, sa, sm, level + 1, failed);
+          self(self, m, b, sm, sb, level + 1, failed);
         }
       };
-      piece(piece, t0, t1, s0, s1, 0);
+      struct SenseAll {  // every later sense reads every point, however this one ends
+        bool& all;
+        ~SenseAll() { all = true; }
+      } reset{ws.sense_all};
+      std::fill(ws.held_points.begin(), ws.held_points.begin() + static_cast<std::ptrdiff_t>(n), 1);
+      piece(piece, t0, t1, s0, s1, 0, ws.held_points.data());
     }
   }
   if (!to) return;  // the states stay in ws.held_states

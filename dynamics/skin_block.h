@@ -115,6 +115,12 @@ struct SkinWorkspace : BlockWorkspace {
   std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces
+  // BetweenSteps: the points a sense of the step state must read (sense_all: every point; else
+  // those with sense_point[k] set, in the parts with sense_part[part] set; the others' p_point
+  // may be left as they were or be sensed), and per halving level the points still refined
+  // there.
+  bool sense_all = true;
+  std::vector<unsigned char> sense_point, sense_part, held_points;
   // The points' sense: their wall pressure and the probe field's (zero) force, their
   // self-contact pressure and its broad-phase scratch.
   std::vector<double> p_point_wall, point_force, p_point_self;
@@ -200,10 +206,13 @@ class SkinBlock : public OdeBlock {
   std::vector<std::string> sensorStateNames() const;
   // BetweenSteps: the cascade's states at t1 from `from` (x, w1, w2, drive at t0) for the
   // drives sensed over [t0, t1], into `to`: `stride` values per point, (x, w1, w2) and, if
-  // stride is kHeld, the drive at t1 (to = null: left in the workspace's held_states).
+  // stride is kHeld, the drive at t1 (to = null: left in the workspace's held_states). Each
+  // point's pieces are its own (skin_block.cc): a piece is halved again only for the points
+  // that failed the test at its midpoint.
   void holdStep(StepSense& sense, const double* from, double t0, double t1, double* to, std::size_t stride) const;
-  // The Merkel drives of the points from ctx's sensed pressures.
-  void drives(const EvalContext& ctx, double* s) const;
+  // The Merkel drives of the points from ctx's sensed pressures (of the points with points[k]
+  // set; null: all).
+  void drives(const EvalContext& ctx, double* s, const unsigned char* points = nullptr) const;
 };
 
 }  // namespace fetalsim::dynamics

@@ -241,6 +241,61 @@ TEST_CASE("self-contact: each pair's forces are equal and opposite (net force an
   CHECK(touching >= 10);
 }
 
+TEST_CASE("self-contact: the probes of the flagged parts and points alone are those of all, bit for bit") {
+  // Three overlapping skins with probe points on their surfaces (their vertices); the probes of
+  // the parts flagged give what an unflagged call gives there, the others' are zero.
+  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
+  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
+  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
+  std::vector<std::vector<Eigen::Vector3d>> probes = {e.vertices, c.vertices, s3.vertices};
+  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002, probes);
+  const std::size_t first[4] = {0, e.vertices.size(), e.vertices.size() + c.vertices.size(), sc.probes()};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int touching[3] = {0, 0, 0}, flagged_touching = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    Motion m[3];
+    for (int k = 0; k < 3; ++k) {
+      m[k].R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+      m[k].p = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+      m[k].w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+      m[k].v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+    }
+    const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+    SelfContactScratch s = sc.makeScratch();
+    std::vector<double> all(sc.probes()), some(sc.probes(), -1.0);
+    sc.calcProbes(mo, SelfContactParams{}, s, all.data());
+    const unsigned char flags[3] = {static_cast<unsigned char>(trial % 2), 1, static_cast<unsigned char>(trial % 3 == 0)};
+    sc.calcProbes(mo, SelfContactParams{}, s, some.data(), flags);
+    for (int k = 0; k < 3; ++k)
+      for (std::size_t i = first[k]; i < first[k + 1]; ++i) {
+        CHECK(some[i] == (flags[k] ? all[i] : 0.0));
+        if (flags[k] && all[i] > 0) ++touching[k];
+      }
+    // Probes flagged one by one (a few per part): theirs are all's; the others of the flagged
+    // parts are all's (their cluster computed) or 0, of the others 0.
+    std::vector<unsigned char> pf(sc.probes(), 0);
+    for (std::size_t i = static_cast<std::size_t>(trial); i < sc.probes(); i += 37) pf[i] = 1;
+    std::fill(some.begin(), some.end(), -1.0);
+    sc.calcProbes(mo, SelfContactParams{}, s, some.data(), flags, pf.data());
+    for (int k = 0; k < 3; ++k)
+      for (std::size_t i = first[k]; i < first[k + 1]; ++i) {
+        if (flags[k] && pf[i]) {
+          CHECK(some[i] == all[i]);
+          if (all[i] > 0) ++flagged_touching;
+        } else if (flags[k]) {
+          CHECK((some[i] == all[i] || some[i] == 0.0));
+        } else {
+          CHECK(some[i] == 0.0);
+        }
+      }
+  }
+  CHECK(flagged_touching > 0);
+  CHECK(touching[0] > 0);
+  CHECK(touching[1] > 0);
+  CHECK(touching[2] > 0);
+}
+
 TEST_CASE("self-contact: joined and excluded segment pairs do not collide") {
   // Three balls all overlapping: segments 0-1 joined, 1-2 excluded; only 0-2 collides.
   const SkinMesh b = ellipsoidSkin(0.02, 0.02, 0.02, 32, 16, "ball");
@@ -399,4 +454,80 @@ TEST_CASE("self-contact SDF: near the surface the distance is C1 (its gradient d
   REQUIRE(tested >= 100);
   CHECK(jump < 1e-5);   // continuous, to the 2e-9 m step's change
   CHECK(fd_err < 1e-5);  // exact, to the differences' truncation and the float nodes' rounding
+}
+
+TEST_CASE("self-contact SDF: the tricubic lookup is the Catmull-Rom sum over the nodes, bit for bit, inside and at the border") {
+  // The lookup's packed fast path (cells whose 4 × 4 × 4 nodes lie in the grid) and its scalar
+  // path at the border against the interpolant written out from node() in the same order of
+  // operations: equal bit for bit, value and gradient.
+  const double r = 0.02, h = 0.001;
+  const SkinMesh m = ellipsoidSkin(r, r, 0.8 * r, 64, 32, "skin");
+  const SdfGrid sdf(m, h, 1.2 * h);  // a thin margin: some cells near the surface touch the border
+  auto weights = [](double t, double* w, double* dw) {
+    const double t2 = t * t, t3 = t2 * t;
+    w[0] = 0.5 * (-t3 + 2 * t2 - t);
+    w[1] = 0.5 * (3 * t3 - 5 * t2 + 2);
+    w[2] = 0.5 * (-3 * t3 + 4 * t2 + t);
+    w[3] = 0.5 * (t3 - t2);
+    dw[0] = 0.5 * (-3 * t2 + 4 * t - 1);
+    dw[1] = 0.5 * (9 * t2 - 10 * t);
+    dw[2] = 0.5 * (-9 * t2 + 8 * t + 1);
+    dw[3] = 0.5 * (3 * t2 - 2 * t);
+  };
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int inner = 0, border = 0;
+  const Eigen::Vector3d half(r, r, 0.8 * r);
+  for (int s = 0; s < 20000; ++s) {
+    // Half anywhere in the box, half near the skin's six extreme points (the cells at the border).
+    Eigen::Vector3d x(u(rng) * (r + 1.5 * h), u(rng) * (r + 1.5 * h), u(rng) * (0.8 * r + 1.5 * h));
+    if (s % 2) {
+      const int axis = s % 3;
+      x = Eigen::Vector3d(3 * h * u(rng), 3 * h * u(rng), 3 * h * u(rng));
+      x[axis] = (u(rng) < 0 ? -1 : 1) * (half[axis] + 0.6 * h * u(rng));
+    }
+    double g[3];
+    const double phi = sdf.query(x.data(), g);
+    if (!(phi <= 0.5 * h)) continue;  // the tricubic region
+    const double inv_h = 1.0 / sdf.spacing();  // as the grid scales
+    const double f[3] = {(x.x() - sdf.origin().x()) * inv_h, (x.y() - sdf.origin().y()) * inv_h,
+                         (x.z() - sdf.origin().z()) * inv_h};
+    const int n[3] = {sdf.ni(), sdf.nj(), sdf.nk()};
+    int c[3];
+    double w[3][4], dw[3][4];
+    bool at_border = false;
+    for (int a = 0; a < 3; ++a) {
+      c[a] = std::min(static_cast<int>(f[a]), n[a] - 2);
+      weights(f[a] - c[a], w[a], dw[a]);
+      at_border = at_border || c[a] < 1 || c[a] + 2 > n[a] - 1;
+    }
+    double P = 0, Gx = 0, Gy = 0, Gz = 0;
+    for (int kz = 0; kz < 4; ++kz) {
+      double pz = 0, gxz = 0, gyz = 0;
+      for (int ky = 0; ky < 4; ++ky) {
+        double v = 0, dv = 0;
+        for (int kx = 0; kx < 4; ++kx) {
+          const double node = sdf.node(std::clamp(c[0] - 1 + kx, 0, n[0] - 1), std::clamp(c[1] - 1 + ky, 0, n[1] - 1),
+                                       std::clamp(c[2] - 1 + kz, 0, n[2] - 1));
+          v += w[0][kx] * node;
+          dv += dw[0][kx] * node;
+        }
+        pz += w[1][ky] * v;
+        gxz += w[1][ky] * dv;
+        gyz += dw[1][ky] * v;
+      }
+      P += w[2][kz] * pz;
+      Gx += w[2][kz] * gxz;
+      Gy += w[2][kz] * gyz;
+      Gz += dw[2][kz] * pz;
+    }
+    CHECK(phi == P);
+    CHECK(g[0] == Gx * inv_h);
+    CHECK(g[1] == Gy * inv_h);
+    CHECK(g[2] == Gz * inv_h);
+    ++(at_border ? border : inner);
+  }
+  MESSAGE("tricubic lookups compared: ", inner, " inside, ", border, " at the border");
+  CHECK(inner > 1000);
+  CHECK(border > 10);
 }

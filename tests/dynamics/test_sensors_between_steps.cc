@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -269,6 +270,86 @@ TEST_CASE("sensors between steps: halving finds a contact onset inside a step") 
   CHECK(fine.in_err < 1e-3);
   CHECK(fine.err < plain.err / 50);
   CHECK(fine.senses < 2 * 30 + 120);  // only the steps near the onset are cut finer
+}
+
+namespace {
+// A skin of one point per part (cylinders side by side, each its own segment) whose drives the
+// test prescribes, per point: a sense writes the pressures of the points the block's sense mask
+// names and NaN into the others', so that a drive read where it was not sensed shows.
+struct PartsSense : StepSense {
+  SkinBlock block;
+  std::unique_ptr<BlockWorkspace> ws;
+  std::vector<double> z;
+  std::vector<std::function<double(double)>> s;
+  std::vector<long> senses;  // per point: the senses that read it
+  EvalContext c;
+  double last = -1;
+  PartsSense(SkinParams p, std::vector<std::function<double(double)>> drives)
+      : block(std::move(p)), ws(block.makeWorkspace()), z(block.stepStateSize()), s(std::move(drives)),
+        senses(s.size(), 0) {
+    block.initialStepState(z.data());
+  }
+  const EvalContext& at(double t) override {
+    c.workspace = ws.get();
+    c.step_state = z.data();
+    if (t == last) return c;  // a sense asked for again at the same time is the engine's cached one
+    last = t;
+    SkinWorkspace& w = static_cast<SkinWorkspace&>(*ws);
+    const double ph = block.params().merkel.p_half;
+    for (std::size_t pi = 0; pi < s.size(); ++pi) {
+      if (!w.sense_all && !(w.sense_point[pi] && w.sense_part[pi])) {
+        w.p_point[pi] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      const double st = s[pi](t);
+      w.p_point[pi] = ph * st / (1.0 - st);
+      ++senses[pi];
+    }
+    return c;
+  }
+};
+}  // namespace
+
+TEST_CASE("sensors between steps: each point's pieces are its own") {
+  // Two points (in two parts): one feels a contact onset inside a step, the other a smooth drive
+  // whose midpoint deviation stays below sensor_tol. The onset's point is cut as if alone; the
+  // smooth one is
+  // sensed at the steps' ends and first midpoints only (its drive read nowhere else: NaN there)
+  // and is held to the first-order hold's accuracy over the halves.
+  SkinParams p = onePointSkin(10);
+  SkinPart second = p.parts[0];
+  second.segment = 1;
+  p.parts.push_back(second);
+  auto onset = [](double t) {
+    const double pr = std::max(0.0, t - 0.0123) * 7e5 * 0.1;
+    return pr / (pr + 20.0);
+  };
+  const double w = 2 * M_PI * 5.0;
+  auto sine = [w](double t) { return 0.5 + 0.4 * std::sin(w * t); };
+  PartsSense sk(p, {onset, sine});
+  const contact::MerkelParams& m = sk.block.params().merkel;
+  sk.block.advanceStepState(sk, 0.0, sk.z.data());
+  double ref0[3] = {0, 0, 0}, ref1[3] = {0, 0, 0}, err0 = 0, err1 = 0;
+  const double h = 1e-3;
+  const int n = 30;
+  for (int i = 1; i <= n; ++i) {
+    rk4(m, onset, (i - 1) * h, i * h, 1e-6, ref0);
+    rk4(m, sine, (i - 1) * h, i * h, 1e-6, ref1);
+    sk.block.advanceStepState(sk, i * h, sk.z.data());
+    const double* cur = sk.z.data() + 2 + 2 * 4;  // the points' (x, w1, w2, drive) at the step's end
+    for (int j = 0; j < 3; ++j) {
+      err0 = std::max(err0, std::abs(cur[j] - ref0[j]));
+      err1 = std::max(err1, std::abs(cur[4 + j] - ref1[j]));
+    }
+  }
+  MESSAGE("two parts: errors " << err0 << " (onset) and " << err1 << " (smooth); senses " << sk.senses[0] << ", "
+                               << sk.senses[1]);
+  CHECK(err0 < 1e-3);  // as the onset alone (the halving's test above)
+  const double bound = (h / 2) * (h / 2) / 8 * 0.4 * w * w;  // two pieces per step
+  CHECK(err1 < bound);
+  CHECK(err1 > 1e-3 * bound);  // a NaN would fail both
+  CHECK(sk.senses[1] == 1 + 2 * n);  // t = 0, then each step's end and midpoint
+  CHECK(sk.senses[0] > sk.senses[1] + 20);  // the onset's part cut deeper
 }
 
 TEST_CASE("sensors between steps: a run resumed from a checkpoint continues bit for bit") {
