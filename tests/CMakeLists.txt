@@ -80,6 +80,9 @@ endif()
 # small files that differ in each way a broken results.h5 could.
 add_test(NAME h5compare.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_h5compare.py
          ${CMAKE_CURRENT_SOURCE_DIR}/tools/h5compare.py)
+# The regime map's seed-by-seed comparison (tools/regime_runs_compare.py) on tables known by hand.
+add_test(NAME regime_runs_compare.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_regime_runs_compare.py
+         ${CMAKE_SOURCE_DIR}/tools/regime_runs_compare.py)
 
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
