@@ -83,6 +83,9 @@ add_test(NAME h5compare.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE
 # The regime map's seed-by-seed comparison (tools/regime_runs_compare.py) on tables known by hand.
 add_test(NAME regime_runs_compare.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_regime_runs_compare.py
          ${CMAKE_SOURCE_DIR}/tools/regime_runs_compare.py)
+# The skin sensors' error against a reference on the same physics (tools/touch_accuracy.py).
+add_test(NAME touch_accuracy.selftest COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_touch_accuracy.py
+         ${CMAKE_SOURCE_DIR}/tools/touch_accuracy.py)
 
 # Command-line tests: exit codes, determinism, kill and resume, the validation cases.
 set(FETALSIM_BIN $<TARGET_FILE:fetalsim>)
