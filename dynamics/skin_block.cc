@@ -255,9 +255,10 @@ void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) 
 // farther than sensor_tol from the mean of its ends have both halves halved again, down to
 // pieces of h/2^sensor_refine; the other points' two halves are held linear, and deeper
 // midpoints sense the refined points alone (their parts' wall and fluid, their clusters'
-// self-contact; the kinematics are the whole body's), the others' drives taken linear there. (sensor_refine = 0: one piece per step,
-// no midpoint.) The pieces depend on the drives only, never on the solver's steps inside the
-// physics, so the physics stays independent of the sensors.
+// self-contact; the kinematics are the whole body's), the others' drives taken linear there.
+// (sensor_refine = 0: one piece per step, no midpoint.) The pieces depend on the drives only,
+// never on the solver's steps inside the physics, so the physics stays independent of the
+// sensors.
 namespace {
 void cascade(const contact::MerkelParams& m, Eigen::Matrix3d& A, Eigen::Vector3d& B) {
   const double a = 1.0 / m.tau(), w = neuro::SpinalFilter::w;
