@@ -26,6 +26,17 @@ struct Motion {
   PartMotion view() const { return {R.data(), p.data(), w.data(), v.data()}; }
 };
 
+// Three random poses and motions within a few cm and rad of the origin (the draws in a fixed
+// order from rng, so a seed gives the same motions).
+void randomMotions(std::mt19937_64& rng, std::uniform_real_distribution<double>& u, Motion* m) {
+  for (int k = 0; k < 3; ++k) {
+    m[k].R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+    m[k].p = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+    m[k].w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+    m[k].v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+  }
+}
+
 struct Out {
   std::vector<double> p_self, force;
   std::vector<int> other, region;
@@ -213,12 +224,7 @@ TEST_CASE("self-contact: each pair's forces are equal and opposite (net force an
   int touching = 0;
   for (int trial = 0; trial < 20; ++trial) {
     Motion m[3];
-    for (int k = 0; k < 3; ++k) {
-      m[k].R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
-      m[k].p = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
-      m[k].w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
-      m[k].v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
-    }
+    randomMotions(rng, u, m);
     const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
     SelfContactScratch s = sc.makeScratch();
     Out out(sc.faces(), 3);
@@ -255,12 +261,7 @@ TEST_CASE("self-contact: the probes of the flagged parts and points alone are th
   int touching[3] = {0, 0, 0}, flagged_touching = 0;
   for (int trial = 0; trial < 20; ++trial) {
     Motion m[3];
-    for (int k = 0; k < 3; ++k) {
-      m[k].R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
-      m[k].p = Eigen::Vector3d(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
-      m[k].w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
-      m[k].v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
-    }
+    randomMotions(rng, u, m);
     const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
     SelfContactScratch s = sc.makeScratch();
     std::vector<double> all(sc.probes()), some(sc.probes(), -1.0);
