@@ -454,11 +454,11 @@ void Engine::delayedSignals(double t, const double* y, const double* ydot, const
   }
 }
 
+// The sensors need the segments' poses and velocities alone: the tree's own forward
+// kinematics gives them at a twentieth of Simbody's realize (the Simbody scratch state is left
+// where it was: nothing after a sense reads it before setting it again).
 void Engine::senseBlock(std::size_t i, double t, const double* y, const double* d, Workspace& ws) const {
-  if (body_) {
-    body_->setPositions(*ws.mb, t, y, ws.kinematics);
-    body_->setVelocities(*ws.mb, y + nq_, ws.kinematics, ws.ydot.data());
-  }
+  if (body_) body_->forwardKinematics(y, y + nq_, ws.kinematics);
   if (block_senses_[i]) blocks_[i]->senseStepState(context(i, t, d, ws), y + block_slices_[i].offset);
 }
 

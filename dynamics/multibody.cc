@@ -185,6 +185,11 @@ struct Multibody::Impl {
   SimTK::SimbodyMatterSubsystem matter{system};
   std::vector<SimTK::MobilizedBody> mobods;  // segment i -> mobilized body index i + 1
   std::vector<Coordinates> coords;
+  // Per segment, for forwardKinematics(): X_PF and X_MB = X_BM⁻¹ (row-major R, then p).
+  struct Frames {
+    double R_PF[9], p_PF[3], R_MB[9], p_MB[3];
+  };
+  std::vector<Frames> frames;
   SimTK::State default_state;
   std::size_t nq = 0, nu = 0;
 };
@@ -241,6 +246,20 @@ Multibody::Multibody(const BodyDescription& body) : impl_(std::make_unique<Impl>
     c.u0 = mb.getFirstUIndex(m.default_state);
     c.nu = static_cast<std::size_t>(mb.getNumU(m.default_state));
     m.coords.push_back(c);
+  }
+  for (const Segment& seg : body.segments) {
+    Impl::Frames f;
+    const Eigen::Matrix3d R_MB = seg.X_BM.linear().transpose();
+    const Eigen::Vector3d p_MB = -(R_MB * seg.X_BM.translation());
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        f.R_PF[3 * r + c] = seg.X_PF.linear()(r, c);
+        f.R_MB[3 * r + c] = R_MB(r, c);
+      }
+      f.p_PF[r] = seg.X_PF.translation()[r];
+      f.p_MB[r] = p_MB[r];
+    }
+    m.frames.push_back(f);
   }
   m.nq = static_cast<std::size_t>(m.default_state.getNQ());
   m.nu = static_cast<std::size_t>(m.default_state.getNU());
@@ -410,6 +429,114 @@ void Multibody::setVelocities(Scratch& s, const double* u, BodyKinematics& kin, 
   }
   const SimTK::Vector& QD = s.state.getQDot();
   for (std::size_t i = 0; i < m.nq; ++i) qdot[i] = QD[static_cast<int>(i)];
+}
+
+namespace {
+// C = A·B for row-major 3×3; y = A·x.
+inline void mul33(const double* A, const double* B, double* C) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) C[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
+}
+inline void mul3(const double* A, const double* x, double* y) {
+  for (int r = 0; r < 3; ++r) y[r] = A[3 * r] * x[0] + A[3 * r + 1] * x[1] + A[3 * r + 2] * x[2];
+}
+inline void cross(const double* a, const double* b, double* c) {
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+// The rotation of a quaternion (w, x, y, z), normalised first as Simbody does.
+inline void quaternionRotation(const double* q, double* R) {
+  double n[4];
+  unitQuaternion(q, n);
+  const double w = n[0], x = n[1], y = n[2], z = n[3];
+  R[0] = 1 - 2 * (y * y + z * z), R[1] = 2 * (x * y - w * z), R[2] = 2 * (x * z + w * y);
+  R[3] = 2 * (x * y + w * z), R[4] = 1 - 2 * (x * x + z * z), R[5] = 2 * (y * z - w * x);
+  R[6] = 2 * (x * z - w * y), R[7] = 2 * (y * z + w * x), R[8] = 1 - 2 * (x * x + y * y);
+}
+}  // namespace
+
+// Down the tree in segment order (parents first): for segment B on parent P through F and M,
+// R_F = R_P·R_PF, p_F = p_P + R_P·p_PF; R_M = R_F·R_FM(q), p_M = p_F + R_F·p_FM(q);
+// R_B = R_M·R_MB, p_B = p_M + R_M·p_MB; ω_B = ω_P + R_F·ω_FM, and the origin's velocity
+// v_B = v_P + ω_P×(p_B − p_P) + R_F·v_FM + (R_F·ω_FM)×(p_B − p_M). The joints' maps are
+// Simbody's: pin about F's z (u = q̇), universal x then the new y (u = q̇), ball and free a
+// quaternion (w, x, y, z) with u = ω_FM in F, free's translation and its u = v_FM in F.
+void Multibody::forwardKinematics(const double* q, const double* u, BodyKinematics& kin) const {
+  const Impl& m = *impl_;
+  static const double kI[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  static const double kZero[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < m.frames.size(); ++i) {
+    const Segment& seg = m.body.segments[i];
+    const Impl::Frames& f = m.frames[i];
+    const Coordinates& c = m.coords[i];
+    const bool ground = seg.parent < 0;
+    const std::size_t pi = ground ? 0 : static_cast<std::size_t>(seg.parent);
+    const double* R_P = ground ? kI : &kin.R[9 * pi];
+    const double* p_P = ground ? kZero : &kin.p[3 * pi];
+    const double* w_P = ground ? kZero : &kin.w[3 * pi];
+    const double* v_P = ground ? kZero : &kin.v[3 * pi];
+    // The joint: R_FM, p_FM, ω_FM and v_FM (in F).
+    double R_FM[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, p_FM[3] = {0, 0, 0}, w_FM[3] = {0, 0, 0}, v_FM[3] = {0, 0, 0};
+    const double* qj = q + c.q0;
+    const double* uj = u + c.u0;
+    switch (seg.joint) {
+      case JointType::Weld: break;
+      case JointType::Pin: {
+        const double s = std::sin(qj[0]), co = std::cos(qj[0]);
+        R_FM[0] = co, R_FM[1] = -s, R_FM[3] = s, R_FM[4] = co;
+        w_FM[2] = uj[0];
+        break;
+      }
+      case JointType::Universal: {
+        const double s0 = std::sin(qj[0]), c0 = std::cos(qj[0]), s1 = std::sin(qj[1]), c1 = std::cos(qj[1]);
+        // Rx(q0)·Ry(q1)
+        R_FM[0] = c1, R_FM[1] = 0, R_FM[2] = s1;
+        R_FM[3] = s0 * s1, R_FM[4] = c0, R_FM[5] = -s0 * c1;
+        R_FM[6] = -c0 * s1, R_FM[7] = s0, R_FM[8] = c0 * c1;
+        // ω = u0·x + u1·(Rx(q0)·y)
+        w_FM[0] = uj[0], w_FM[1] = uj[1] * c0, w_FM[2] = uj[1] * s0;
+        break;
+      }
+      case JointType::Ball:
+        quaternionRotation(qj, R_FM);
+        for (int k = 0; k < 3; ++k) w_FM[k] = uj[k];
+        break;
+      case JointType::Free:
+        quaternionRotation(qj, R_FM);
+        for (int k = 0; k < 3; ++k) {
+          p_FM[k] = qj[4 + k];
+          w_FM[k] = uj[k];
+          v_FM[k] = uj[3 + k];
+        }
+        break;
+    }
+    double R_F[9], p_F[3], R_M[9], p_M[3], x[3];
+    mul33(R_P, f.R_PF, R_F);
+    mul3(R_P, f.p_PF, x);
+    for (int k = 0; k < 3; ++k) p_F[k] = p_P[k] + x[k];
+    mul33(R_F, R_FM, R_M);
+    mul3(R_F, p_FM, x);
+    for (int k = 0; k < 3; ++k) p_M[k] = p_F[k] + x[k];
+    double* R_B = &kin.R[9 * i];
+    double* p_B = &kin.p[3 * i];
+    mul33(R_M, f.R_MB, R_B);
+    mul3(R_M, f.p_MB, x);
+    for (int k = 0; k < 3; ++k) p_B[k] = p_M[k] + x[k];
+    double w_G[3], v_G[3], r_P[3], r_M[3], a[3], b[3];
+    mul3(R_F, w_FM, w_G);
+    mul3(R_F, v_FM, v_G);
+    for (int k = 0; k < 3; ++k) {
+      r_P[k] = p_B[k] - p_P[k];
+      r_M[k] = p_B[k] - p_M[k];
+    }
+    cross(w_P, r_P, a);
+    cross(w_G, r_M, b);
+    for (int k = 0; k < 3; ++k) {
+      kin.w[3 * i + k] = w_P[k] + w_G[k];
+      kin.v[3 * i + k] = v_P[k] + a[k] + v_G[k] + b[k];
+    }
+  }
 }
 
 void Multibody::gravityForces(const BodyKinematics& kin, ForceBuffer& out) const {

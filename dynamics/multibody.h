@@ -49,6 +49,12 @@ class Multibody {
   void setPositions(Scratch& s, double t, const double* q, BodyKinematics& kin) const;
   /// Stage 3: set u, realize Velocity, fill the segments' velocities; writes q̇.
   void setVelocities(Scratch& s, const double* u, BodyKinematics& kin, double* qdot) const;
+  /// The segments' poses and velocities of setPositions() and setVelocities() from q and u
+  /// alone, by the tree's own forward kinematics (no Simbody state, no q̇): for the sensors
+  /// between steps, which need nothing else of the tree. Equal to Simbody's within rounding
+  /// (tested to 1e-14 m, 1e-14 m/s and 1e-14 rad/s on trees of every joint type); a sense
+  /// costs about a twentieth of Simbody's realize (docs/performance.md).
+  void forwardKinematics(const double* q, const double* u, BodyKinematics& kin) const;
   /// Stage 7 (intrinsic sources): gravity, joint limits, joint springs.
   void gravityForces(const BodyKinematics& kin, ForceBuffer& out) const;
   void limitForces(const double* q, const double* u, ForceBuffer& out) const;

@@ -336,3 +336,59 @@ TEST_CASE("a ball spring about a principal axis swings as θ0·cos(ωt), ω = sq
     CHECK(theta == doctest::Approx(theta0 * std::cos(w * t)).epsilon(1e-6).scale(theta0));
   }
 }
+
+TEST_CASE("the tree's own forward kinematics gives Simbody's poses and velocities, every joint type") {
+  // A tree with each joint type, branched (two children on one segment), with joint frames
+  // rotated and offset, at random q (quaternions not normalised: both normalise) and u. The
+  // two compute the same products in other orders: they agree to rounding, 1e-14 at these
+  // sizes (lengths 0.1-1 m, speeds up to 10 rad/s); a wrong axis or sign is 1e-2 or more.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const auto frame = [&] {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(3 * U(rng), Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+    X.translation() = 0.3 * Eigen::Vector3d(U(rng), U(rng), U(rng));
+    return X;
+  };
+  BodyDescription body;
+  const JointType types[] = {JointType::Free, JointType::Ball, JointType::Universal, JointType::Pin,
+                             JointType::Weld, JointType::Ball, JointType::Universal, JointType::Pin};
+  const int parents[] = {-1, 0, 1, 2, 1, 4, 0, 6};
+  for (int i = 0; i < 8; ++i) {
+    Segment s;
+    s.name = "s" + std::to_string(i);
+    s.parent = parents[i];
+    s.joint = types[i];
+    s.mass = 1;
+    s.inertia = Eigen::Vector3d(0.02, 0.03, 0.01).asDiagonal();
+    s.X_PF = frame();
+    s.X_BM = frame();
+    body.segments.push_back(s);
+  }
+  const Multibody mb(body);
+  auto scratch = mb.makeScratch();
+  BodyKinematics simbody, own;
+  simbody.resize(mb.segments());
+  own.resize(mb.segments());
+  std::vector<double> q(mb.nq()), u(mb.nu()), qdot(mb.nq());
+  double worst_p = 0, worst_R = 0, worst_w = 0, worst_v = 0, scale_v = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    for (double& x : q) x = U(rng);
+    for (double& x : u) x = 10 * U(rng);
+    mb.setPositions(*scratch, 0.0, q.data(), simbody);
+    mb.setVelocities(*scratch, u.data(), simbody, qdot.data());
+    mb.forwardKinematics(q.data(), u.data(), own);
+    for (std::size_t k = 0; k < simbody.R.size(); ++k) worst_R = std::max(worst_R, std::abs(simbody.R[k] - own.R[k]));
+    for (std::size_t k = 0; k < simbody.p.size(); ++k) {
+      worst_p = std::max(worst_p, std::abs(simbody.p[k] - own.p[k]));
+      worst_w = std::max(worst_w, std::abs(simbody.w[k] - own.w[k]));
+      worst_v = std::max(worst_v, std::abs(simbody.v[k] - own.v[k]));
+      scale_v = std::max(scale_v, std::abs(simbody.v[k]));
+    }
+  }
+  CHECK(scale_v > 1);  // the velocities are not trivially small
+  CHECK(worst_R < 1e-14);
+  CHECK(worst_p < 1e-14);
+  CHECK(worst_w < 1e-13);
+  CHECK(worst_v < 1e-13);
+}
