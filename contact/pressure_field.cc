@@ -139,7 +139,7 @@ void PressureField::calcFluid(std::size_t part, const PartMotion& mo, const Pres
 // (the same exact test) has no wall pressure and adds nothing; in the others, the faces outside
 // the sphere get E·δ·(1 + d·δ̇)₊ and their forces are summed (in face order).
 void PressureField::calcWall(std::size_t part, const PartMotion& mo, const PressureFieldParams& p, double* p_wall,
-                             double* force, unsigned char* chunk_zero, double* wall_force) const {
+                             double* force, unsigned char* chunk_zero, double* wall_force, double* wall_energy) const {
   const FaceTable& t = tables_[part];
   const double radius2 = p.wall.radius * p.wall.radius;
   const double* R = mo.R_WB;
@@ -154,6 +154,7 @@ void PressureField::calcWall(std::size_t part, const PartMotion& mo, const Press
   const double e = std::sqrt(e0 * e0 + e1 * e1 + e2 * e2);
   const bool inside = (e + reach_[part]) * (1.0 + 1e-9) <= p.wall.radius;
   double wf = wall_force ? *wall_force : 0.0;
+  double we = wall_energy ? *wall_energy : 0.0;
   for (std::size_t c0 = 0, ci = 0; c0 < n; c0 += kChunk, ++ci) {
     const std::size_t c1 = std::min(n, c0 + kChunk);
     const double* ch = &t.chunks[4 * ci];
@@ -182,6 +183,8 @@ void PressureField::calcWall(std::size_t part, const PartMotion& mo, const Press
       const double wall = wallPressure(p.wall, dist, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / dist);
       d2[f] = wall;
       wf += wall * area[f];
+      const double delta = dist - p.wall.radius;
+      if (delta > 0) we += 0.5 * p.wall.stiffness * delta * delta * area[f];
       const double k = -wall * area[f];
       Fx += k * nx[f];
       Fy += k * ny[f];
@@ -192,6 +195,7 @@ void PressureField::calcWall(std::size_t part, const PartMotion& mo, const Press
     }
   }
   if (wall_force) *wall_force = wf;
+  if (wall_energy) *wall_energy = we;
   for (int i = 0; i < 3; ++i) {
     force[i] = R[3 * i] * Tx + R[3 * i + 1] * Ty + R[3 * i + 2] * Tz;
     force[3 + i] = R[3 * i] * Fx + R[3 * i + 1] * Fy + R[3 * i + 2] * Fz;

@@ -57,12 +57,13 @@ class PressureField {
   /// The wall alone (as calcPart without the fluid), at the cost of the faces near the wall:
   /// each face's wall pressure into p_wall (from the part's first face on), the part's summed
   /// force into force[6] (over the faces outside the wall's sphere only), and p_wall·A of those
-  /// faces added to *wall_force (optional). chunk_zero: the caller's flags, one per chunk of the
+  /// faces added to *wall_force (optional), and their elastic potential ½·E·δ²·A (δ the depth
+  /// the pressure is computed from) to *wall_energy (optional). chunk_zero: the caller's flags, one per chunk of the
   /// part (chunks(part), from firstChunk(part) in a buffer of totalChunks()), true where the
   /// chunk's p_wall holds zeros from the caller's last call (then not rewritten); all false at
   /// first (null: none kept, zeros rewritten).
   void calcWall(std::size_t part, const PartMotion& m, const PressureFieldParams& p, double* p_wall, double* force,
-                unsigned char* chunk_zero, double* wall_force = nullptr) const;
+                unsigned char* chunk_zero, double* wall_force = nullptr, double* wall_energy = nullptr) const;
   /// Faces per chunk (the last chunk of a part may hold fewer): chunk c of a part holds its
   /// faces [c·kChunkFaces, (c + 1)·kChunkFaces).
   static constexpr std::size_t kChunkFaces = 128;

@@ -116,17 +116,18 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   double* part_force = ws.part_force.data();
   double* ff = ws.fluid_force.data();
   // The wall force Σ p_wall·A over the faces outside the wall's sphere (the others add zeros).
-  double wall_force = 0;
+  double wall_force = 0, wall_energy = 0;
   for (std::size_t pi = 0; pi < p_.parts.size(); ++pi) {
     const std::size_t s = p_.parts[pi].segment;
     ws.motion[pi] = contact::PartMotion{&kin.R[9 * s], &kin.p[3 * s], &kin.w[3 * s], &kin.v[3 * s]};
     double* f = part_force + 6 * pi;
     field_.calcWall(pi, ws.motion[pi], field_params_, p_wall, f, ws.wall_chunk_zero.data() + field_.firstChunk(pi),
-                    &wall_force);
+                    &wall_force, &wall_energy);
     fluid_field_.calcFluid(pi, ws.motion[pi], field_params_, ws.p_fluid.data(), ff);
     for (int i = 0; i < 6; ++i) f[i] += ff[i];
   }
   ws.wall_force = wall_force;
+  ws.wall_energy = wall_energy;
   if (self_) {
     const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};
     const contact::SelfContactTotals tot = self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out);
@@ -219,20 +220,12 @@ void SkinBlock::derivatives(const EvalContext& ctx, const double* y, double* ydo
 }
 
 double SkinBlock::potentialEnergy(const EvalContext& ctx, const double* y) const {
+  // The wall's ½·E·δ²·A and the self-contact's ¼·E·A·δ² over the physics faces, at the depths
+  // and areas the forces are computed from (their sum is the potential of the forces' elastic
+  // parts).
   sense(ctx, y);
   const SkinWorkspace& ws = workspaceOf<SkinWorkspace>(ctx);
-  // The wall: ½·E·δ²·A per face outside the sphere (δ = r − R at the centroid).
-  const BodyKinematics& kin = *ctx.kinematics;
-  double wall = 0;
-  for (const SkinPart& part : p_.parts) {
-    const auto R = kin.R_WB(part.segment);
-    const auto o = kin.p_WB(part.segment);
-    for (const auto& f : part.mesh.faces) {
-      const double delta = (o + R * f.centroid - p_.wall_centre).norm() - p_.wall.radius;
-      if (delta > 0) wall += 0.5 * p_.wall.stiffness * delta * delta * f.area;
-    }
-  }
-  return wall + (self_ ? ws.self_energy : 0.0);
+  return ws.wall_energy + (self_ ? ws.self_energy : 0.0);
 }
 
 void SkinBlock::forces(const EvalContext& ctx, const double*, ForceBuffer& out) const {

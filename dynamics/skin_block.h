@@ -104,14 +104,14 @@ struct SkinParams {
 /// Self-contact, per face (zero / −1 without it): its pressure p_self (Pa), the other
 /// segment's index (−1: none) and the other skin's region at the contact point (an index into
 /// that skin's SkinMesh::regions; −1: none). Totals: wall_force = Σ|p_wall·A| and
-/// self_force = Σ|p_self·A| over the faces (N), self_energy the self-contact's elastic
-/// potential (J).
+/// self_force = Σ|p_self·A| over the faces (N), wall_energy and self_energy the wall's and the
+/// self-contact's elastic potentials (J).
 struct SkinWorkspace : BlockWorkspace {
   std::vector<double> p_wall, p_fluid, p_point, part_force, fluid_force;
   std::vector<unsigned char> wall_chunk_zero;  // PressureField::calcWall's flags
   std::vector<double> p_self;
   std::vector<int> self_other, self_other_region;
-  double wall_force = 0, self_force = 0, self_energy = 0;
+  double wall_force = 0, wall_energy = 0, self_force = 0, self_energy = 0;
   std::vector<contact::PartMotion> motion;  // per part, pointing into the kinematics
   contact::SelfContactScratch self_scratch;
   std::vector<double> held_states, held_drives;  // BetweenSteps: the cascade over a step's pieces

@@ -228,3 +228,38 @@ TEST_CASE("pressure field: the wall's chunk flags keep its zeros, as rewriting t
   }
   CHECK(touched >= 4);
 }
+
+TEST_CASE("pressure field: the wall's elastic energy is the sum of ½·E·δ²·A over the faces outside its sphere") {
+  // On the facets (each face's point its centroid), at random poses pressing into the wall and
+  // one inside it: calcWall's energy against the sum written out in ground (δ = |c − centre| − R).
+  SkinMesh mesh = ellipsoidSkin(0.03, 0.02, 0.05, 40, 20, "limb");
+  mesh.surface = SmoothSurface{};
+  mesh.computeFaces();
+  PressureField field({&mesh});
+  PressureFieldParams p;
+  p.wall.radius = 0.075;
+  p.wall.stiffness = 7e5;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int pressed = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                                  .toRotationMatrix();
+    const Eigen::Vector3d o(trial == 0 ? 0.0 : 0.06, 0.02 * u(rng), 0.01 * u(rng));
+    const Eigen::Vector3d w(2 * u(rng), 2 * u(rng), 2 * u(rng)), v(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rr = R;
+    const PartMotion m{Rr.data(), o.data(), w.data(), v.data()};
+    std::vector<double> pw(field.faces());
+    double fw[6], energy = 0;
+    field.calcWall(0, m, p, pw.data(), fw, nullptr, nullptr, &energy);
+    double direct = 0;
+    for (const auto& f : mesh.faces) {
+      const double delta = (o + R * f.centroid - p.wall_centre).norm() - p.wall.radius;
+      if (delta > 0) direct += 0.5 * p.wall.stiffness * delta * delta * f.area;
+    }
+    CHECK(energy == doctest::Approx(direct).epsilon(1e-12));
+    if (trial == 0) CHECK(energy == 0);
+    pressed += direct > 1e-9;
+  }
+  CHECK(pressed >= 5);
+}
