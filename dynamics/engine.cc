@@ -360,9 +360,15 @@ void Engine::prepareSense(double t, const double* y, const double* d, Workspace&
   const double* u = y + nq_;
   // 1. Mechanics, positions: unpack q, realize Position, segment poses.
   // 3. Mechanics, velocities: realize Velocity, segment velocities, q̇ (into ws.ydot).
+  // (For the signals alone, a recording's, the poses and velocities are all that is read: the
+  // tree's own forward kinematics gives them, and the Simbody scratch state is left alone.)
   if (body_) {
-    body_->setPositions(*ws.mb, t, q, ws.kinematics);
-    body_->setVelocities(*ws.mb, u, ws.kinematics, ws.ydot.data());
+    if (signals_only) {
+      body_->forwardKinematics(q, u, ws.kinematics);
+    } else {
+      body_->setPositions(*ws.mb, t, q, ws.kinematics);
+      body_->setVelocities(*ws.mb, u, ws.kinematics, ws.ydot.data());
+    }
   }
   // 2, 4, 5. What the blocks derive from the kinematics: muscle paths, skin pressure field,
   //    tactile samples (each block's sense(), into its scratch or typed workspace).
