@@ -528,7 +528,9 @@ void Engine::acceptStep(double t, const double* y, const double* ydot, const Del
 
 void Engine::update(double t, const double* y, const DelayBank& history, double* d, Workspace& ws,
                     const std::vector<bool>& which) const {
-  prepare(t, y, nullptr, history, d, ws, false);
+  // The updates read signals alone (OdeBlock::updateInputs): the blocks whose signals do not
+  // read their sense are not sensed.
+  prepare(t, y, nullptr, history, d, ws, false, true);
   for (std::size_t i = 0; i < blocks_.size(); ++i) {
     if (!which[i]) continue;
     EvalContext ctx = context(i, t, d, ws);

@@ -207,7 +207,9 @@ class OdeBlock {
   virtual void measure(std::size_t m, const EvalContext& ctx, const double* y, double* row) const {}
   virtual double paramOutputRate() const { return 0.01; }  ///< Hz
   /// Seconds between updates (0: none). The update runs at t = k·interval with the context of
-  /// an RHS evaluation at (t, y) and may change the parameters and its own state.
+  /// an RHS evaluation's stages 1-6 at (t, y), the signals' (a block whose signals do not read
+  /// its sense, signalsNeedSense(), is not sensed), and may change the parameters and its own
+  /// state.
   virtual double updateInterval() const { return 0.0; }
   virtual void update(const EvalContext& ctx, const double* y, double* params, double* update_state) const {}
   /// Signals ("block.signal") update() reads at the update time itself (ctx.update_inputs):
