@@ -484,7 +484,9 @@ void SelfContact::findCandidates(const PartMotion* motion, SelfContactScratch& s
 }
 
 SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfContactParams& p,
-                                          SelfContactScratch& s, const SelfContactOutput& out) const {
+                                          SelfContactScratch& s, const SelfContactOutput& out, bool linearised) const {
+  // Without an ordinary call before it, a linearised one has no base: it is an ordinary one.
+  if (s.epoch == 0) linearised = false;
   // Reset: the faces the last call touched (the others hold 0 and −1 already), or all of them
   // for outputs this scratch has not written.
   if (s.last_p_self == out.p_self) {
@@ -501,16 +503,18 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
     s.last_p_self = out.p_self;
   }
   s.n_touched = 0;
-  ++s.epoch;
-  s.pool_used[1 - s.pool_last] = 0;
+  if (!linearised) {
+    ++s.epoch;
+    s.pool_used[1 - s.pool_last] = 0;
+  }
   SelfContactTotals tot;
   for (std::size_t c = 0; c < s.candidates; ++c) {
     const std::size_t a = static_cast<std::size_t>(s.pairs[2 * c]), b = static_cast<std::size_t>(s.pairs[2 * c + 1]);
     const std::size_t k = static_cast<std::size_t>(s.pair_index[c]);
-    oneWay(a, b, motion, p, out, tot, s, s.geometry[2 * k]);
-    oneWay(b, a, motion, p, out, tot, s, s.geometry[2 * k + 1]);
+    oneWay(a, b, motion, p, out, tot, s, s.geometry[2 * k], linearised);
+    oneWay(b, a, motion, p, out, tot, s, s.geometry[2 * k + 1], linearised);
   }
-  s.pool_last = 1 - s.pool_last;
+  if (!linearised) s.pool_last = 1 - s.pool_last;
   return tot;
 }
 
@@ -520,13 +524,17 @@ SelfContactTotals SelfContact::calcDepths(const PartMotion* motion, const SelfCo
 // point c (ground), p = E·δ·(1 + d·δ̇)₊, and f = ½·p·A·g on A at c, −f on B at c.
 // B's frame from A's (R_BA row-major, t_BA), and whether A's box, seen in B's frame, overlaps
 // B's box (if not, the pair has nothing to do).
-bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const PartMotion& ma, const PartMotion& mb,
-                               double* R, double* t) {
-  const double *RA = ma.R_WB, *RB = mb.R_WB, *pA = ma.p_WB, *pB = mb.p_WB;
+void SelfContact::relativeTransform(const double* RA, const double* pA, const double* RB, const double* pB, double* R,
+                                    double* t) {
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) R[3 * i + j] = RB[i] * RA[j] + RB[3 + i] * RA[3 + j] + RB[6 + i] * RA[6 + j];
     t[i] = RB[i] * (pA[0] - pB[0]) + RB[3 + i] * (pA[1] - pB[1]) + RB[6 + i] * (pA[2] - pB[2]);
   }
+}
+
+bool SelfContact::relativePose(const ContactPointSet& S, const Part& B, const PartMotion& ma, const PartMotion& mb,
+                               double* R, double* t) {
+  relativeTransform(ma.R_WB, ma.p_WB, mb.R_WB, mb.p_WB, R, t);
   for (int i = 0; i < 3; ++i) {
     const double c = t[i] + R[3 * i] * S.box_c[0] + R[3 * i + 1] * S.box_c[1] + R[3 * i + 2] * S.box_c[2];
     const double e = std::fabs(R[3 * i]) * S.box_e[0] + std::fabs(R[3 * i + 1]) * S.box_e[1] +
@@ -624,7 +632,7 @@ void SelfContact::narrowPhase(const ContactPointSet& S, std::size_t a, std::size
 // c and −f on B at c.
 void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& prm,
                          const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s,
-                         SelfContactScratch::PairGeometry& cache) const {
+                         SelfContactScratch::PairGeometry& cache, bool linearised) const {
   const Part& A = parts_[a];
   const Part& B = parts_[b];
   const double* area = A.faces.rows.data() + 3 * A.faces.size;
@@ -659,51 +667,81 @@ void SelfContact::oneWay(std::size_t a, std::size_t b, const PartMotion* motion,
     TB[1] += rB[2] * fw[0] - rB[0] * fw[2];
     TB[2] += rB[0] * fw[1] - rB[1] * fw[0];
   };
-  // The geometry: replayed if both parts are where they were at the last evaluation, else
-  // found afresh (and kept for the next one). Either way the same faces, in the same order,
-  // with the same depths and gradients: the same arithmetic follows, bit for bit.
   const PartMotion &ma = motion[a], &mb = motion[b];
-  double pose[24];
-  std::copy(ma.R_WB, ma.R_WB + 9, pose);
-  std::copy(ma.p_WB, ma.p_WB + 3, pose + 9);
-  std::copy(mb.R_WB, mb.R_WB + 9, pose + 12);
-  std::copy(mb.p_WB, mb.p_WB + 3, pose + 21);
-  const int cur = 1 - s.pool_last;
-  std::vector<SelfContactScratch::InsideFace>& pool = s.pool[cur];
-  std::size_t& used = s.pool_used[cur];
-  const std::size_t begin = used;
-  if (cache.epoch != 0 && cache.epoch + 1 == s.epoch && std::memcmp(cache.pose, pose, sizeof pose) == 0) {
+  if (linearised && cache.epoch != 0 && cache.epoch == s.epoch) {
+    // A Jacobian column (calcDepths): the base's faces inside, their depths moved to first
+    // order, x − x_base = (R − R₀)·c + (t − t₀) in B's frame (R, t now; R₀, t₀ at the base).
+    double R[9], t[3], R0[9], t0[3], dR[9], dt[3];
+    relativeTransform(ma.R_WB, ma.p_WB, mb.R_WB, mb.p_WB, R, t);
+    relativeTransform(cache.pose, cache.pose + 9, cache.pose + 12, cache.pose + 21, R0, t0);
+    for (int i = 0; i < 9; ++i) dR[i] = R[i] - R0[i];
+    for (int i = 0; i < 3; ++i) dt[i] = t[i] - t0[i];
+    const double* cx = A.faces.rows.data();
+    const double* cy = cx + A.faces.size;
+    const double* cz = cy + A.faces.size;
     tot.tested += cache.tested;
     tot.in_box += cache.in_box;
-    const bool fits = used + cache.count <= pool.size();
     const SelfContactScratch::InsideFace* kept = s.pool[s.pool_last].data() + cache.begin;
     for (std::size_t i = 0; i < cache.count; ++i) {
       const SelfContactScratch::InsideFace& e = kept[i];
-      if (fits) pool[used++] = e;
-      contactAt(A.faces, e.f, e.phi, e.g, e.tri, ma, mb, prm, visit);
+      const double c0 = cx[e.f], c1 = cy[e.f], c2 = cz[e.f];
+      const double d0 = dR[0] * c0 + dR[1] * c1 + dR[2] * c2 + dt[0];
+      const double d1 = dR[3] * c0 + dR[4] * c1 + dR[5] * c2 + dt[1];
+      const double d2 = dR[6] * c0 + dR[7] * c1 + dR[8] * c2 + dt[2];
+      const double phi = e.phi + e.g[0] * d0 + e.g[1] * d1 + e.g[2] * d2;
+      if (phi < 0) contactAt(A.faces, e.f, phi, e.g, e.tri, ma, mb, prm, visit);
     }
-    cache.epoch = fits ? s.epoch : 0;
-    cache.begin = begin;
-  } else {
-    const std::size_t tested = tot.tested, in_box = tot.in_box;
-    bool fits = true;
+  } else if (linearised) {
+    // A pair the base did not compute: in full, its geometry not kept.
     insidePoints(A.faces, a, b, motion, &tot, [&](std::size_t f, double phi, const double* g, int tri) {
-      if (fits && used < pool.size())
-        pool[used++] = {static_cast<std::uint32_t>(f), static_cast<std::int32_t>(tri), phi, {g[0], g[1], g[2]}};
-      else
-        fits = false;
       contactAt(A.faces, f, phi, g, tri, ma, mb, prm, visit);
     });
-    if (fits) {
-      std::copy(pose, pose + 24, cache.pose);
-      cache.epoch = s.epoch;
+  } else {
+    // The geometry: replayed if both parts are where they were at the last evaluation, else
+    // found afresh (and kept for the next one). Either way the same faces, in the same order,
+    // with the same depths and gradients: the same arithmetic follows, bit for bit.
+    double pose[24];
+    std::copy(ma.R_WB, ma.R_WB + 9, pose);
+    std::copy(ma.p_WB, ma.p_WB + 3, pose + 9);
+    std::copy(mb.R_WB, mb.R_WB + 9, pose + 12);
+    std::copy(mb.p_WB, mb.p_WB + 3, pose + 21);
+    const int cur = 1 - s.pool_last;
+    std::vector<SelfContactScratch::InsideFace>& pool = s.pool[cur];
+    std::size_t& used = s.pool_used[cur];
+    const std::size_t begin = used;
+    if (cache.epoch != 0 && cache.epoch + 1 == s.epoch && std::memcmp(cache.pose, pose, sizeof pose) == 0) {
+      tot.tested += cache.tested;
+      tot.in_box += cache.in_box;
+      const bool fits = used + cache.count <= pool.size();
+      const SelfContactScratch::InsideFace* kept = s.pool[s.pool_last].data() + cache.begin;
+      for (std::size_t i = 0; i < cache.count; ++i) {
+        const SelfContactScratch::InsideFace& e = kept[i];
+        if (fits) pool[used++] = e;
+        contactAt(A.faces, e.f, e.phi, e.g, e.tri, ma, mb, prm, visit);
+      }
+      cache.epoch = fits ? s.epoch : 0;
       cache.begin = begin;
-      cache.count = used - begin;
-      cache.tested = tot.tested - tested;
-      cache.in_box = tot.in_box - in_box;
     } else {
-      cache.epoch = 0;
-      used = begin;
+      const std::size_t tested = tot.tested, in_box = tot.in_box;
+      bool fits = true;
+      insidePoints(A.faces, a, b, motion, &tot, [&](std::size_t f, double phi, const double* g, int tri) {
+        if (fits && used < pool.size())
+          pool[used++] = {static_cast<std::uint32_t>(f), static_cast<std::int32_t>(tri), phi, {g[0], g[1], g[2]}};
+        else
+          fits = false;
+        contactAt(A.faces, f, phi, g, tri, ma, mb, prm, visit);
+      });
+      if (fits) {
+        std::copy(pose, pose + 24, cache.pose);
+        cache.epoch = s.epoch;
+        cache.begin = begin;
+        cache.count = used - begin;
+        cache.tested = tot.tested - tested;
+        cache.in_box = tot.in_box - in_box;
+      } else {
+        cache.epoch = 0;
+        used = begin;
+      }
     }
   }
   if (!touched_pair) return;

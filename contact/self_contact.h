@@ -193,8 +193,18 @@ class SelfContact {
   /// forces to out.part_force. Given the same outputs as at the scratch's last call (the same
   /// p_self pointer), holding what that call wrote, it resets only the faces that call touched;
   /// other outputs are reset whole.
+  ///
+  /// linearised: a Newton Jacobian's column, an evaluation a difference-quotient increment away
+  /// from the scratch's last ordinary call (the base). Per candidate pair computed at the base,
+  /// the faces inside there keep their gradient g and triangle, and their depth moves to first
+  /// order with the pose, φ = φ_base + g·(x − x_base) in the other skin's frame; the pressure
+  /// law and the forces follow as in an ordinary call. No grid lookup, and the base's geometry
+  /// is left as it was (the next ordinary call replays or recomputes as it would have). What it
+  /// leaves out: faces that enter or leave contact within the increment, and the turn of g
+  /// (the surface's curvature: relative δ/ρ of a column, δ the depth, ρ the curvature radius).
+  /// A pair not computed at the base (a new candidate) is computed in full.
   SelfContactTotals calcDepths(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
-                               const SelfContactOutput& out) const;
+                               const SelfContactOutput& out, bool linearised = false) const;
   /// Faces touched by the last calcDepths with scratch s (p_self > 0 there, 0 elsewhere).
   static const std::size_t* touchedFaces(const SelfContactScratch& s, std::size_t* n) {
     *n = s.n_touched;
@@ -214,9 +224,9 @@ class SelfContact {
                   const unsigned char* parts = nullptr, const unsigned char* probes = nullptr) const;
   /// Both.
   SelfContactTotals calc(const PartMotion* motion, const SelfContactParams& p, SelfContactScratch& s,
-                         const SelfContactOutput& out) const {
+                         const SelfContactOutput& out, bool linearised = false) const {
     findCandidates(motion, s);
-    return calcDepths(motion, p, s, out);
+    return calcDepths(motion, p, s, out, linearised);
   }
 
  private:
@@ -234,6 +244,9 @@ class SelfContact {
   // frame, overlaps B's box.
   static bool relativePose(const ContactPointSet& S, const Part& B, const PartMotion& ma, const PartMotion& mb,
                            double* R, double* t);
+  // R_BA = R_Bᵀ·R_A (row-major) and t_BA = R_Bᵀ·(p_A − p_B).
+  static void relativeTransform(const double* RA, const double* pA, const double* RB, const double* pB, double* R,
+                                double* t);
   // The points of S (riding part a) inside part b: per such point with pressure p ≥ 0 (or any
   // point inside, for the energy) visit(f, delta, p, gw, rA, rB, tri) with f its place in S's
   // cluster order, the gradient gw (ground), its offsets from both segments' origins (ground)
@@ -255,7 +268,7 @@ class SelfContact {
   // Faces of part a inside part b: adds into out and the totals.
   void oneWay(std::size_t a, std::size_t b, const PartMotion* motion, const SelfContactParams& p,
               const SelfContactOutput& out, SelfContactTotals& tot, SelfContactScratch& s,
-              SelfContactScratch::PairGeometry& cache) const;
+              SelfContactScratch::PairGeometry& cache, bool linearised) const;
 
   std::vector<Part> parts_;
   std::vector<std::pair<int, int>> allowed_;

@@ -90,11 +90,13 @@ void CvodeDriver::check(int flag, const char* call) const {
   }
 }
 
-CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs, RhsFunction dq_rhs)
+CvodeDriver::CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs, RhsFunction dq_rhs,
+                         RhsFunction jacobian_rhs)
     : n_(n),
       options_(options),
       rhs_(std::move(rhs)),
       dq_rhs_(dq_rhs ? dq_rhs : rhs_),
+      jacobian_rhs_(jacobian_rhs ? jacobian_rhs : dq_rhs_),
       separate_dq_(static_cast<bool>(dq_rhs)),
       h_(std::make_unique<Handles>()) {
   if (n == 0) throw std::invalid_argument("CvodeDriver: empty state vector");
@@ -303,7 +305,7 @@ int CvodeDriver::precSetup(double t, void* yv, void* fyv, int jok, int* jcur, do
     }
   }
   if (!jok) {
-    if (const int rc = formJacobian(P, self->dq_rhs_, self->n_, t, y, fy, &self->pending_)) return rc;
+    if (const int rc = formJacobian(P, self->jacobian_rhs_, self->n_, t, y, fy, &self->pending_)) return rc;
     ++P.jac_evals;
     P.have_jacobian = true;
     P.jac_segment = self->previous_.reinits;
@@ -377,7 +379,7 @@ CvodeDriver::StructuredJacobian CvodeDriver::structuredJacobian(double t, const 
   std::vector<double> fy(n_);
   if (dq_rhs_(t, y, fy.data()) != 0) throw std::runtime_error("CvodeDriver::structuredJacobian: the RHS failed");
   std::exception_ptr pending;
-  const int rc = formJacobian(P, dq_rhs_, n_, t, y, fy.data(), &pending);
+  const int rc = formJacobian(P, jacobian_rhs_, n_, t, y, fy.data(), &pending);
   if (pending) std::rethrow_exception(pending);
   if (rc != 0) throw std::runtime_error("CvodeDriver::structuredJacobian: the RHS failed");
   StructuredJacobian out;

@@ -56,6 +56,11 @@ struct SolverOptions {
   int max_order = 0;            ///< 0: method default (Adams 12, BDF 5)
   /// Newton: most steps between Jacobian evaluations (CVodeSetJacEvalFrequency); 0: CVODE's 51.
   long jacobian_max_age = 0;
+  /// The columns of the block solver's difference-quotient Jacobian as their own evaluations
+  /// (EvalContext::jacobian_column: the self-contact's depths linearised about the last
+  /// evaluation) or as ordinary ones. Read by the Simulation, which gives the driver its
+  /// column function.
+  bool linearised_jacobian_columns = true;
   /// BDF + SPGMR: precondition with P = I − γ·J_B, J_B the dense Jacobian of the leading
   /// `precondition_block` states (the mechanics: q and u), by finite differences at each
   /// preconditioner setup; identity for the rest. 0: no preconditioner.
@@ -107,8 +112,10 @@ class SolverError : public std::runtime_error {
 
 class CvodeDriver : public Integrator {
  public:
-  /// dq_rhs: what the difference quotients call (empty: rhs).
-  CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs, RhsFunction dq_rhs = {});
+  /// dq_rhs: what the difference quotients call (empty: rhs); jacobian_rhs: what the columns
+  /// of the block solver's difference-quotient Jacobian call (empty: dq_rhs).
+  CvodeDriver(std::size_t n, const SolverOptions& options, RhsFunction rhs, RhsFunction dq_rhs = {},
+              RhsFunction jacobian_rhs = {});
   ~CvodeDriver() override;
   CvodeDriver(const CvodeDriver&) = delete;
   CvodeDriver& operator=(const CvodeDriver&) = delete;
@@ -172,6 +179,7 @@ class CvodeDriver : public Integrator {
   SolverOptions options_;
   RhsFunction rhs_;
   RhsFunction dq_rhs_;       // rhs_ unless the constructor was given another
+  RhsFunction jacobian_rhs_;  // dq_rhs_ unless the constructor was given another
   bool separate_dq_ = false;  // dq_rhs_ was given
   std::unique_ptr<Handles> h_;
   double t_ = 0.0;

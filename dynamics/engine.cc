@@ -346,6 +346,7 @@ EvalContext Engine::context(std::size_t i, double t, const double* d, Workspace&
   ctx.params = d ? d + block_params_[i].offset : nullptr;
   ctx.params_epoch = ws.params_epoch[i];
   ctx.step_state = d && block_step_state_[i].size > 0 ? d + block_step_state_[i].offset : nullptr;
+  ctx.jacobian_column = ws.jacobian_column;
   return ctx;
 }
 

@@ -86,6 +86,8 @@ using Interpolant = std::function<void(double t, double* y)>;
 
 struct Workspace {
   std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> mb{nullptr, nullptr};
+  /// The evaluations made with this workspace are Jacobian columns (EvalContext::jacobian_column).
+  bool jacobian_column = false;
   BodyKinematics kinematics;
   std::vector<double> signals_now;
   std::vector<double> signal_slopes;

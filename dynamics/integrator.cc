@@ -18,10 +18,11 @@ std::string num(double v) {
 }  // namespace
 
 std::unique_ptr<Integrator> makeIntegrator(const IntegratorModel& model, const SolverOptions& options,
-                                           RhsFunction rhs, RhsFunction dq_rhs) {
+                                           RhsFunction rhs, RhsFunction dq_rhs, RhsFunction jacobian_rhs) {
   switch (options.method) {
     case Method::Adams:
-    case Method::Bdf: return std::make_unique<CvodeDriver>(model.n, options, std::move(rhs), std::move(dq_rhs));
+    case Method::Bdf:
+      return std::make_unique<CvodeDriver>(model.n, options, std::move(rhs), std::move(dq_rhs), std::move(jacobian_rhs));
     case Method::RkMerson:
     case Method::CpodesBdf:
     case Method::CpodesAdams: return makeSimbodyIntegrator(model.n, options, std::move(rhs));

@@ -70,9 +70,11 @@ struct IntegratorModel {
 /// The integrator SolverOptions::method names. Throws std::invalid_argument naming
 /// solver.fixed_step if semi-implicit Euler's step is not > 0 or not below the smallest delay.
 /// dq_rhs (the same function as rhs, or empty: rhs) is what difference quotients (Jacobians,
-/// Jacobian-vector products) call, so that rhs itself sees only the corrector's evaluations.
+/// Jacobian-vector products) call, so that rhs itself sees only the corrector's evaluations;
+/// jacobian_rhs (empty: dq_rhs) what the columns of CVODE's block Jacobian call (each an
+/// evaluation a difference-quotient increment away from the last evaluation of rhs or dq_rhs).
 std::unique_ptr<Integrator> makeIntegrator(const IntegratorModel& model, const SolverOptions& options,
-                                           RhsFunction rhs, RhsFunction dq_rhs = {});
+                                           RhsFunction rhs, RhsFunction dq_rhs = {}, RhsFunction jacobian_rhs = {});
 
 /// Simbody's integrators (simbody_integrator.cc) and semi-implicit Euler
 /// (semi_implicit_euler.cc), for makeIntegrator().

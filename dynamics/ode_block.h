@@ -94,6 +94,10 @@ struct EvalContext {
   const double* step_state = nullptr;   ///< this block's between-step states (null if it has none)
   /// In update() only: the current values of the block's updateInputs(), in declaration order.
   const double* update_inputs = nullptr;
+  /// A column of Newton's difference-quotient Jacobian (an evaluation a step away from the last
+  /// ordinary one, at y + ε·e_c with ε about 1.5e-8·|y_c|): a block may linearise what is
+  /// costly about that evaluation, since only the Jacobian reads it (never the solution).
+  bool jacobian_column = false;
 };
 
 /// ctx.workspace as the block's own type W (the one its makeWorkspace() returned).

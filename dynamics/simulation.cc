@@ -74,7 +74,19 @@ Simulation::Simulation(const Engine& engine, const RunSettings& settings, std::u
                              [this](double t, const double* y, double* ydot) {
                                engine_.evaluate(t, y, bank_, d_.data(), ws_, ydot);
                                return 0;
-                             })) {
+                             },
+                             settings.solver.linearised_jacobian_columns ? RhsFunction(
+                             [this](double t, const double* y, double* ydot) {
+                               // A Jacobian column (EvalContext::jacobian_column), the flag
+                               // cleared however the evaluation ends.
+                               struct Column {
+                                 bool& flag;
+                                 explicit Column(bool& f) : flag(f) { flag = true; }
+                                 ~Column() { flag = false; }
+                               } column(ws_.jacobian_column);
+                               engine_.evaluate(t, y, bank_, d_.data(), ws_, ydot);
+                               return 0;
+                             }) : RhsFunction{})) {
   if (settings_.sampling.size() != engine.outputGroups().size())
     throw std::invalid_argument("Simulation: one sampling setting per output group expected");
   samplers_.resize(settings_.sampling.size());

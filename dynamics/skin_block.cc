@@ -130,7 +130,9 @@ void SkinBlock::sense(const EvalContext& ctx, const double*) const {
   ws.wall_energy = wall_energy;
   if (self_) {
     const contact::SelfContactOutput out{ws.p_self.data(), ws.self_other.data(), ws.self_other_region.data(), part_force};
-    const contact::SelfContactTotals tot = self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out);
+    // A Jacobian column linearises the self-contact depths about the last ordinary evaluation.
+    const contact::SelfContactTotals tot =
+        self_->calc(ws.motion.data(), p_.self_contact_params, ws.self_scratch, out, ctx.jacobian_column);
     ws.self_force = tot.force;
     ws.self_energy = tot.energy;
   }

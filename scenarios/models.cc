@@ -713,6 +713,7 @@ SolverOptions solverOptions(const Scenario& sc) {
   o.max_num_steps = static_cast<long>(sc.integer("solver.max_steps"));
   o.max_order = static_cast<int>(sc.integer("solver.max_order"));
   o.jacobian_max_age = static_cast<long>(sc.integer("solver.jacobian_max_age"));
+  o.linearised_jacobian_columns = sc.text("solver.jacobian_columns") == "linearised";
   if (o.max_order > 5 && o.method == Method::Bdf)
     throw InputError(sc.origin() + ": key 'solver.max_order' = " + std::to_string(o.max_order) +
                      " is out of range for BDF: must be 0..5");

@@ -115,6 +115,10 @@ std::vector<KeySpec> buildSchema() {
   s.push_back(integer("solver.jacobian_max_age", 0, 0, 1000000,
                       "Newton: most steps between two Jacobian evaluations (the block and structured solves' "
                       "and SPGMR's preconditioner); 0 = CVODE's default, 51"));
+  s.push_back(choice("solver.jacobian_columns", "linearised", {"linearised", "full"},
+                     "Newton's block Jacobian: linearised: each difference-quotient column keeps the self-contact "
+                     "faces inside at the evaluation it starts from and moves their depths to first order (no grid "
+                     "lookup); full: every column an ordinary evaluation"));
   s.push_back(integer("solver.breakpoint_order", 3, 0, 20,
                       "restart the integrator at t = k·D for k = 1..this and every delay D"));
   // --- output

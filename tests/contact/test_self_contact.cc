@@ -4,6 +4,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -413,6 +414,79 @@ TEST_CASE("self-contact: the geometry kept from the last evaluation gives what a
       CHECK(touching.count({0, 2}) == 1);
     }
   }
+}
+
+TEST_CASE("self-contact: a Jacobian column's linearised depths give the full evaluation's depth changes") {
+  // Part 0 (an ellipsoid) pressed about 1 mm into by a capsule (part 1) and a ball (part 2), at
+  // rest (no damping term). An ordinary evaluation (the base), then columns as Newton's
+  // difference quotients make them: one part turned by 1e-7 rad or moved by 1e-8 m. Against a
+  // full evaluation (a fresh scratch) at the same poses:
+  // - each face's pressure change E·Δδ agrees to second order in the increment (measured within
+  //   1e-6 of the largest change; asserted 1e-4);
+  // - each part's force and torque change misses what the turn of the gradient adds, p·A·Δg:
+  //   on these grids of the skins' own faceted meshes the interpolant's curvature is that of
+  //   its cells (1 mm) more than of the shapes, and in the net changes of a column (which
+  //   cancel over the patch) that term is of their size: measured up to 4 times the change
+  //   (printed; not asserted: Newton's convergence is what it affects, docs/integrators.md).
+  // After the columns, an ordinary evaluation at the base's poses is the fresh scratch's bit for
+  // bit (the base's geometry was left as it was).
+  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
+  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
+  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
+  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002);
+  Motion m[3];
+  m[1].p = Eigen::Vector3d(0.039, 0.003, 0.001);
+  m[1].R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 0, 0)).toRotationMatrix();
+  m[2].p = Eigen::Vector3d(-0.044, 0.004, -0.002);
+  SelfContactScratch s = sc.makeScratch();
+  Out base(sc.faces(), 3);
+  const SelfContactParams prm;
+  {
+    const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+    const SelfContactTotals tot = sc.calc(mo, prm, s, base.view());
+    REQUIRE(tot.faces > 20);
+  }
+  REQUIRE(*std::max_element(base.p_self.begin(), base.p_self.end()) / prm.stiffness < 0.002);  // δ < 2 mm
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_p = 0, worst_f = 0;
+  Out lin(sc.faces(), 3), full(sc.faces(), 3), after(sc.faces(), 3);  // alive together: distinct outputs
+  for (int col = 0; col < 12; ++col) {
+    INFO("column " << col);
+    Motion p[3] = {m[0], m[1], m[2]};
+    Motion& moved = p[col % 3];
+    if (col % 2 == 0)
+      moved.R = Eigen::AngleAxisd(1e-7, Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() * moved.R;
+    else
+      moved.p += 1e-8 * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const PartMotion mo[3] = {p[0].view(), p[1].view(), p[2].view()};
+    std::fill(lin.force.begin(), lin.force.end(), 0.0);
+    std::fill(full.force.begin(), full.force.end(), 0.0);
+    sc.calc(mo, prm, s, lin.view(), true);
+    SelfContactScratch fresh = sc.makeScratch();
+    sc.calc(mo, prm, fresh, full.view());
+    double dp = 0, dp_err = 0, df = 0, df_err = 0;
+    for (std::size_t f = 0; f < sc.faces(); ++f) {
+      if ((full.p_self[f] > 0) != (base.p_self[f] > 0)) continue;  // crossing φ = 0 in the increment
+      dp = std::max(dp, std::abs(full.p_self[f] - base.p_self[f]));
+      dp_err = std::max(dp_err, std::abs(lin.p_self[f] - full.p_self[f]));
+    }
+    for (std::size_t i = 0; i < base.force.size(); ++i) {
+      df = std::max(df, std::abs(full.force[i] - base.force[i]));
+      df_err = std::max(df_err, std::abs(lin.force[i] - full.force[i]));
+    }
+    REQUIRE(dp > 0);
+    REQUIRE(df > 0);
+    worst_p = std::max(worst_p, dp_err / dp);
+    worst_f = std::max(worst_f, df_err / df);
+    CHECK(dp_err <= 1e-4 * dp);
+  }
+  MESSAGE("largest errors: pressure change " << worst_p << ", force change " << worst_f);
+  // The base's geometry is kept: an ordinary evaluation at its poses replays it, and gives the
+  // fresh scratch's outputs bit for bit.
+  for (Motion& k : m) k.w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+  const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
+  calcAgainstFresh(sc, mo, 3, s, after);
 }
 
 TEST_CASE("self-contact SDF: near the surface the distance is C1 (its gradient does not jump at cell faces) and the gradient is exact") {
