@@ -36,18 +36,43 @@ Eigen::Vector3d velocityW(const PathPoint& pp, const BodyKinematics& kin, const 
 }
 }  // namespace
 
+namespace {
+// A path point in ground and its velocity there (ground points: fixed), in plain arithmetic:
+// p = R·r + o, v = v_o + ω × (p − o) (BodyKinematics::pointVelocity).
+inline void pointAndVelocity(const PathPoint& pp, const BodyKinematics& kin, double* p, double* v) {
+  const double* r = pp.point.data();
+  if (pp.segment < 0) {
+    for (int i = 0; i < 3; ++i) p[i] = r[i], v[i] = 0.0;
+    return;
+  }
+  const auto s = static_cast<std::size_t>(pp.segment);
+  const double* R = &kin.R[9 * s];
+  const double* o = &kin.p[3 * s];
+  const double* w = &kin.w[3 * s];
+  const double* vo = &kin.v[3 * s];
+  double d[3];
+  for (int i = 0; i < 3; ++i) {
+    d[i] = R[3 * i] * r[0] + R[3 * i + 1] * r[1] + R[3 * i + 2] * r[2];
+    p[i] = d[i] + o[i];
+  }
+  v[0] = vo[0] + (w[1] * d[2] - w[2] * d[1]);
+  v[1] = vo[1] + (w[2] * d[0] - w[0] * d[2]);
+  v[2] = vo[2] + (w[0] * d[1] - w[1] * d[0]);
+}
+}  // namespace
+
 void pathLengthAndRate(const std::vector<PathPoint>& path, const BodyKinematics& kin, double* length,
                        double* rate) {
   double L = 0, Ld = 0;
-  Eigen::Vector3d p0 = pointW(path[0], kin), v0 = velocityW(path[0], kin, p0);
+  double p0[3], v0[3], p1[3], v1[3];
+  pointAndVelocity(path[0], kin, p0, v0);
   for (std::size_t k = 1; k < path.size(); ++k) {
-    const Eigen::Vector3d p1 = pointW(path[k], kin), v1 = velocityW(path[k], kin, p1);
-    const Eigen::Vector3d d = p1 - p0;
-    const double n = d.norm();
+    pointAndVelocity(path[k], kin, p1, v1);
+    const double d0 = p1[0] - p0[0], d1 = p1[1] - p0[1], d2 = p1[2] - p0[2];
+    const double n = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
     L += n;
-    if (n > 0) Ld += d.dot(v1 - v0) / n;
-    p0 = p1;
-    v0 = v1;
+    if (n > 0) Ld += (d0 * (v1[0] - v0[0]) + d1 * (v1[1] - v0[1]) + d2 * (v1[2] - v0[2])) / n;
+    for (int i = 0; i < 3; ++i) p0[i] = p1[i], v0[i] = v1[i];
   }
   *length = L;
   if (rate) *rate = Ld;
