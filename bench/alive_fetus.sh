@@ -9,18 +9,29 @@
 # write time, and the peak resident set; then a `fetalsim run` of the same scenario with its
 # HDF5 results and checkpoints, timed by /usr/bin/time (wall, CPU, peak resident set).
 #
-# usage: bash bench/alive_fetus.sh [BUILD_DIR] [DURATION] [--set key=value]...
+# SCENARIO (environment) runs another scenario instead of the stand-in, e.g. the anatomical
+# alive fetus: SCENARIO=scenarios/fetus_alive_tpd.toml bash bench/alive_fetus.sh build 1.0
+# (bench_engine's stage table is then at that scenario's initial state, the run's figures over
+# DURATION of its own motion).
+#
+# usage: [SCENARIO=S] bash bench/alive_fetus.sh [BUILD_DIR] [DURATION] [--set key=value]...
 #        (defaults: build, 0.1 simulated s; each --set goes to both runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B="${1:-build}"; DUR="${2:-0.1}"
 shift $(( $# > 2 ? 2 : $# ))
-FIXTURE=../shared/fixtures/rough_alive_fetus
-[ -f "$FIXTURE/gen_rough_alive.py" ] || { echo "alive_fetus.sh: $FIXTURE not found (shared/ beside the project)" >&2; exit 2; }
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
-python3 "$FIXTURE/gen_rough_alive.py" . "$W/rough_alive.toml" > /dev/null
-cp "$FIXTURE/scenario.toml" "$W/"
+if [ -n "${SCENARIO:-}" ]; then
+  [ -f "$SCENARIO" ] || { echo "alive_fetus.sh: scenario $SCENARIO not found" >&2; exit 2; }
+  SC="$SCENARIO"; WHAT="$SCENARIO"
+else
+  FIXTURE=../shared/fixtures/rough_alive_fetus
+  [ -f "$FIXTURE/gen_rough_alive.py" ] || { echo "alive_fetus.sh: $FIXTURE not found (shared/ beside the project)" >&2; exit 2; }
+  python3 "$FIXTURE/gen_rough_alive.py" . "$W/rough_alive.toml" > /dev/null
+  cp "$FIXTURE/scenario.toml" "$W/"
+  SC="$W/scenario.toml"; WHAT="the stand-in alive fetus"
+fi
 SETS=()
 RUNSETS=()
 while [ $# -gt 0 ]; do
@@ -29,10 +40,10 @@ while [ $# -gt 0 ]; do
     *) echo "alive_fetus.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
-echo "==== bench_engine on the stand-in alive fetus, $DUR simulated s ${SETS[*]:-}"
-"$B/bench/bench_engine" "$W/scenario.toml" 20 "$DUR" "${SETS[@]}"
+echo "==== bench_engine on $WHAT, $DUR simulated s ${SETS[*]:-}"
+"$B/bench/bench_engine" "$SC" 20 "$DUR" "${SETS[@]}"
 echo "==== fetalsim run (results.h5 and checkpoints), $DUR simulated s"
 /usr/bin/time -f "wall %e s, CPU %U s user + %S s system, peak resident set %M kB" \
-  "$B/fetalsim" run "$W/scenario.toml" --duration "$DUR" --out "$W/run" --quiet "${RUNSETS[@]}" 2>&1 |
+  "$B/fetalsim" run "$SC" --duration "$DUR" --out "$W/run" --quiet "${RUNSETS[@]}" 2>&1 |
   grep -E "^solver|^speed|^wall"
 ls -l "$W/run/checkpoints" | awk 'NR > 1 { printf "checkpoint %s: %.1f MB\n", $9, $5 / 1e6 }'
