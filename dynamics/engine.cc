@@ -144,6 +144,17 @@ void Engine::finalize() {
     discrete_size_ += blocks_[i]->stepStateSize();
     if (blocks_[i]->stepStateSize() > 0) step_blocks_.push_back(i);
   }
+  // Blocks whose signals() only exports values that every reader takes through a delay: an RHS
+  // evaluation need not call it (the history records them after each step).
+  rhs_skips_signals_.assign(blocks_.size(), false);
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (!blocks_[i]->signalsOnlyExport()) continue;
+    const std::size_t first = block_signal_offset_[i], last = first + blocks_[i]->signalNames().size();
+    bool read_now = false;
+    for (const Read& rd : reads_)
+      if (rd.immediate && rd.signal >= first && rd.signal < last) read_now = true;
+    rhs_skips_signals_[i] = !read_now;
+  }
   // A between-step state's signal holds its value from the start of the step being taken: it
   // may be read only through a delay (longer than any step: Simulation keeps the steps below
   // the smallest delay).
@@ -380,7 +391,7 @@ void Engine::prepareSense(double t, const double* y, const double* d, Workspace&
 }
 
 void Engine::prepareSignals(double t, const double* y, const double* ydot, const DelayBank& history,
-                            const double* d, Workspace& ws, bool with_slopes) const {
+                            const double* d, Workspace& ws, bool with_slopes, bool rhs) const {
   // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
   for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
   for (std::size_t r = 0; r < reads_.size(); ++r) {
@@ -391,6 +402,7 @@ void Engine::prepareSignals(double t, const double* y, const double* ydot, const
   std::copy(y, y + nq_ + nu_, ws.signals_now.begin());
   if (with_slopes && ydot) std::copy(ydot, ydot + nq_ + nu_, ws.signal_slopes.begin());
   for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (rhs && rhs_skips_signals_[i]) continue;
     const std::size_t off = block_signal_offset_[i];
     const Slice sl = block_slices_[i];
     blocks_[i]->signals(context(i, t, d, ws), y + sl.offset, (with_slopes && ydot) ? ydot + sl.offset : nullptr,
@@ -405,8 +417,9 @@ void Engine::evaluate(double t, const double* y, const DelayBank& history, const
                       double* ydot) const {
   const double* q = y;
   const double* u = y + nq_;
-  // Stages 1-6c: kinematics, sense, delayed reads, signals.
-  prepare(t, y, nullptr, history, d, ws, false);
+  // Stages 1-6c: kinematics, sense, delayed reads, signals (those read now).
+  prepareSense(t, y, d, ws, false);
+  prepareSignals(t, y, nullptr, history, d, ws, false, true);
   if (body_) std::copy(ws.ydot.begin(), ws.ydot.begin() + static_cast<long>(nq_), ydot);  // q̇
   // 6d. Every block's derivatives.
   for (std::size_t i = 0; i < blocks_.size(); ++i) {

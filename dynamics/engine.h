@@ -261,8 +261,9 @@ class Engine {
   // Stages 1-5 (kinematics, sense; for the signals alone only the blocks whose signals read
   // their sense) and 6a-6c (delayed reads, signals).
   void prepareSense(double t, const double* y, const double* d, Workspace& ws, bool signals_only) const;
+  // rhs: for an RHS evaluation (the blocks of rhs_skips_signals_ are not asked for signals).
   void prepareSignals(double t, const double* y, const double* ydot, const DelayBank& history, const double* d,
-                      Workspace& ws, bool with_slopes) const;
+                      Workspace& ws, bool with_slopes, bool rhs = false) const;
   // Stages 1-5 for block i alone at (t, y) (kinematics, its sense): for its between-step states.
   void senseBlock(std::size_t i, double t, const double* y, const double* d, Workspace& ws) const;
   class BlockStepSense;
@@ -301,6 +302,8 @@ class Engine {
   std::vector<std::size_t> param_group_block_;  // groups after the block groups: their block
   std::vector<Slice> block_scratch_;
   std::vector<bool> block_senses_;  // has scratch or a typed workspace: its sense() runs
+  // signals() only exports and no read of its signals is immediate: an RHS evaluation skips it
+  std::vector<bool> rhs_skips_signals_;
   std::size_t scratch_size_ = 0;
   std::vector<Slice> block_params_, block_update_state_, block_step_state_;
   std::vector<std::size_t> step_blocks_;  // blocks with between-step states

@@ -154,6 +154,11 @@ class OdeBlock {
   /// Whether signals() reads what sense() wrote (if not, recording the delay lines after a
   /// step skips this block's sense stage).
   virtual bool signalsNeedSense() const { return true; }
+  /// Whether signals() writes the exported values and slopes alone (no scratch, nothing the
+  /// derivatives read): then an RHS evaluation skips it when no block reads one of its signals
+  /// without a delay (the delayed reads come from the history, recorded with signals() after
+  /// each step).
+  virtual bool signalsOnlyExport() const { return false; }
 
   /// Names of the exported signals (without the block prefix).
   virtual std::vector<std::string> signalNames() const { return {}; }

@@ -153,6 +153,7 @@ class SkinBlock : public OdeBlock {
   /// fields are left as they were.
   void senseStepState(const EvalContext& ctx, const double* y) const override;
   bool signalsNeedSense() const override { return false; }  // Merkel and IN outputs are states
+  bool signalsOnlyExport() const override { return true; }
   std::vector<std::string> signalNames() const override;
   void signals(const EvalContext& ctx, const double* y, const double* ydot, double* values,
                double* slopes) const override;

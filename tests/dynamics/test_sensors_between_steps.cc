@@ -529,3 +529,60 @@ TEST_CASE("sensors between steps: each point reads the wall and fluid at its own
   CHECK(c.wall > 0);
   CHECK(c.fluid > 0);
 }
+
+TEST_CASE("an RHS evaluation skips the signals of a block that only exports them, unless one is read without a delay") {
+  // An exporter (signalsOnlyExport) whose signal a reader takes through a delay: the RHS does
+  // not ask it for its signals, the recording of the delay lines does. With a second reader
+  // that takes the signal at once, the RHS asks for it too.
+  struct Exporter : OdeBlock {
+    int* calls;
+    explicit Exporter(int* c) : calls(c) {}
+    std::string name() const override { return "exporter"; }
+    std::size_t stateSize() const override { return 1; }
+    std::vector<std::string> stateNames() const override { return {"z"}; }
+    void initialState(std::mt19937_64&, double* y0) const override { y0[0] = 0.5; }
+    std::vector<std::string> signalNames() const override { return {"out"}; }
+    bool signalsOnlyExport() const override { return true; }
+    void signals(const EvalContext&, const double* y, const double*, double* values, double* slopes) const override {
+      ++*calls;
+      values[0] = y[0];
+      if (slopes) slopes[0] = 0;
+    }
+    void derivatives(const EvalContext&, const double*, double* yd) const override { yd[0] = 0; }
+  };
+  struct Reader : OdeBlock {
+    std::string nm;
+    double delay;
+    Reader(std::string n, double d) : nm(std::move(n)), delay(d) {}
+    std::string name() const override { return nm; }
+    std::size_t stateSize() const override { return 1; }
+    std::vector<std::string> stateNames() const override { return {"z"}; }
+    void initialState(std::mt19937_64&, double* y0) const override { y0[0] = 0; }
+    std::vector<DelayedRead> delayedReads() const override { return {{"exporter.out", delay}}; }
+    void derivatives(const EvalContext& ctx, const double*, double* yd) const override { yd[0] = ctx.delayed[0]; }
+  };
+  for (const bool immediate : {false, true}) {
+    INFO("a reader without delay: " << immediate);
+    int calls = 0;
+    Engine e(nullptr);
+    e.addBlock(std::make_unique<Exporter>(&calls));
+    e.addBlock(std::make_unique<Reader>("late", 0.01));
+    if (immediate) e.addBlock(std::make_unique<Reader>("now", 0.0));
+    e.finalize();
+    std::mt19937_64 rng(1);
+    std::vector<double> y(e.stateSize()), ydot(e.stateSize()), d(e.discreteSize());
+    e.initialState(rng, y.data());
+    DelayBank bank = e.makeDelayBank(0.001);
+    std::vector<double> zeros(e.numDelayedSignals(), 0.0), values(e.numDelayedSignals()), slopes(e.numDelayedSignals());
+    bank.reset(0.0, zeros.data(), zeros.data());
+    Workspace ws = e.makeWorkspace();
+    e.evaluate(0.0, y.data(), bank, d.data(), ws, ydot.data());
+    CHECK(calls == (immediate ? 1 : 0));
+    if (immediate) CHECK(ydot[2] == 0.5);  // the reader without delay saw the current value
+    CHECK(ydot[1] == 0.0);                 // the delayed reader the history's (zero)
+    calls = 0;
+    e.delayedSignals(0.0, y.data(), ydot.data(), bank, d.data(), ws, values.data(), slopes.data());
+    CHECK(calls == 1);
+    CHECK(values[0] == 0.5);  // recorded from signals()
+  }
+}
