@@ -1,6 +1,7 @@
 #include "dynamics/delay_bank.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <istream>
 #include <ostream>
@@ -10,6 +11,15 @@
 #include "dynamics/binary_io.h"
 
 namespace fetalsim::dynamics {
+
+namespace {
+// Versions unique over every bank of the process: a history, once changed, never again
+// carries a version a reader may have kept (a bank assigned anew included).
+std::uint64_t nextVersion() {
+  static std::atomic<std::uint64_t> counter{0};
+  return ++counter;
+}
+}  // namespace
 
 DelayBank::DelayBank(std::size_t signals, double horizon, std::size_t capacity_hint)
     : n_(signals), horizon_(horizon) {
@@ -23,6 +33,7 @@ double DelayBank::firstTime() const { return times_[ring(0)]; }
 double DelayBank::lastTime() const { return times_[ring(count_ - 1)]; }
 
 void DelayBank::reset(double t0, const double* values, const double* slopes) {
+  version_ = nextVersion();
   head_ = 0;
   count_ = 1;
   times_[0] = t0;
@@ -44,6 +55,7 @@ double DelayBank::estimateSlope(std::size_t i, double t, double v) const {
 }
 
 void DelayBank::grow() {
+  version_ = nextVersion();
   const std::size_t old_cap = times_.size();
   const std::size_t cap = old_cap * 2;
   std::vector<double> t(cap), v(cap * n_), s(cap * n_);
@@ -60,6 +72,7 @@ void DelayBank::grow() {
 }
 
 void DelayBank::push(double t, const double* values, const double* slopes) {
+  version_ = nextVersion();
   if (count_ == 0) {
     reset(t, values, slopes);
     return;
@@ -84,6 +97,7 @@ void DelayBank::push(double t, const double* values, const double* slopes) {
 }
 
 void DelayBank::pushJump(double t, const double* values, const double* slopes) {
+  version_ = nextVersion();
   if (count_ == 0 || t != lastTime())
     throw std::logic_error("DelayBank::pushJump: time " + std::to_string(t) + " is not the last sample's");
   if (count_ == times_.size()) grow();
@@ -143,6 +157,7 @@ void DelayBank::save(std::ostream& os) const {
 }
 
 void DelayBank::load(std::istream& is) {
+  version_ = nextVersion();
   const auto n = io::read<std::uint64_t>(is);
   if (n != n_) throw std::runtime_error("delay bank: checkpoint has " + std::to_string(n) +
                                         " signals, the model " + std::to_string(n_));

@@ -12,6 +12,7 @@
 // within the longest delay; reads never allocate.
 
 #include <cstddef>
+#include <cstdint>
 #include <iosfwd>
 #include <vector>
 
@@ -34,6 +35,10 @@ class DelayBank {
   std::size_t signals() const { return n_; }
   double horizon() const { return horizon_; }
   std::size_t samples() const { return count_; }
+  /// Changes whenever the history does (reset, push, pushJump, load, and the ring's growth), to
+  /// a value no bank of the process has had: reads at one time with one version give the same
+  /// values.
+  std::uint64_t version() const { return version_; }
   std::size_t capacity() const { return times_.size(); }
   double firstTime() const;
   double lastTime() const;
@@ -74,6 +79,7 @@ class DelayBank {
   std::vector<double> slopes_;
   std::size_t head_ = 0;   // ring position of the oldest sample
   std::size_t count_ = 0;  // samples held
+  std::uint64_t version_ = 0;
 };
 
 }  // namespace fetalsim::dynamics

@@ -392,11 +392,17 @@ void Engine::prepareSense(double t, const double* y, const double* d, Workspace&
 
 void Engine::prepareSignals(double t, const double* y, const double* ydot, const DelayBank& history,
                             const double* d, Workspace& ws, bool with_slopes, bool rhs) const {
-  // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay.
-  for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
-  for (std::size_t r = 0; r < reads_.size(); ++r) {
-    const Read& rd = reads_[r];
-    if (!rd.immediate) ws.delayed[r] = history.value(rd.column, ws.delay_weights[rd.delay_index]);
+  // 6a. Delayed reads (non-zero delays) from the history, one locate per distinct delay; kept
+  //     while t and the history are the same (they do not depend on y).
+  if (!(ws.delayed_t == t && ws.delayed_bank == &history && ws.delayed_version == history.version())) {
+    for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
+    for (std::size_t r = 0; r < reads_.size(); ++r) {
+      const Read& rd = reads_[r];
+      if (!rd.immediate) ws.delayed[r] = history.value(rd.column, ws.delay_weights[rd.delay_index]);
+    }
+    ws.delayed_t = t;
+    ws.delayed_bank = &history;
+    ws.delayed_version = history.version();
   }
   // 6b. Current signals: q and u, then each block's exports.
   std::copy(y, y + nq_ + nu_, ws.signals_now.begin());
@@ -637,6 +643,7 @@ void Engine::sampleAccelerations(const double* ydot, Workspace& ws) const {
 }
 
 void Engine::readDelayed(std::size_t i, double t, const DelayBank& history, Workspace& ws) const {
+  ws.delayed_t = std::numeric_limits<double>::quiet_NaN();  // block i's reads now at t, the others' kept
   for (std::size_t k = 0; k < delays_.size(); ++k) ws.delay_weights[k] = history.locate(t - delays_[k]);
   for (std::size_t r = block_read_offset_[i]; r < block_read_offset_[i + 1]; ++r) {
     const Read& rd = reads_[r];

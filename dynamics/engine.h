@@ -5,7 +5,9 @@
 // Workspace (scratch) and in the simulation's state (t, y, delay lines).
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -88,6 +90,11 @@ struct Workspace {
   std::unique_ptr<Multibody::Scratch, void (*)(Multibody::Scratch*)> mb{nullptr, nullptr};
   /// The evaluations made with this workspace are Jacobian columns (EvalContext::jacobian_column).
   bool jacobian_column = false;
+  /// The time, history and history version the delayed reads in `delayed` were taken at (the
+  /// iterations and Jacobian columns of a step share t_n: their reads are taken once).
+  double delayed_t = std::numeric_limits<double>::quiet_NaN();
+  const DelayBank* delayed_bank = nullptr;
+  std::uint64_t delayed_version = 0;
   BodyKinematics kinematics;
   std::vector<double> signals_now;
   std::vector<double> signal_slopes;

@@ -3,8 +3,11 @@
 // horizon needs; growth keeps the contents; save/load round-trips bit for bit.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
+#include <vector>
 
 #include "dynamics/delay_bank.h"
 
@@ -128,4 +131,31 @@ TEST_CASE("a jump sample: reads before the jump see the old piece, at and after 
   for (double tr = 0.5; tr <= t_jump + 0.5; tr += 0.0173) CHECK(bank.read(1, tr) == doctest::Approx(2 * tr).epsilon(1e-12));
   // A jump must be at the last sample's time.
   CHECK_THROWS_AS(bank.pushJump(t_jump, vj, sj), std::logic_error);
+}
+
+TEST_CASE("delay bank: every change of the history takes a version no bank has had") {
+  DelayBank a(1, 0.05, 2), b(1, 0.05, 2);
+  const double v = 1.0, s = 0.0;
+  std::vector<std::uint64_t> seen;
+  a.reset(0.0, &v, &s);
+  seen.push_back(a.version());
+  b.reset(0.0, &v, &s);
+  seen.push_back(b.version());
+  for (int k = 1; k <= 5; ++k) {  // the third push grows the ring (capacity 2)
+    a.push(0.01 * k, &v, &s);
+    seen.push_back(a.version());
+  }
+  a.pushJump(0.05, &v, &s);
+  seen.push_back(a.version());
+  std::stringstream io;
+  a.save(io);
+  const std::uint64_t before = b.version();
+  b.load(io);
+  seen.push_back(b.version());
+  CHECK(b.version() != before);
+  std::sort(seen.begin(), seen.end());
+  CHECK(std::adjacent_find(seen.begin(), seen.end()) == seen.end());  // all different
+  const std::uint64_t kept = a.version();
+  (void)a.read(0, 0.02);  // reading changes nothing
+  CHECK(a.version() == kept);
 }

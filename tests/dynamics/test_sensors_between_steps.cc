@@ -530,7 +530,7 @@ TEST_CASE("sensors between steps: each point reads the wall and fluid at its own
   CHECK(c.fluid > 0);
 }
 
-TEST_CASE("an RHS evaluation skips the signals of a block that only exports them, unless one is read without a delay") {
+TEST_CASE("an RHS evaluation skips the signals of a block that only exports them (unless one is read without a delay) and keeps its delayed reads while t and the history stay") {
   // An exporter (signalsOnlyExport) whose signal a reader takes through a delay: the RHS does
   // not ask it for its signals, the recording of the delay lines does. With a second reader
   // that takes the signal at once, the RHS asks for it too.
@@ -584,5 +584,21 @@ TEST_CASE("an RHS evaluation skips the signals of a block that only exports them
     e.delayedSignals(0.0, y.data(), ydot.data(), bank, d.data(), ws, values.data(), slopes.data());
     CHECK(calls == 1);
     CHECK(values[0] == 0.5);  // recorded from signals()
+    // The delayed reads are kept while t and the history stay: another state at the same t
+    // reads the same history; a changed history (its version) is read again.
+    const double one = 1.0, two = 2.0, zero = 0.0;
+    bank.reset(0.0, &one, &zero);
+    bank.push(0.02, &one, &zero);
+    e.evaluate(0.02, y.data(), bank, d.data(), ws, ydot.data());
+    CHECK(ydot[1] == 1.0);
+    y[0] = 0.25;
+    e.evaluate(0.02, y.data(), bank, d.data(), ws, ydot.data());
+    CHECK(ydot[1] == 1.0);
+    const std::uint64_t v = bank.version();
+    bank.reset(0.0, &two, &zero);
+    bank.push(0.02, &two, &zero);
+    CHECK(bank.version() != v);
+    e.evaluate(0.02, y.data(), bank, d.data(), ws, ydot.data());
+    CHECK(ydot[1] == 2.0);
   }
 }
