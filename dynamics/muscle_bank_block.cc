@@ -25,36 +25,43 @@ struct MuscleWorkspace final : BlockWorkspace {
 // Scratch layout of one muscle: normalised length, normalised velocity, tension, F/Fmax.
 enum : std::size_t { sLen = 0, sVel = 1, sForce = 2, sForceNorm = 3 };
 
-Eigen::Vector3d pointW(const PathPoint& pp, const BodyKinematics& kin) {
-  if (pp.segment < 0) return pp.point;
-  const auto s = static_cast<std::size_t>(pp.segment);
-  return kin.R_WB(s) * pp.point + kin.p_WB(s);
-}
-Eigen::Vector3d velocityW(const PathPoint& pp, const BodyKinematics& kin, const Eigen::Vector3d& p_W) {
-  if (pp.segment < 0) return Eigen::Vector3d::Zero();
-  return kin.pointVelocity(static_cast<std::size_t>(pp.segment), p_W);
-}
-}  // namespace
-
-namespace {
-// A path point in ground and its velocity there (ground points: fixed), in plain arithmetic:
-// p = R·r + o, v = v_o + ω × (p − o) (BodyKinematics::pointVelocity).
-inline void pointAndVelocity(const PathPoint& pp, const BodyKinematics& kin, double* p, double* v) {
+// A path point on its segment in ground, p = R·r + o, with d = R·r (segment < 0: the point
+// itself, d unused).
+inline void placePoint(const PathPoint& pp, const BodyKinematics& kin, double* d, double* p) {
   const double* r = pp.point.data();
   if (pp.segment < 0) {
-    for (int i = 0; i < 3; ++i) p[i] = r[i], v[i] = 0.0;
+    for (int i = 0; i < 3; ++i) p[i] = r[i];
     return;
   }
   const auto s = static_cast<std::size_t>(pp.segment);
   const double* R = &kin.R[9 * s];
   const double* o = &kin.p[3 * s];
-  const double* w = &kin.w[3 * s];
-  const double* vo = &kin.v[3 * s];
-  double d[3];
   for (int i = 0; i < 3; ++i) {
     d[i] = R[3 * i] * r[0] + R[3 * i + 1] * r[1] + R[3 * i + 2] * r[2];
     p[i] = d[i] + o[i];
   }
+}
+Eigen::Vector3d pointW(const PathPoint& pp, const BodyKinematics& kin) {
+  double d[3], p[3];
+  placePoint(pp, kin, d, p);
+  return Eigen::Vector3d(p[0], p[1], p[2]);
+}
+Eigen::Vector3d velocityW(const PathPoint& pp, const BodyKinematics& kin, const Eigen::Vector3d& p_W) {
+  if (pp.segment < 0) return Eigen::Vector3d::Zero();
+  return kin.pointVelocity(static_cast<std::size_t>(pp.segment), p_W);
+}
+// A path point in ground and its velocity there (ground points: fixed): p = R·r + o and
+// v = v_o + ω × R·r (BodyKinematics::pointVelocity's, without forming p − o).
+inline void pointAndVelocity(const PathPoint& pp, const BodyKinematics& kin, double* p, double* v) {
+  double d[3];
+  placePoint(pp, kin, d, p);
+  if (pp.segment < 0) {
+    for (int i = 0; i < 3; ++i) v[i] = 0.0;
+    return;
+  }
+  const auto s = static_cast<std::size_t>(pp.segment);
+  const double* w = &kin.w[3 * s];
+  const double* vo = &kin.v[3 * s];
   v[0] = vo[0] + (w[1] * d[2] - w[2] * d[1]);
   v[1] = vo[1] + (w[2] * d[0] - w[0] * d[2]);
   v[2] = vo[2] + (w[0] * d[1] - w[1] * d[0]);

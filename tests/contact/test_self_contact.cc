@@ -376,19 +376,33 @@ TEST_CASE("self-contact: reusing outputs and scratch gives what fresh ones give,
   }
 }
 
+namespace {
+// Three skins for the kept-geometry tests: an ellipsoid (part 0), a capsule turned 0.3 rad about
+// x at x = x1 (part 1) and a ball at x = x2 (part 2), each touching part 0 by how far in they
+// sit; their motions in m (velocities zero).
+struct ThreeSkins {
+  SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
+  SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
+  SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
+  SelfContact sc{{&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002};
+  Motion m[3];
+  ThreeSkins(double x1, double x2) {
+    m[1].p = Eigen::Vector3d(x1, 0.003, 0.001);
+    m[1].R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 0, 0)).toRotationMatrix();
+    m[2].p = Eigen::Vector3d(x2, 0.004, -0.002);
+  }
+};
+}  // namespace
+
 TEST_CASE("self-contact: the geometry kept from the last evaluation gives what a fresh one gives, bit for bit") {
   // Three skins, the first touching both others. A sequence as a Newton Jacobian's difference quotients
   // makes it: the same poses with other velocities (every pair's geometry replayed), one part
   // moved (its pairs found afresh, the third pair replayed), the poses back, a pair's boxes
   // apart and together again. Each evaluation against a fresh scratch at the same motion.
-  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
-  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
-  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
-  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002);
-  Motion m[3];
-  m[1].p = Eigen::Vector3d(0.025, 0.003, 0.001);
-  m[1].R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 0, 0)).toRotationMatrix();
-  m[2].p = Eigen::Vector3d(-0.03, 0.004, -0.002);
+  ThreeSkins three(0.025, -0.03);
+  const SkinMesh &e = three.e, &c = three.c;
+  const SelfContact& sc = three.sc;
+  Motion* m = three.m;
   SelfContactScratch s = sc.makeScratch();
   Out out(sc.faces(), 3);
   std::mt19937_64 rng(11);
@@ -398,7 +412,7 @@ TEST_CASE("self-contact: the geometry kept from the last evaluation gives what a
   for (const double dx : {0.0, 0.0, 1e-7, 0.0, 0.0, 0.05, 0.0, 0.0}) {
     INFO("evaluation " << step++ << ", part 1 moved by " << dx);
     m[1].p = p1 + Eigen::Vector3d(dx, 0, 0);
-    for (Motion& k : m) {
+    for (Motion& k : three.m) {
       k.w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
       k.v = Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
     }
@@ -430,14 +444,9 @@ TEST_CASE("self-contact: a Jacobian column's linearised depths give the full eva
   //   (printed; not asserted: Newton's convergence is what it affects, docs/integrators.md).
   // After the columns, an ordinary evaluation at the base's poses is the fresh scratch's bit for
   // bit (the base's geometry was left as it was).
-  const SkinMesh e = ellipsoidSkin(0.03, 0.02, 0.025, 48, 24, "a");
-  const SkinMesh c = capsuleSkin(0.01, 0.04, 32, 6, 8, "b");
-  const SkinMesh s3 = ellipsoidSkin(0.015, 0.015, 0.015, 32, 16, "c");
-  SelfContact sc({&e, &c, &s3}, {0, 1, 2}, {}, 0.001, 0.002);
-  Motion m[3];
-  m[1].p = Eigen::Vector3d(0.039, 0.003, 0.001);
-  m[1].R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 0, 0)).toRotationMatrix();
-  m[2].p = Eigen::Vector3d(-0.044, 0.004, -0.002);
+  ThreeSkins three(0.039, -0.044);  // each about 1 mm into part 0
+  const SelfContact& sc = three.sc;
+  Motion* m = three.m;
   SelfContactScratch s = sc.makeScratch();
   Out base(sc.faces(), 3);
   const SelfContactParams prm;
@@ -484,7 +493,7 @@ TEST_CASE("self-contact: a Jacobian column's linearised depths give the full eva
   MESSAGE("largest errors: pressure change " << worst_p << ", force change " << worst_f);
   // The base's geometry is kept: an ordinary evaluation at its poses replays it, and gives the
   // fresh scratch's outputs bit for bit.
-  for (Motion& k : m) k.w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
+  for (Motion& k : three.m) k.w = Eigen::Vector3d(3 * u(rng), 3 * u(rng), 3 * u(rng));
   const PartMotion mo[3] = {m[0].view(), m[1].view(), m[2].view()};
   calcAgainstFresh(sc, mo, 3, s, after);
 }
