@@ -5,6 +5,13 @@
 #include <algorithm>
 #ifdef __SSE2__
 #include <emmintrin.h>
+#include <xmmintrin.h>
+#endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FETALSIM_SDF_AVX 1
+#include <immintrin.h>
+#else
+#define FETALSIM_SDF_AVX 0
 #endif
 #include <cstring>
 #include <cmath>
@@ -175,6 +182,101 @@ SdfGrid::SdfGrid(const SkinMesh& mesh, double h, double margin) {
   phi_.assign(phi.begin(), phi.end());
 }
 
+namespace {
+
+TricubicKernel fastestTricubicKernel() {
+#if FETALSIM_SDF_AVX
+  if (__builtin_cpu_supports("avx")) return TricubicKernel::avx;
+#endif
+#ifdef __SSE2__
+  return TricubicKernel::sse2;
+#else
+  return TricubicKernel::scalar;
+#endif
+}
+
+TricubicKernel g_tricubic_kernel = fastestTricubicKernel();
+
+#if FETALSIM_SDF_AVX
+// The tricubic sum of an inner cell (its 4 × 4 × 4 nodes from `base`, rows sj and layers sk
+// apart) four z layers at a time: for each y row b the four layers' rows are loaded and
+// transposed, so that lane c holds layer c's node a; the contraction along x (value and
+// d/dx), then along y (the layers' value, d/dx and d/dy) runs in the lanes, and the last one
+// along z adds the lanes in the scalar loop's order (0 + layer 0 + layer 1 + ...). AVX without
+// fused multiply-add rounds each product and sum as the scalar code does: the same value and
+// gradient bit for bit.
+__attribute__((target("avx"))) double tricubicAvx(const float* base, std::size_t sj, std::size_t sk, const double* wx,
+                                                  const double* dwx, const double* wy, const double* dwy,
+                                                  const double* wz, const double* dwz, double inv_h, double* grad) {
+  __m256d PZ = _mm256_setzero_pd(), GXZ = _mm256_setzero_pd(), GYZ = _mm256_setzero_pd();
+  for (std::size_t b = 0; b < 4; ++b) {
+    const float* row = base + sj * b;
+    __m128 r0 = _mm_loadu_ps(row), r1 = _mm_loadu_ps(row + sk), r2 = _mm_loadu_ps(row + 2 * sk),
+           r3 = _mm_loadu_ps(row + 3 * sk);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);  // r_a: node a of the four layers
+    const __m256d c0 = _mm256_cvtps_pd(r0), c1 = _mm256_cvtps_pd(r1), c2 = _mm256_cvtps_pd(r2),
+                  c3 = _mm256_cvtps_pd(r3);
+    __m256d V = _mm256_setzero_pd(), DV = _mm256_setzero_pd();
+    V = _mm256_add_pd(V, _mm256_mul_pd(_mm256_set1_pd(wx[0]), c0));
+    DV = _mm256_add_pd(DV, _mm256_mul_pd(_mm256_set1_pd(dwx[0]), c0));
+    V = _mm256_add_pd(V, _mm256_mul_pd(_mm256_set1_pd(wx[1]), c1));
+    DV = _mm256_add_pd(DV, _mm256_mul_pd(_mm256_set1_pd(dwx[1]), c1));
+    V = _mm256_add_pd(V, _mm256_mul_pd(_mm256_set1_pd(wx[2]), c2));
+    DV = _mm256_add_pd(DV, _mm256_mul_pd(_mm256_set1_pd(dwx[2]), c2));
+    V = _mm256_add_pd(V, _mm256_mul_pd(_mm256_set1_pd(wx[3]), c3));
+    DV = _mm256_add_pd(DV, _mm256_mul_pd(_mm256_set1_pd(dwx[3]), c3));
+    const __m256d w = _mm256_set1_pd(wy[b]);
+    PZ = _mm256_add_pd(PZ, _mm256_mul_pd(w, V));
+    GXZ = _mm256_add_pd(GXZ, _mm256_mul_pd(w, DV));
+    GYZ = _mm256_add_pd(GYZ, _mm256_mul_pd(_mm256_set1_pd(dwy[b]), V));
+  }
+  const __m256d Wz = _mm256_loadu_pd(wz), dWz = _mm256_loadu_pd(dwz);
+  // Rows (lanes: the layers) of the z sums' terms: P, Gx, Gy, Gz; transposed so that each
+  // vector holds one layer's four terms, then summed layer by layer.
+  const __m256d mP = _mm256_mul_pd(Wz, PZ), mGx = _mm256_mul_pd(Wz, GXZ), mGy = _mm256_mul_pd(Wz, GYZ),
+                mGz = _mm256_mul_pd(dWz, PZ);
+  const __m256d t0 = _mm256_unpacklo_pd(mP, mGx), t1 = _mm256_unpackhi_pd(mP, mGx);  // (P0 Gx0 P2 Gx2), (P1 Gx1 P3 Gx3)
+  const __m256d t2 = _mm256_unpacklo_pd(mGy, mGz), t3 = _mm256_unpackhi_pd(mGy, mGz);
+  const __m256d l0 = _mm256_permute2f128_pd(t0, t2, 0x20), l1 = _mm256_permute2f128_pd(t1, t3, 0x20);
+  const __m256d l2 = _mm256_permute2f128_pd(t0, t2, 0x31), l3 = _mm256_permute2f128_pd(t1, t3, 0x31);
+  __m256d acc = _mm256_setzero_pd();
+  acc = _mm256_add_pd(acc, l0);
+  acc = _mm256_add_pd(acc, l1);
+  acc = _mm256_add_pd(acc, l2);
+  acc = _mm256_add_pd(acc, l3);
+  double r[4];
+  _mm256_storeu_pd(r, acc);
+  grad[0] = r[1] * inv_h;
+  grad[1] = r[2] * inv_h;
+  grad[2] = r[3] * inv_h;
+  return r[0];
+}
+#endif
+
+}  // namespace
+
+TricubicKernel tricubicKernel() { return g_tricubic_kernel; }
+
+bool setTricubicKernel(TricubicKernel k) {
+  switch (k) {
+    case TricubicKernel::scalar: break;
+    case TricubicKernel::sse2:
+#ifndef __SSE2__
+      return false;
+#endif
+      break;
+    case TricubicKernel::avx:
+#if FETALSIM_SDF_AVX
+      if (!__builtin_cpu_supports("avx")) return false;
+#else
+      return false;
+#endif
+      break;
+  }
+  g_tricubic_kernel = k;
+  return true;
+}
+
 // kFarGradient: whether the trilinear gradient and the triangle are wanted where the value is
 // above half a spacing (query) or not (queryNear: the self-contact's candidates, most of which
 // lie there, skip their arithmetic).
@@ -224,7 +326,12 @@ double SdfGrid::lookup(const double* p, double* grad, int* tri) const {
   weights(ty, wy, dwy);
   weights(tz, wz, dwz);
 #ifdef __SSE2__
-  if (i >= 1 && j >= 1 && k >= 1 && i + 2 <= ni_ - 1 && j + 2 <= nj_ - 1 && k + 2 <= nk_ - 1) {
+  const bool packed = i >= 1 && j >= 1 && k >= 1 && i + 2 <= ni_ - 1 && j + 2 <= nj_ - 1 && k + 2 <= nk_ - 1;
+#if FETALSIM_SDF_AVX
+  if (packed && g_tricubic_kernel == TricubicKernel::avx)
+    return tricubicAvx(phi_.data() + index(i - 1, j - 1, k - 1), sj, sk, wx, dwx, wy, dwy, wz, dwz, inv_h_, grad);
+#endif
+  if (packed && g_tricubic_kernel != TricubicKernel::scalar) {
     // Inside the grid (no node clamped): the same sums in the same order, two lanes at a time
     // ((value, d/dx) along x, (value, d/dx) along y, (value, d/dx) and (d/dy, d/dz) along z);
     // SSE2's packed products and sums round as the scalar ones do, so the result is the

@@ -78,6 +78,16 @@ class SdfGrid {
   std::vector<int> tri_;
 };
 
+/// The arithmetic of SdfGrid's tricubic lookup in the cells whose 4 × 4 × 4 nodes lie inside
+/// the grid. Every kernel gives the same value and gradient bit for bit (the same products and
+/// sums in the same order, no fused multiply-add); they differ in speed alone. The process
+/// starts with the fastest this CPU has (avx, else sse2).
+enum class TricubicKernel { scalar, sse2, avx };
+TricubicKernel tricubicKernel();
+/// For tests and benchmarks: use kernel k from now on, in every grid. Returns false, and
+/// changes nothing, if this build or CPU lacks it. Not thread-safe against running lookups.
+bool setTricubicKernel(TricubicKernel k);
+
 /// Distance from p to the triangle (a, b, c) (Ericson 2005, §5.1.5).
 double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                              const Eigen::Vector3d& c);

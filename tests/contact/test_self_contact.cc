@@ -541,9 +541,16 @@ TEST_CASE("self-contact SDF: near the surface the distance is C1 (its gradient d
 }
 
 TEST_CASE("self-contact SDF: the tricubic lookup is the Catmull-Rom sum over the nodes, bit for bit, inside and at the border") {
-  // The lookup's packed fast path (cells whose 4 × 4 × 4 nodes lie in the grid) and its scalar
-  // path at the border against the interpolant written out from node() in the same order of
-  // operations: equal bit for bit, value and gradient.
+  // The lookup's packed fast paths (cells whose 4 × 4 × 4 nodes lie in the grid: every kernel
+  // this CPU has) and its scalar path at the border against the interpolant written out from
+  // node() in the same order of operations: equal bit for bit, value and gradient.
+  const TricubicKernel fastest = tricubicKernel();
+  for (const TricubicKernel kernel : {TricubicKernel::scalar, TricubicKernel::sse2, TricubicKernel::avx}) {
+  if (!setTricubicKernel(kernel)) {
+    MESSAGE("tricubic kernel ", static_cast<int>(kernel), " not in this build or CPU: not compared");
+    continue;
+  }
+  CAPTURE(static_cast<int>(kernel));
   const double r = 0.02, h = 0.001;
   const SkinMesh m = ellipsoidSkin(r, r, 0.8 * r, 64, 32, "skin");
   const SdfGrid sdf(m, h, 1.2 * h);  // a thin margin: some cells near the surface touch the border
@@ -611,7 +618,11 @@ TEST_CASE("self-contact SDF: the tricubic lookup is the Catmull-Rom sum over the
     CHECK(g[2] == Gz * inv_h);
     ++(at_border ? border : inner);
   }
-  MESSAGE("tricubic lookups compared: ", inner, " inside, ", border, " at the border");
+  MESSAGE("tricubic lookups compared (kernel ", static_cast<int>(kernel), "): ", inner, " inside, ", border,
+          " at the border");
   CHECK(inner > 1000);
   CHECK(border > 10);
+  }
+  CHECK(setTricubicKernel(fastest));
+  CHECK(fastest != TricubicKernel::scalar);  // x86-64 has SSE2 at least
 }
