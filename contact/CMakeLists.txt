@@ -6,5 +6,7 @@ target_link_libraries(fetalsim_contact PUBLIC Eigen3::Eigen)
 # The face loops: -O3 vectorises them, -fopenmp-simd lets the force sums be vectorised as its
 # `omp simd reduction` asks (no threads; a fixed summation order for a given build).
 set_source_files_properties(pressure_field.cc PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd")
-# The self-contact face loops and the SDF build run at -O3 like the pressure field.
-set_source_files_properties(self_contact.cc PROPERTIES COMPILE_OPTIONS "-O3")
+# The self-contact face loops and the SDF build run at -O3 like the pressure field; no fused
+# multiply-add even where a compiler flag would allow it, so that every tricubic kernel keeps
+# the scalar sum's rounding (contact/self_contact.h, TricubicKernel).
+set_source_files_properties(self_contact.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
