@@ -78,9 +78,9 @@ the radius frame by R_in_parent (= the relative R_in_ground).
    elbow starts at 110 deg); MovingPathPoints at their default value (path_points.csv). A via
    point on a segment off the chain between the origin's and the insertion's segment is
    dropped (none is, with the lines used). Wrap objects are not modelled (SCALING.md lists the
-   lines that use them), except that pronator teres and quadratus get one via point in front
-   of the forearm axis (FRONT_VIA): our forearm pronates about its own axis, and without it
-   their straight lines pass behind that axis and supinate.
+   lines that use them; rule 8 is a study of the knee's), except that pronator teres and
+   quadratus get one via point in front of the forearm axis (FRONT_VIA): our forearm pronates
+   about its own axis, and without it their straight lines pass behind that axis and supinate.
 6. Lines other than mapping.csv's (GEOMETRY; Fmax and masses stay mapping.csv's): the wrist
    muscles from the Wrist model (Gonzalez 1997), pronator teres and quadratus from DAS3's Delft
    lines (the Holzbaur-named DAS3 lines have their radius points turned about 90 deg about the
@@ -98,6 +98,20 @@ the radius frame by R_in_parent (= the relative R_in_ground).
    merges, in the model the Fmax comes from (Mortensen's chest, a 62.6 kg rigid torso that
    carries the whole body, is replaced by the Cyclist thorax, 15.26 kg); for the fetus the
    segment mass `fetalsim info` prints (mori2010: tpd.toml; gw20: gw20.toml).
+8. Knee wraps, a study option (--knee-wraps; off for the table in the repository, see
+   docs/muscle_table/README.md "Range ends"): Rajagopal's condyle cylinders over which the
+   quadriceps, the hamstrings and gracilis run (KnExt_at_fem on the femur; ST_, SM_ and
+   GR_at_condyles on the tibia; all unconstrained, quadrant "all", as ours are, taken the
+   shortest way round; not BF_at_gastroc, constrained to one side, nor Gastroc_at_condyles, see
+   KNEE_WRAPS) become `[[wrap]]` cylinders on the thigh and shank, mirrored to the left, and
+   each muscle whose source line uses one lists it in `wrap`. The centre maps as a point
+   (rules 1-3, without the skin check); the axis is the adult axis carried by the same linear
+   map L = S M A, normalised; the radius is the adult radius times sqrt(s1 s2), s1 and s2 the
+   singular values of L on the plane normal to the adult axis (the circle maps to an ellipse of
+   semi-axes r s1 and r s2: the cylinder of the same cross-section area).
+   --patella-on-thigh, also a study option: the patella's points (rule 1: in the tibia at our
+   initial knee angle) carried into the thigh frame at that angle, so that the patella moves
+   with the femur instead of the tibia.
 """
 import argparse
 import csv
@@ -142,6 +156,21 @@ for (_m, _b) in list(BODIES):                            # the Wrist model's car
     if _m == 'Wrist' and _b not in ('ulna', 'radius', 'rotaxis'):
         BODY_SEGMENT[(_m, _b)] = 'hand_right'
 WRAPS = read_csv('wraps.csv')
+# Two of the knee's cylinders are left out, both because our cylinders are taken the shortest
+# way round (no one-sided wrap in the format):
+# - BF_at_gastroc_r: its quadrant is "y" (one side only); taken the shortest way round it turns
+#   the short biceps femoris into an extensor in the initial posture (-2.69 mm -> +0.72 mm);
+# - Gastroc_at_condyles_r: the gastrocnemii's straight lines pass within 1 mm of its axis in the
+#   adult's straight knee (0.3 mm in ours), so the shorter way round is a matter of tenths of a
+#   millimetre; in the fetus it is the front, and the medial head extends the straight knee.
+KNEE_WRAPS = ('KnExt_at_fem_r', 'ST_at_condyles_r', 'SM_at_condyles_r', 'GR_at_condyles_r')
+# The table's options (main(): --knee-wraps, --patella-on-thigh); both off for the table in the
+# repository: docs/muscle_table/README.md ("Range ends") gives what each does to the knee.
+OPTIONS = {'knee_wraps': False, 'patella_on_thigh': False}
+
+
+def modelled_wraps():
+    return KNEE_WRAPS if OPTIONS['knee_wraps'] else ()
 
 
 def f3(row, key, sfx=('_x', '_y', '_z')):
@@ -570,6 +599,33 @@ def adult_to_axes(g, p_ref):
     return g.M @ g.A @ (np.asarray(p_ref, float) - g.c)
 
 
+def wrap_name(obj):
+    """Our name of a right-side source wrap object: KnExt_at_fem_r -> KnExt_at_fem_right."""
+    return obj[:-2] + RIGHT
+
+
+def map_wrap(obj):
+    """Rule 8: a Rajagopal wrap cylinder as ours (segment, centre, axis, radius)."""
+    w = [r for r in WRAPS if r['model'] == 'Rajagopal2016' and r['wrap_object'] == obj]
+    if len(w) != 1 or w[0]['type'] != 'WrapCylinder':
+        raise ValueError('%s: not one WrapCylinder of Rajagopal2016 in wraps.csv' % obj)
+    w = w[0]
+    seg = BODY_SEGMENT[(w['model'], w['body'])]
+    g = group(w['model'], seg)
+    T = pose_in(w['model'], w['body'], g.ref)
+    c = T(np.array([float(w['translation_%s' % k]) for k in 'xyz']))
+    axis = T.R @ rot_xyz([float(w['rot_%s' % k]) for k in 'xyz']) @ np.array([0.0, 0.0, 1.0])
+    L = np.diag(g.S) @ g.M @ g.A
+    d = L @ axis
+    d /= np.linalg.norm(d)
+    # an orthonormal basis of the plane normal to the adult axis: the null space of axis^T
+    plane = np.linalg.svd(axis.reshape(1, 3))[2][1:].T
+    s1, s2 = np.linalg.svd(L @ plane, compute_uv=False)
+    r_adult = float(w['radius'])
+    return dict(obj=obj, name=wrap_name(obj), seg=seg, centre=to_ours(g, c), axis=d, radius=r_adult * math.sqrt(s1 * s2),
+                r_adult=r_adult, s=(s1, s2), quadrant=w['quadrant'])
+
+
 # ----------------------------------------------------------------------------- muscle specs
 
 # Anatomical insertion segment of every muscle (the path is reversed where the source lists it
@@ -832,6 +888,8 @@ def patella_in_tibia():
 
 
 KNEE_INITIAL_DEG = -SEGS['shank_right']['initial']['angles_deg'][0]   # 110 (our knee angle is negative in flexion)
+KNEE_IN_THIGH = np.array(SEGS['shank_right']['joint_frame']['position'], float)
+
 
 
 def resolve(p, s):
@@ -870,6 +928,7 @@ def resolve(p, s):
 
 
 def process(s):
+    s['wrap_list'] = [wrap_name(w) for w in s['wraps'].split(';') if w in modelled_wraps()] if s['wraps'] else []
     pts = [resolve(dict(p), s) for p in s['points']]
     # anatomical direction: the insertion last
     if pts[0]['seg'] == s['insertion'] and pts[-1]['seg'] != s['insertion']:
@@ -887,6 +946,14 @@ def process(s):
         else:
             s['dropped'].append('%s: on %s, off the chain %s' % (p['label'], p['seg'], ' - '.join(chain)))
     keep.append(pts[-1])
+    for p in keep:
+        if p.get('body') == 'patella_r' and OPTIONS['patella_on_thigh']:
+            # study (--patella-on-thigh): the shank-frame point at our initial knee angle,
+            # carried into the thigh frame
+            a = math.radians(-KNEE_INITIAL_DEG)
+            Rx = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+            p['fetal_raw'] = KNEE_IN_THIGH + Rx @ p['fetal_raw']
+            p['seg'] = 'thigh_right'
     s['chain'] = chain
     worst = 0.0
     for p in keep:
@@ -1051,7 +1118,13 @@ def muscle_comments(s):
     else:
         c.append('all points inside the skin (the nearest %.1f mm under it)' % (-1e3 * max(p['outside'] for p in s['pts'])))
     if s['wraps']:
-        c.append('wrap objects in the source (not modelled): ' + s['wraps'].replace(';', ', '))
+        src = s['wraps'].split(';')
+        used = [w for w in src if w in modelled_wraps()]
+        rest = [w for w in src if w not in modelled_wraps()]
+        if used:
+            c.append('wraps over %s (the source\'s %s, rule 8)' % (', '.join(wrap_name(w) for w in used), ', '.join(used)))
+        if rest:
+            c.append('wrap objects in the source (not modelled): ' + ', '.join(rest))
     return c
 
 
@@ -1086,8 +1159,38 @@ HEADER = """# Fetal muscle table, right side (MODEL.md 4.5: 99 muscles per side,
 """
 
 
+def axis_angle_deg(d):
+    """The rotation that takes z onto d, as [axis, angle in degrees]."""
+    z = np.array([0.0, 0.0, 1.0])
+    a = np.cross(z, d)
+    n = np.linalg.norm(a)
+    if n < 1e-12:
+        return [1.0, 0.0, 0.0, 0.0 if d[2] > 0 else 180.0]
+    return list(a / n) + [math.degrees(math.atan2(n, float(z @ d)))]
+
+
+def write_wraps(out):
+    out.append('\n# ==== wrapping surfaces (rule 8 of tools/opensim_muscles.py): Rajagopal 2016\'s knee cylinders\n')
+    for obj in KNEE_WRAPS:
+        w = map_wrap(obj)
+        out.append('[[wrap]]')
+        out.append('name = "%s"' % w['name'])
+        out.append('segment = "%s"' % w['seg'])
+        out.append('shape = "cylinder"')
+        out.append('radius = %s' % fnum(w['radius']))
+        out.append('position = [%s]' % ', '.join(fnum(c) for c in w['centre']))
+        out.append('axis_angle_deg = [%s]  # the cylinder\'s axis (its z): [%s] in the segment' % (
+            ', '.join('%.6f' % v for v in axis_angle_deg(w['axis'])), ', '.join('%.4f' % v for v in w['axis'])))
+        out.append('mirror = true')
+        out += wrap_text('source: Rajagopal2016 %s (%s, quadrant "%s"), radius %.4g m x sqrt(%.4f x %.4f)' % (
+            obj, 'WrapCylinder', w['quadrant'], w['r_adult'], w['s'][0], w['s'][1]))
+        out.append('')
+
+
 def write_muscles(S, path):
     out = [HEADER]
+    if modelled_wraps():
+        write_wraps(out)
     for gname in GROUP_ORDER:
         out.append('\n# ==== %s\n' % gname)
         for s in [x for x in S if x['group'] == gname]:
@@ -1105,6 +1208,8 @@ def write_muscles(S, path):
                     out.append('  ' + fpt(p['seg'], p['fetal']) + ',')
                 out.append(']')
             out.append('insertion = ' + fpt(P[-1]['seg'], P[-1]['fetal']))
+            if s['wrap_list']:
+                out.append('wrap = [%s]' % ', '.join('"%s"' % w for w in s['wrap_list']))
             for line in muscle_comments(s):
                 out += wrap_text(line)
             out.append('')
@@ -1294,10 +1399,22 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--fetalsim', default=os.path.join(ROOT, 'build', 'fetalsim'))
     ap.add_argument('--no-check', action='store_true', help='skip the fetalsim info run on the written table')
+    ap.add_argument('--knee-wraps', action='store_true', help='rule 8: the knee cylinders (a study; needs --out)')
+    ap.add_argument('--patella-on-thigh', action='store_true', help='the patella on the thigh (a study; needs --out)')
+    ap.add_argument('--out', help='write the tables, docs and a model.toml that uses them into this folder instead')
     a = ap.parse_args()
+    if (a.knee_wraps or a.patella_on_thigh) and not a.out:
+        ap.error('--knee-wraps and --patella-on-thigh are studies: give --out DIR')
+    OPTIONS['knee_wraps'], OPTIONS['patella_on_thigh'] = a.knee_wraps, a.patella_on_thigh
     import tempfile
-    out_dir, tmp = MODEL_DIR, tempfile.mkdtemp(prefix='opensim_muscles_')
-    os.makedirs(DOC_DIR, exist_ok=True)
+    out_dir, doc_dir, tmp = MODEL_DIR, DOC_DIR, tempfile.mkdtemp(prefix='opensim_muscles_')
+    if a.out:
+        out_dir = doc_dir = os.path.abspath(a.out)
+        os.makedirs(out_dir, exist_ok=True)
+        with open(os.path.join(out_dir, 'model.toml'), 'w') as f:
+            f.write('# the fetus (tpd.toml) with this folder\'s muscle table, for tools/muscle_ranges.py\n'
+                    'extends = "%s"\ninclude = ["muscles.toml"]\n' % os.path.join(MODEL_DIR, 'tpd.toml'))
+    os.makedirs(doc_dir, exist_ok=True)
     scen = {}
     for preset, model in (('mori2010', 'tpd.toml'), ('gw20', 'gw20.toml')):
         scen[preset] = os.path.join(tmp, 'masses_%s.toml' % preset)
@@ -1316,8 +1433,8 @@ def main():
     assert len(S) == 99 and len({s['name'] for s in S}) == 99
     write_muscles(S, os.path.join(out_dir, 'muscles.toml'))
     write_gw20(S, os.path.join(out_dir, 'muscles_gw20.toml'))
-    write_scaling(S, os.path.join(DOC_DIR, 'SCALING.md'))
-    write_adult_arms(S, os.path.join(HERE, 'adult_moment_arms.csv'))
+    write_scaling(S, os.path.join(doc_dir, 'SCALING.md'))
+    write_adult_arms(S, os.path.join(out_dir if a.out else HERE, 'adult_moment_arms.csv'))
     info = {'mori2010': {}, 'gw20': {}}
     err = ''
     if not a.no_check:
@@ -1344,9 +1461,9 @@ def main():
                     got = info[preset].get(s['name'] + RIGHT, {}).get('fmax')
                     if got is None or abs(got - s[key] / PCSA_PER_N) > 1e-3 * max(1.0, got):
                         err += '%s: %s Fmax %s != %.4g. ' % (preset, s['name'], got, s[key] / PCSA_PER_N)
-    write_check(S, info['mori2010'], info['gw20'], os.path.join(DOC_DIR, 'geometry_check.md'), err)
+    write_check(S, info['mori2010'], info['gw20'], os.path.join(doc_dir, 'geometry_check.md'), err)
     print('wrote %s/{muscles.toml, muscles_gw20.toml} and %s/{SCALING.md, geometry_check.md}: %d muscles per side%s' % (
-        out_dir, DOC_DIR, len(S), '; CHECK FAILED: ' + err if err else ('' if a.no_check else '; fetalsim info builds 198 muscles')))
+        out_dir, doc_dir, len(S), '; CHECK FAILED: ' + err if err else ('' if a.no_check else '; fetalsim info builds 198 muscles')))
     return 1 if err else 0
 
 
