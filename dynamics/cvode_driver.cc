@@ -447,6 +447,8 @@ void CvodeDriver::reinit(double t0, const double* y0) {
   double* y = N_VGetArrayPointer(h_->y);
   for (std::size_t i = 0; i < n_; ++i) y[i] = y0[i];
   t_ = t0;
+  t_start_ = t0;
+  y_start_.assign(y0, y0 + n_);
   if (!initialised_) {
     // CVRhsFn's signature uses N_Vector; the adapter keeps the driver free of SUNDIALS types.
     auto f = [](sunrealtype t, N_Vector yy, N_Vector yd, void* u) -> int {
@@ -550,10 +552,31 @@ void CvodeDriver::reinit(double t0, const double* y0) {
 
 double CvodeDriver::step(double tstop) {
   if (!initialised_) throw std::logic_error("CvodeDriver::step before reinit");
-  check(CVodeSetStopTime(h_->mem, tstop), "CVodeSetStopTime");
+  // The first step after a (re)start is CVODE's estimate (cvHin), bounded by the distance to
+  // the output time or, if that lies beyond, to tstop; later steps are shortened only to land
+  // on tstop. With a horizon beyond tstop (setHorizon) the first step is estimated towards the
+  // horizon, tstop set to it for that step alone, so that it does not depend on tstop (the
+  // run's end); should it pass tstop (a stop within the first step), it is taken again from
+  // the start, to tstop in one step (its evaluations then not in the counters).
+  long nst = 0;
+  check(CVodeGetNumSteps(h_->mem, &nst), "CVodeGetNumSteps");
+  const bool towards_horizon = nst == 0 && horizon_ > tstop && options_.initial_step <= 0;
+  const double tout = towards_horizon ? horizon_ : tstop;
+  check(CVodeSetStopTime(h_->mem, tout), "CVodeSetStopTime");
   double tret = t_;
   h_->last_message.clear();
-  const int flag = CVode(h_->mem, tstop, h_->y, &tret, CV_ONE_STEP);
+  int flag = CVode(h_->mem, tout, h_->y, &tret, CV_ONE_STEP);
+  if (towards_horizon && flag >= 0 && tret > tstop) {
+    double* y = N_VGetArrayPointer(h_->y);
+    std::copy(y_start_.begin(), y_start_.end(), y);
+    check(CVodeReInit(h_->mem, t_start_, h_->y), "CVodeReInit");
+    check(CVodeSetInitStep(h_->mem, tstop - t_start_), "CVodeSetInitStep");
+    check(CVodeSetStopTime(h_->mem, tstop), "CVodeSetStopTime");
+    tret = t_start_;
+    flag = CVode(h_->mem, tstop, h_->y, &tret, CV_ONE_STEP);
+    check(CVodeSetInitStep(h_->mem, 0.0), "CVodeSetInitStep");  // the next restart estimates again
+  }
+  if (towards_horizon && flag >= 0) check(CVodeSetStopTime(h_->mem, tstop), "CVodeSetStopTime");
   if (pending_) {
     auto e = pending_;
     pending_ = nullptr;

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <exception>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -127,6 +128,7 @@ class CvodeDriver : public Integrator {
 
   /// Take one internal step, never past tstop. Returns the time reached; y() is the state.
   double step(double tstop) override;
+  void setHorizon(double t) override { horizon_ = t; }
   /// Whether the last step ended exactly at its tstop.
   bool reachedStop() const override { return reached_stop_; }
 
@@ -185,6 +187,9 @@ class CvodeDriver : public Integrator {
   double t_ = 0.0;
   bool initialised_ = false;
   bool reached_stop_ = false;
+  double horizon_ = -std::numeric_limits<double>::infinity();  // setHorizon(): unset
+  double t_start_ = 0;            // the last (re)start, for a first step taken again
+  std::vector<double> y_start_;
   SolverStats previous_;  // counters of finished segments
   std::exception_ptr pending_;
 };

@@ -30,6 +30,12 @@ class Integrator {
   virtual void reinit(double t0, const double* y0) = 0;
   /// Take one step, never past tstop. Returns the time reached; y() is the state.
   virtual double step(double tstop) = 0;
+  /// Where the integration is headed beyond tstop, for a method whose first step after a
+  /// (re)start depends on it (CVODE's initial step estimate bounds h by the distance to its
+  /// output time): the caller's next stop other than the end of the run, so that the steps do
+  /// not depend on the run's duration (a run is then the prefix of a longer one). Not past
+  /// tstop: no effect. Others ignore it.
+  virtual void setHorizon(double) {}
   /// Whether the last step ended exactly at its tstop.
   virtual bool reachedStop() const = 0;
   /// k-th derivative (k = 0, 1) of the integrator's interpolant at t within the last step.

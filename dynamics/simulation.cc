@@ -378,11 +378,18 @@ void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink&
 // past). Events within the tolerance of one another are one stop, at the end if the end is
 // one of them, else at the earliest.
 double Simulation::nextStop() const {
+  double stop = std::min(nextStopBeforeEnd(), settings_.duration);
+  if (std::abs(stop - settings_.duration) <= stopTolerance(settings_.duration)) stop = settings_.duration;
+  return std::min(stop, settings_.duration);
+}
+
+// The earliest checkpoint, breakpoint or update that t_ has not reached (+infinity if none):
+// the stops that do not depend on the run's duration.
+double Simulation::nextStopBeforeEnd() const {
   double stop = std::numeric_limits<double>::infinity();
   auto consider = [&](double c) {
     if (!reached(t_, c)) stop = std::min(stop, c);
   };
-  consider(settings_.duration);
   if (settings_.checkpoint_interval > 0)
     consider(static_cast<double>(checkpoints_written_ + 1) * settings_.checkpoint_interval);
   for (auto it = std::upper_bound(breakpoints_.begin(), breakpoints_.end(), t_); it != breakpoints_.end(); ++it)
@@ -393,8 +400,7 @@ double Simulation::nextStop() const {
   const auto& iv = engine_.updateIntervals();
   for (std::size_t i = 0; i < iv.size(); ++i)
     if (iv[i] > 0) consider(static_cast<double>(updates_done_[i] + 1) * iv[i]);
-  if (std::abs(stop - settings_.duration) <= stopTolerance(settings_.duration)) stop = settings_.duration;
-  return std::min(stop, settings_.duration);
+  return stop;
 }
 
 bool Simulation::atBreakpoint(double t) const {
@@ -436,6 +442,10 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
                             limitingComponentNote(),
                         -1, t_);
     const double t_before = t_;
+    // Where the steps head beyond this stop, whatever the duration (Integrator::setHorizon):
+    // the next checkpoint, breakpoint or update, or a second on without any.
+    const double beyond = nextStopBeforeEnd();
+    driver_->setHorizon(std::isfinite(beyond) ? beyond : t_ + kHorizonWithoutStops);
     try {
       t_ = driver_->step(stop);
     } catch (const SolverError& e) {

@@ -155,6 +155,9 @@ class Simulation {
   void endStepRecord(bool exact);
   void senseRecord(std::vector<double>& out);
   double nextStop() const;
+  double nextStopBeforeEnd() const;
+  /// Integrator::setHorizon where no checkpoint, breakpoint or update lies ahead (s).
+  static constexpr double kHorizonWithoutStops = 1.0;
   bool atBreakpoint(double t) const;  // within the stop tolerance of a breakpoint
   bool runUpdates(double t);
   int rhs(double t, const double* y, double* ydot);
