@@ -157,14 +157,34 @@ void printInfo(const Scenario& sc) {
         break;
     }
   }
+  // The absolute tolerances as the compiler resolves them (scenarios/models.cc): one value, or
+  // solver.atol_scale times each state's typical magnitude, with solver.block_atol's blocks.
+  std::string atol = "atol " + exactNumber(s.solver.atol);
+  if (sc.number("solver.atol_scale") > 0)
+    atol = "atol " + exactNumber(sc.number("solver.atol_scale")) +
+           " x each state's typical magnitude (solver.atol_scale; solver.atol unused)";
+  if (!sc.text("solver.block_atol").empty()) atol += ", per block \"" + sc.text("solver.block_atol") + "\" (solver.block_atol)";
+  const std::string max_step_text = max_step > 0 ? exactNumber(max_step) + " s" : "none";
   if (sm == Method::SemiImplicitEuler)
     std::printf("solver: %s, fixed step %g s\n", method, s.solver.fixed_step);
   else if (sm != Method::Adams && sm != Method::Bdf)
-    std::printf("solver: %s, accuracy %g, atol %g, max step %s\n", method, s.solver.rtol, s.solver.atol,
-                max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+    std::printf("solver: %s, accuracy %g, %s, max step %s\n", method, s.solver.rtol, atol.c_str(), max_step_text.c_str());
   else
-    std::printf("solver: %s (%s), rtol %g, atol %g, max step %s\n", method, iteration.c_str(), s.solver.rtol,
-                s.solver.atol, max_step > 0 ? (std::to_string(max_step) + " s").c_str() : "none");
+    std::printf("solver: %s (%s), rtol %g, %s, max step %s%s\n", method, iteration.c_str(), s.solver.rtol, atol.c_str(),
+                max_step_text.c_str(),
+                s.solver.max_order > 0 ? (", max order " + std::to_string(s.solver.max_order)).c_str() : "");
+  if ((sm == Method::Adams || sm == Method::Bdf) && s.solver.newton() && s.solver.linear_solver != dynamics::LinearSolver::Dense)
+    std::printf("  Newton's Jacobian: kept for up to %ld steps (solver.jacobian_max_age%s), %s columns (solver.jacobian_columns)\n",
+                s.solver.jacobian_max_age > 0 ? s.solver.jacobian_max_age : 51L,
+                s.solver.jacobian_max_age > 0 ? "" : " = 0: CVODE's default", sc.text("solver.jacobian_columns").c_str());
+  // Where the sensors are integrated: in CVODE's vector or between its steps.
+  std::string sensors;
+  for (std::size_t b = 0; b < e.numBlocks(); ++b) {
+    const std::string& n = e.block(b).name();
+    if (n == "skin") sensors += (sensors.empty() ? "" : ", ") + std::string("skin.sensors = ") + sc.text("skin.sensors");
+    if (n == "muscles") sensors += (sensors.empty() ? "" : ", ") + std::string("muscles.spindles = ") + sc.text("muscles.spindles");
+  }
+  if (!sensors.empty()) std::printf("sensors: %s\n", sensors.c_str());
   std::printf(
       "output groups (uncompressed bytes per simulated second; the compressed size depends on the data):\n");
   double total = 0;
