@@ -22,16 +22,23 @@
 
 namespace fetalsim::dynamics {
 
+namespace {
+// Every counter of SolverStats, for the field-wise operations.
+constexpr long SolverStats::*kStatsFields[] = {
+    &SolverStats::steps,     &SolverStats::rhs_evals,      &SolverStats::error_test_fails,
+    &SolverStats::nonlin_iters, &SolverStats::nonlin_conv_fails, &SolverStats::lin_iters,
+    &SolverStats::lin_conv_fails, &SolverStats::jac_evals,   &SolverStats::reinits};
+static_assert(sizeof(kStatsFields) / sizeof(kStatsFields[0]) * sizeof(long) == sizeof(SolverStats),
+              "kStatsFields must name every counter of SolverStats");
+}  // namespace
+
 SolverStats& SolverStats::operator+=(const SolverStats& o) {
-  steps += o.steps;
-  rhs_evals += o.rhs_evals;
-  error_test_fails += o.error_test_fails;
-  nonlin_iters += o.nonlin_iters;
-  nonlin_conv_fails += o.nonlin_conv_fails;
-  lin_iters += o.lin_iters;
-  lin_conv_fails += o.lin_conv_fails;
-  jac_evals += o.jac_evals;
-  reinits += o.reinits;
+  for (long SolverStats::*f : kStatsFields) this->*f += o.*f;
+  return *this;
+}
+
+SolverStats& SolverStats::operator-=(const SolverStats& o) {
+  for (long SolverStats::*f : kStatsFields) this->*f -= o.*f;
   return *this;
 }
 

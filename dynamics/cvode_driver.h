@@ -95,6 +95,7 @@ struct SolverStats {
   long jac_evals = 0;  ///< Jacobian (or preconditioner Jacobian) evaluations, not refactorisations
   long reinits = 0;
   SolverStats& operator+=(const SolverStats& o);
+  SolverStats& operator-=(const SolverStats& o);  ///< the counters since o (o taken earlier)
 };
 
 /// A CVODE failure: names the call and CVODE's flag, and the time reached.

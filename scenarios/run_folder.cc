@@ -224,15 +224,31 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-void printStats(const dynamics::SolverStats& s, double simulated, double wall) {
-  std::printf("solver: %ld steps, %ld RHS evaluations, %ld error-test failures, %ld nonlinear "
-              "iterations (%ld convergence failures), %ld linear iterations, %ld Jacobians, %ld restarts\n",
-              s.steps, s.rhs_evals, s.error_test_fails, s.nonlin_iters, s.nonlin_conv_fails,
-              s.lin_iters, s.jac_evals, s.reinits);
+// The counters since t = 0 (a resumed run's include the checkpoint's), and, for a resumed run,
+// those of this process's span [t0, t1] alone, from which the speed is taken.
+void printStats(const dynamics::SolverStats& total, const dynamics::SolverStats& at_t0, double t0, double t1,
+                double wall) {
+  auto counters = [](const char* what, const dynamics::SolverStats& s) {
+    std::printf("%s%ld steps, %ld RHS evaluations, %ld error-test failures, %ld nonlinear "
+                "iterations (%ld convergence failures), %ld linear iterations, %ld Jacobians, %ld restarts\n",
+                what, s.steps, s.rhs_evals, s.error_test_fails, s.nonlin_iters, s.nonlin_conv_fails, s.lin_iters,
+                s.jac_evals, s.reinits);
+  };
+  dynamics::SolverStats span = total;
+  span -= at_t0;
+  if (t0 > 0) {
+    counters("solver (since t = 0): ", total);
+    char what[96];
+    std::snprintf(what, sizeof what, "solver (this resume, t = %.6g to %.6g s): ", t0, t1);
+    counters(what, span);
+  } else {
+    counters("solver: ", total);
+  }
+  const double simulated = t1 - t0;
   if (simulated > 0 && wall > 0)
     std::printf("speed: %.4g simulated s per wall s (%.3f s wall for %.3f s simulated), %.1f steps "
                 "and %.1f RHS evaluations per simulated s\n",
-                simulated / wall, wall, simulated, s.steps / simulated, s.rhs_evals / simulated);
+                simulated / wall, wall, simulated, span.steps / simulated, span.rhs_evals / simulated);
 }
 
 void appendStatus(const fs::path& dir, const std::string& status, const std::string& message, double t) {
@@ -245,6 +261,7 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
   Progress progress(opt.progress);
   progress.setStart(sim.t());
   const double t0 = sim.t();
+  const dynamics::SolverStats at_t0 = sim.stats();
   try {
     sim.run(sink, (dir / "checkpoints").string(),
             [&](double t, double t_end) { progress(t, t_end); });
@@ -276,7 +293,7 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
     return 1;
   }
   appendStatus(dir, "complete", "", sim.t());
-  printStats(sim.stats(), sim.t() - t0, progress.wallSeconds());
+  printStats(sim.stats(), at_t0, t0, sim.t(), progress.wallSeconds());
   std::printf("results: %s\n", sink.path().c_str());
   return 0;
 }
