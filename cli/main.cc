@@ -323,14 +323,14 @@ int main(int argc, char** argv) {
   CLI::App* analyze = app.add_subcommand(
       "analyze", "figures and tables of a run: one-joint model (M10 Fig. 8-9) or fetus (posture, contact map, touch)");
   analyze->add_option("dir", analyze_dirs, "run folder(s)")->required();
-  analyze->add_option("--from", win_from, "start of the direction window [s]");
-  analyze->add_option("--to", win_to, "end of the direction window [s]");
+  CLI::Option* analyze_from = analyze->add_option("--from", win_from, "start of the direction window [s] (default 9000, or the run's last tenth)");
+  CLI::Option* analyze_to = analyze->add_option("--to", win_to, "end of the direction window [s] (default 10000; clipped to the run's end)");
   analyze->add_option("--bins", bins, "histogram bins per axis");
   analyze->add_option("--times", posture_times, "fetus: times of the posture figure, comma-separated [s] (default: four over the run)");
   CLI::App* compare = app.add_subcommand("compare", "Jensen-Shannon distance of two runs' direction distributions");
   compare->add_option("dirs", analyze_dirs, "two run folders")->required()->expected(2);
-  compare->add_option("--from", win_from, "start of the window [s]");
-  compare->add_option("--to", win_to, "end of the window [s]");
+  CLI::Option* compare_from = compare->add_option("--from", win_from, "start of the window [s] (default 9000, or the run's last tenth)");
+  CLI::Option* compare_to = compare->add_option("--to", win_to, "end of the window [s] (default 10000; clipped to the run's end)");
   compare->add_option("--bins", bins, "histogram bins per axis");
 
   CLI::App* study = app.add_subcommand("study", "studies of the numerics of a scenario");
@@ -435,8 +435,10 @@ int main(int argc, char** argv) {
       // with its exit status.
       std::vector<std::string> args = {std::string(FETALSIM_TOOLS_DIR) + "/analyze.py", *analyze ? "analyze" : "compare"};
       // "--" ends the options: a folder named "-x" is a folder.
-      args.insert(args.end(), {"--from", exactNumber(win_from), "--to", exactNumber(win_to), "--bins",
-                               std::to_string(bins)});
+      // The window only where given: without it the analysis takes M10's or the run's last tenth.
+      if (analyze_from->count() + compare_from->count() > 0) args.insert(args.end(), {"--from", exactNumber(win_from)});
+      if (analyze_to->count() + compare_to->count() > 0) args.insert(args.end(), {"--to", exactNumber(win_to)});
+      args.insert(args.end(), {"--bins", std::to_string(bins)});
       if (!posture_times.empty()) args.insert(args.end(), {"--times", posture_times});
       args.push_back("--");
       args.insert(args.end(), analyze_dirs.begin(), analyze_dirs.end());

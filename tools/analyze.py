@@ -59,15 +59,34 @@ def link_axis(q):
     return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
 
 
+# The default direction window: M10's last 1,000 s of a 10,000 s run.
+DEFAULT_WINDOW = (9000.0, 10000.0)
+
+
+class UsageError(Exception):
+    """A window or run the analysis cannot take: exit 2 with the message."""
+
+
 def window(t, t0, t1):
+    """The window [t0, t1] (None: not given) on a run sampled at t. Without --from and --to,
+    M10's 9,000-10,000 s, or the run's last tenth if it ends before 9,000 s; with them, the
+    window given, its end clipped to the run's (said in the note), refused if it starts at or
+    after the run's end."""
     if len(t) == 0:
-        sys.exit("analyze: no samples")
-    note = ""
-    if t0 is None or t1 is None or t0 >= t[-1]:
-        end = t[-1]
-        t0, t1 = end * 0.9, end
-        note = f" (the run ends at {end:g} s: last tenth used)"
-    return t0, t1, note
+        raise UsageError("the run has no samples of q")
+    end = float(t[-1])
+    if t0 is None and t1 is None:
+        t0, t1 = DEFAULT_WINDOW
+        if t0 >= end:
+            return end * 0.9, end, f" (the run ends at {end:g} s: its last tenth)"
+        return t0, min(t1, end), "" if t1 <= end else f" (clipped to the run's end, {end:g} s)"
+    t0 = 0.0 if t0 is None else t0
+    t1 = end if t1 is None else t1
+    if t0 >= end:
+        raise UsageError(f"--from {t0:g} s: the run ends at {end:g} s")
+    if t1 > end:
+        return t0, end, f" (--to {t1:g} s clipped to the run's end, {end:g} s)"
+    return t0, t1, ""
 
 
 def direction_histogram(run_dir, t0, t1, bins, limit_deg=30.0):
@@ -98,6 +117,8 @@ def analyze(run_dir, t0, t1, bins):
     name = os.path.basename(os.path.normpath(run_dir))
     # 1. Direction distribution (M10 Fig. 8).
     h, edges, a0, a1, note = direction_histogram(run_dir, t0, t1, bins)
+    if note:
+        print(f"analyze: {name}: direction window {a0:g}-{a1:g} s{note}")
     write_matrix_csv(os.path.join(out, "direction.csv"), h, "x_bin", "y_bin")
     fig, ax = plt.subplots(figsize=(5.2, 4.6))
     im = ax.imshow(h.T, origin="lower", extent=[edges[0], edges[-1], edges[0], edges[-1]], cmap="magma")
@@ -193,43 +214,77 @@ def js_divergence(p, q):
     return 0.5 * kl(p, m) + 0.5 * kl(q, m)
 
 
+def is_one_joint_run(f):
+    """A run of the one-joint model: one link on a ball joint (q its quaternion) with its
+    circuit and muscles."""
+    return "q" in f and f["q/data"].ndim == 2 and f["q/data"].shape[1] == 4 and "circuit" in f and "muscles" in f
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", choices=["analyze", "compare"])
     ap.add_argument("dirs", nargs="+")
-    ap.add_argument("--from", dest="t0", type=float, default=9000.0)
-    ap.add_argument("--to", dest="t1", type=float, default=10000.0)
+    ap.add_argument("--from", dest="t0", type=float, default=None,
+                    help="start of the direction window [s] (default: 9000, or the run's last tenth)")
+    ap.add_argument("--to", dest="t1", type=float, default=None, help="end of the window [s] (default: 10000)")
     ap.add_argument("--bins", type=int, default=24)
     ap.add_argument("--times", default="", help="posture times of a body run, comma-separated [s]")
     a = ap.parse_args()
+
+    def fail(msg):
+        print(f"{a.command}: {msg}", file=sys.stderr)
+        sys.exit(2)
+
+    if not 1 <= a.bins <= 1000:
+        fail(f"--bins {a.bins}: a number of bins per axis from 1 to 1000 expected")
+    for opt, v in (("--from", a.t0), ("--to", a.t1)):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            fail(f"{opt} {v:g}: a time of at least 0 s expected")
+    if a.t0 is not None and a.t1 is not None and not a.t0 < a.t1:
+        fail(f"--from {a.t0:g} s is not before --to {a.t1:g} s")
     for d in a.dirs:
         if not os.path.exists(os.path.join(d, "results.h5")):
-            print(f"analyze: {d}: no results.h5", file=sys.stderr)
-            sys.exit(2)
-    if a.command == "analyze":
-        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-        import analyze_body  # noqa: E402
+            fail(f"{d}: no results.h5")
+    kinds = {}
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import analyze_body  # noqa: E402
 
-        try:
-            times = [float(x) for x in a.times.split(",") if x.strip()]
-        except ValueError:
-            print(f"analyze: --times {a.times!r}: comma-separated numbers expected", file=sys.stderr)
-            sys.exit(2)
-        for d in a.dirs:
-            with h5py.File(os.path.join(d, "results.h5"), "r") as f:
-                body = analyze_body.is_body_run(f)
-            if body:
-                analyze_body.analyze_body(d, times)
-            else:
-                analyze(d, a.t0, a.t1, a.bins)
-    else:
-        if len(a.dirs) != 2:
-            print("compare: two run folders expected", file=sys.stderr)
-            sys.exit(2)
-        h1, _, s0, s1, n1 = direction_histogram(a.dirs[0], a.t0, a.t1, a.bins)
-        h2, _, r0, r1, n2 = direction_histogram(a.dirs[1], a.t0, a.t1, a.bins)
-        print(f"jensen_shannon_bits = {js_divergence(h1, h2):.6f}")
-        print(f"windows = [{s0:g}, {s1:g}] and [{r0:g}, {r1:g}] s; bins = {a.bins}x{a.bins}")
+    for d in a.dirs:
+        with h5py.File(os.path.join(d, "results.h5"), "r") as f:
+            kinds[d] = "body" if analyze_body.is_body_run(f) else "one_joint" if is_one_joint_run(f) else None
+            end = float(f["q/time"][-1]) if "q" in f and len(f["q/time"]) else 0.0
+        if kinds[d] is None:
+            fail(f"{d}: neither a one-joint model run (a link with its circuit and muscles) nor a body run "
+                 "(segments with skins and poses): nothing this command reads")
+        if a.command == "compare" and kinds[d] != "one_joint":
+            fail(f"{d}: not a one-joint model run; compare reads the link's direction distribution (M10 Fig. 8)")
+        kinds[d] = (kinds[d], end)
+    try:
+        if a.command == "analyze":
+            try:
+                times = [float(x) for x in a.times.split(",") if x.strip()]
+            except ValueError:
+                fail(f"--times {a.times!r}: comma-separated numbers expected")
+            for d in a.dirs:
+                kind, end = kinds[d]
+                if kind == "body":
+                    bad = [x for x in times if not (math.isfinite(x) and 0 <= x <= end)]
+                    if bad:
+                        fail(f"{d}: --times {', '.join(f'{x:g}' for x in bad)}: the run lasts {end:g} s")
+                    analyze_body.analyze_body(d, times)
+                else:
+                    if times:
+                        fail("--times draws a body run's postures; this is a one-joint model run")
+                    analyze(d, a.t0, a.t1, a.bins)
+        else:
+            if len(a.dirs) != 2:
+                fail("two run folders expected")
+            h1, _, s0, s1, n1 = direction_histogram(a.dirs[0], a.t0, a.t1, a.bins)
+            h2, _, r0, r1, n2 = direction_histogram(a.dirs[1], a.t0, a.t1, a.bins)
+            print(f"jensen_shannon_bits = {js_divergence(h1, h2):.6f}")
+            print(f"windows = [{s0:g}, {s1:g}]{n1} and [{r0:g}, {r1:g}]{n2} s; bins = {a.bins}x{a.bins}")
+    except UsageError as e:
+        fail(str(e))
 
 
 if __name__ == "__main__":

@@ -45,3 +45,29 @@ a = math.radians(30.0)
 assert abs(rs.circular(np.array([a, -a]))[1] - math.degrees(math.sqrt(-2 * math.log(math.cos(a))))) < 1e-9
 PY
 echo "analyze: 6 files; compare: self $same bits, uniform vs uneven $diff bits"
+
+# Arguments and runs the analyses do not take (issue 22, item 4): exit 2 with a message, never a
+# traceback; a window past the run's end is clipped and said.
+"$FETALSIM" run "$SRC/scenarios/chain.toml" --out "$tmp/chain" --duration 0.5 --quiet > /dev/null
+refuse() {  # refuse WHAT ARGS...: exit 2, a message on stderr, no Python traceback
+  local what="$1"; shift
+  set +e
+  "$FETALSIM" "$@" > "$tmp/out.txt" 2> "$tmp/err.txt"
+  local rc=$?
+  set -e
+  [ "$rc" -eq 2 ] || { echo "FAIL: $what: exit $rc, not 2"; cat "$tmp/err.txt"; exit 1; }
+  [ -s "$tmp/err.txt" ] && ! grep -q Traceback "$tmp/err.txt" || { echo "FAIL: $what: no message or a traceback"; cat "$tmp/err.txt"; exit 1; }
+  echo "  $what: exit 2: $(head -n1 "$tmp/err.txt")"
+}
+refuse "--bins -3" analyze "$tmp/uniform" --bins -3
+refuse "--bins 0" compare "$tmp/uniform" "$tmp/uneven" --bins 0
+refuse "--from 1.5 --to 1.0" analyze "$tmp/uniform" --from 1.5 --to 1.0
+refuse "--from 5 --to 10 on a 2 s run" compare "$tmp/uniform" "$tmp/uneven" --from 5 --to 10
+refuse "analyze of a passive chain" analyze "$tmp/chain"
+refuse "compare of a one-joint run and a chain" compare "$tmp/uniform" "$tmp/chain"
+refuse "--times on a one-joint run" analyze "$tmp/uniform" --times 1
+"$FETALSIM" analyze "$tmp/uniform" --from 1 --to 10 > "$tmp/clip.txt"
+grep -q "direction window 1-2 s (--to 10 s clipped to the run's end, 2 s)" "$tmp/clip.txt" ||
+  { echo "FAIL: the clipped window is not said"; cat "$tmp/clip.txt"; exit 1; }
+tr -d "\r" < "$tmp/uniform/analysis/summary.csv" | grep -qx "window_to_s,2.0" || { echo "FAIL: summary's window end"; exit 1; }
+echo "analyze and compare refuse bad arguments and runs with exit 2, and say what they clip"

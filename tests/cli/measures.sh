@@ -237,4 +237,11 @@ expect_bad "key 'measures.head': the model has no skinned segment 'skull'" --set
 for fig in posture.png contact_map.png tactile.png contact_windows.csv; do
   [ -s "$tmp/full/analysis/$fig" ] || { echo "FAIL: analyze did not write $fig"; exit 1; }
 done
+# A posture time past the run's end is refused (issue 22, item 4), not drawn at the end.
+set +e
+"$FETALSIM" analyze "$tmp/full" --times 0,99 > /dev/null 2> "$tmp/times_err.txt"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] && grep -q -- "--times 99: the run lasts" "$tmp/times_err.txt" ||
+  { echo "FAIL: --times 99 gave exit $rc"; cat "$tmp/times_err.txt"; exit 1; }
 echo "info, bad torque keys, analyze: fine"
