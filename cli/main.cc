@@ -266,6 +266,9 @@ void printKeys() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Line by line to a file or pipe too, so that a killed run's redirected log holds what it
+  // printed (the output is a few lines per run; the progress line goes to stderr).
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   CLI::App app{"fetalsim: fetal neuro-musculo-skeletal simulation (Mori & Kuniyoshi 2010)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("fetalsim ") + FETALSIM_VERSION + " (" + fetalsim::gitRevision() + ")");

@@ -413,6 +413,11 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
   dynamics::Simulation sim(*cm.engine, cm.settings, cm.seed);
   sim.setCheckpointTag(tag);
   sim.restore(*payload, sink);
+  if (sim.t() >= cm.settings.duration) {  // nothing to do: no [[resume]] entry either
+    std::printf("resume: %s: the run is complete (t = %g s); pass --duration to extend it\n", dir_name.c_str(),
+                sim.t());
+    return 0;
+  }
   {
     std::ofstream prov(dir / "provenance.toml", std::ios::app);
     prov << "\n[[resume]]\nwhen = " << quoted(isoTime()) << "\nfrom_checkpoint = " << quoted(which.string())
@@ -420,10 +425,6 @@ int resumeIn(const std::string& dir_name, double duration, const RunOptions& opt
          << quoted(hostName()) << "\ngit_revision = " << quoted(fetalsim::gitRevision()) << "\n";
   }
   std::printf("resume: %s from t = %.9g s (%s)\n", dir_name.c_str(), sim.t(), which.filename().c_str());
-  if (sim.t() >= cm.settings.duration) {
-    std::printf("the run is complete (t = %g s); pass --duration to extend it\n", sim.t());
-    return 0;
-  }
   return simulate(sim, sink, dir, opt);
 }
 

@@ -124,6 +124,8 @@ add_test(NAME cli.disk_full COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_fu
 add_test(NAME cli.resume_checks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_checks.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR})
 add_test(NAME validate COMMAND ${FETALSIM_BIN} validate)
+add_test(NAME cli.validate_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/validate_names.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.solver_failure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/solver_failure.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/delay_equation.toml)
 add_test(NAME cli.analyze COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})

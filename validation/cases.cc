@@ -102,9 +102,14 @@ std::vector<CheckResult> pendulumConvergence() {
   r.expected = 1.0;
   r.tolerance = 0.3;
   r.comparison = "abs err <=";
-  const bool falls = ly.back() < ly.front() - 3.0;  // at least 1000× smaller over 6 decades
+  // What the case names: the error falls as rtol tightens. Adams' error is proportional to
+  // rtol only on average (one decade can take it up: 1e-7 → 1e-8 does here), so it is checked
+  // over every two decades (each error below the one at 100 times the rtol), and the fitted
+  // slope is 1 within 0.3.
+  bool falls = true;
+  for (std::size_t i = 2; i < ly.size(); ++i) falls = falls && ly[i] < ly[i - 2];
   r.pass = std::abs(slope - 1.0) <= r.tolerance && falls;
-  r.detail = "period error per rtol: " + errs.str();
+  r.detail = "period error per rtol: " + errs.str() + (falls ? "; falls over every two decades" : "; does NOT fall over every two decades");
   return {r};
 }
 
@@ -237,7 +242,7 @@ const std::vector<Case>& cases() {
     std::vector<Case> c = {
       {"pendulum_period", "period of a 150° pendulum against the elliptic-integral value", pendulumPeriod},
       {"chain_energy", "energy drift of a passive 5-segment ball-joint chain over 10 s", chainEnergy},
-      {"pendulum_convergence", "period error falls with rtol (observed slope)", pendulumConvergence},
+      {"pendulum_convergence", "period error falls with rtol: over every two decades, and its fitted slope", pendulumConvergence},
       {"delay_equation", "y' = -y(t-1) against its piecewise-polynomial solution", delayEquation},
       {"delayed_feedback", "a Simbody joint angle through a delay line, against the hand-computed signal",
        delayedFeedback},
@@ -266,7 +271,9 @@ bool runCases(const std::vector<std::string>& names, std::FILE* out) {
     const auto results = c->run();
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const auto& r : results) {
-      std::fprintf(out, "%-22s %-38s %-22.15g %-22.15g %-10s %-9.2g %s (%.2f s)\n", r.name.c_str(),
+      // The case column is the case's name, the one `validate NAME` takes (a case may give
+      // several rows, each with its own quantity).
+      std::fprintf(out, "%-22s %-38s %-22.15g %-22.15g %-10s %-9.2g %s (%.2f s)\n", c->name.c_str(),
                    r.quantity.c_str(), r.measured, r.expected, r.comparison.c_str(), r.tolerance,
                    r.pass ? "PASS" : "FAIL", secs);
       std::fprintf(out, "    %s\n", r.detail.c_str());

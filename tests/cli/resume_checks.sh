@@ -56,6 +56,15 @@ expect2 duration_below "--duration 0.5 is below the time the run has reached (t 
 same duration_below "$tmp/ref/results.h5" "$tmp/work/results.h5"
 grep -q '^duration = 1.0' "$tmp/work/scenario.toml" || { echo "FAIL: scenario.toml's duration was rewritten"; fail=1; }
 
+# 2b. A resume of a complete run does nothing and says so: no [[resume]] entry (issue 22, item 5).
+before=$(grep -c '^\[\[resume\]\]' "$tmp/work/provenance.toml" || true)
+out=$("$FETALSIM" resume "$tmp/work" 2>&1) || { echo "FAIL: resume of a complete run: $out"; fail=1; }
+grep -q "the run is complete (t = 1 s); pass --duration to extend it" <<< "$out" || { echo "FAIL: complete run: $out"; fail=1; }
+after=$(grep -c '^\[\[resume\]\]' "$tmp/work/provenance.toml" || true)
+[ "$before" = "$after" ] || { echo "FAIL: a no-op resume added a [[resume]] entry ($before -> $after)"; fail=1; }
+same complete_noop "$tmp/ref/results.h5" "$tmp/work/results.h5"
+echo "ok   a resume of a complete run: nothing done, nothing recorded"
+
 # 3. Edited inputs.
 sed -i 's/^rtol = .*/rtol = 1e-05  # edited/' "$tmp/work/scenario.toml"
 expect2 edited_scenario "the run's inputs changed since checkpoint_0000000.\.bin was written (solver.rtol: .* -> 1e-05)" -- \
