@@ -394,6 +394,11 @@ int main(int argc, char** argv) {
     if (*study) {
       Scenario sc = loadScenario(scenario_file, sopt.sets, std::nullopt, std::nullopt);
       std::error_code ec;
+      // As `run` does with a run folder: a study's folder is not written over.
+      for (const char* f : {"study.csv", "study.json", "runs.csv", "runs"})
+        if (std::filesystem::exists(std::filesystem::path(study_out) / f))
+          throw InputError("--out '" + study_out + "': holds a study already (" + f +
+                           "): give another folder, or remove this one");
       std::filesystem::create_directories(study_out, ec);
       if (ec || !std::filesystem::is_directory(study_out))
         throw InputError("--out '" + study_out + "': cannot create the folder" + (ec ? ": " + ec.message() : ""));

@@ -73,6 +73,11 @@ expect bad_config_value "'solver.method'" -- \
 expect missing_scenario "nope.toml" -- "$FETALSIM" study integrators "$tmp/nope.toml" --out "$tmp/b4"
 expect bad_rtol "'solver.rtol' = 5.0 is out of range" -- \
   "$FETALSIM" study integrators "$SCENARIO" --out "$tmp/b5" --rtols 1e-6,5
+# A folder that holds a study is not written over (as `run` refuses a run folder).
+sum_before=$(md5sum "$tmp/s/study.csv")
+expect existing_study "holds a study already (study.csv)" -- \
+  "$FETALSIM" study integrators "$SCENARIO" --out "$tmp/s" --horizon 0.5 --rtols 1e-4
+[ "$(md5sum "$tmp/s/study.csv")" = "$sum_before" ] || { echo "FAIL existing_study: study.csv changed"; fail=1; }
 # A family this build lacks is skipped with a note; asking for nothing but such families is an error.
 if ! "$FETALSIM" keys | grep "semi_implicit_euler" > /dev/null; then
   expect only_absent "none of the families given (semi_implicit_euler" -- \
