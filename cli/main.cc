@@ -330,7 +330,7 @@ int main(int argc, char** argv) {
   CLI::Option* analyze_to = analyze->add_option("--to", win_to, "end of the direction window [s] (default 10000; clipped to the run's end)");
   analyze->add_option("--bins", bins, "histogram bins per axis");
   analyze->add_option("--times", posture_times, "fetus: times of the posture figure, comma-separated [s] (default: four over the run)");
-  CLI::App* compare = app.add_subcommand("compare", "Jensen-Shannon distance of two runs' direction distributions");
+  CLI::App* compare = app.add_subcommand("compare", "Jensen-Shannon divergence (bits, 0 to 1) of two one-joint runs' direction distributions");
   compare->add_option("dirs", analyze_dirs, "two run folders")->required()->expected(2);
   CLI::Option* compare_from = compare->add_option("--from", win_from, "start of the window [s] (default 9000, or the run's last tenth)");
   CLI::Option* compare_to = compare->add_option("--to", win_to, "end of the window [s] (default 10000; clipped to the run's end)");
