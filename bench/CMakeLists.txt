@@ -18,6 +18,8 @@ add_executable(bench_self_contact bench_self_contact.cc)
 target_link_libraries(bench_self_contact PRIVATE fetalsim_scenarios fcl)
 fetalsim_link_engine(bench_self_contact)
 target_compile_definitions(bench_self_contact PRIVATE FETALSIM_MODEL_DIR="${CMAKE_SOURCE_DIR}/models")
+add_executable(bench_sdf_lookup bench_sdf_lookup.cc)
+target_link_libraries(bench_sdf_lookup PRIVATE fetalsim_contact)
 add_executable(bench_learning bench_learning.cc)
 target_link_libraries(bench_learning PRIVATE fetalsim_neuro)
 # At the library's optimisation, so that its plain form (the update as it was) compares fairly.
