@@ -195,25 +195,37 @@ class Progress {
   explicit Progress(bool enabled) : enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0) {
     start_ = last_ = std::chrono::steady_clock::now();
   }
+  // During the run: every 0.25 s on a terminal, every 10 s otherwise. The end's line is
+  // finish()'s, after the last flush and checkpoint, with the summary's wall time.
   void operator()(double t, double t_end) {
-    if (!enabled_) return;
+    if (!enabled_ || t >= t_end) return;
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
-    if (since < (tty_ ? 0.25 : 10.0) && t < t_end) return;
+    if (since < (tty_ ? 0.25 : 10.0)) return;
     last_ = now;
-    const double wall = std::chrono::duration<double>(now - start_).count();
+    print(t, t_end, std::chrono::duration<double>(now - start_).count(), false);
+  }
+  /// The last line: the same speed as the summary printStats() gives for wall seconds `wall`.
+  void finish(double t, double t_end, double wall) {
+    if (enabled_) print(t, t_end, wall, true);
+  }
+  void setStart(double t) { t_first_ = t; }
+
+ private:
+  void print(double t, double t_end, double wall, bool last) const {
     const double simulated = t - t_first_;
     const double speed = wall > 0 ? simulated / wall : 0;
     const double eta = speed > 0 ? (t_end - t) / speed : 0;
     char line[160];
-    std::snprintf(line, sizeof line, "t = %.3f / %.3f s | %.3g simulated s per wall s | ETA %.0f s", t,
-                  t_end, speed, eta);
+    std::snprintf(line, sizeof line, "t = %.3f / %.3f s | %.4g simulated s per wall s | ETA %.0f s", t, t_end, speed,
+                  eta);
     if (tty_)
-      std::fprintf(stderr, "\r%s   %s", line, t >= t_end ? "\n" : "");
+      std::fprintf(stderr, "\r%s   %s", line, last ? "\n" : "");
     else
       std::fprintf(stderr, "%s\n", line);
   }
-  void setStart(double t) { t_first_ = t; }
+
+ public:
   double wallSeconds() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
@@ -293,7 +305,9 @@ int simulate(dynamics::Simulation& sim, Hdf5Sink& sink, const fs::path& dir, con
     return 1;
   }
   appendStatus(dir, "complete", "", sim.t());
-  printStats(sim.stats(), at_t0, t0, sim.t(), progress.wallSeconds());
+  const double wall = progress.wallSeconds();
+  progress.finish(sim.t(), sim.t(), wall);
+  printStats(sim.stats(), at_t0, t0, sim.t(), wall);
   std::printf("results: %s\n", sink.path().c_str());
   return 0;
 }

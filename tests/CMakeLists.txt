@@ -100,6 +100,8 @@ add_test(NAME cli.measures COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/measures
 add_test(NAME cli.resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.info_solver COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/info_solver.sh ${FETALSIM_BIN} ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.progress COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/progress.sh ${FETALSIM_BIN}
+         ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.prefix_runs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/prefix_runs.sh ${FETALSIM_BIN}
          ${CMAKE_SOURCE_DIR}/scenarios/chain.toml)
 add_test(NAME cli.resume_methods COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_methods.sh ${FETALSIM_BIN}
