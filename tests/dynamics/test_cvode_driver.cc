@@ -72,3 +72,48 @@ TEST_CASE("a corrector that cannot converge (dz/dt = 700 z overflowing, Newton) 
   CHECK(e.time() > 0.9);
   CHECK(e.time() < 1.1);
 }
+
+TEST_CASE("CvodeDriver's horizon: the first step does not depend on tstop, and a stop within it is reached") {
+  // y' = -y at rtol 1e-3: CVODE's first-step estimate towards t = 10 is far above 1e-6.
+  SolverOptions opt;
+  opt.rtol = 1e-3;
+  opt.atol = 1e-8;
+  auto rhs = [](double, const double* y, double* yd) {
+    yd[0] = -y[0];
+    return 0;
+  };
+  const double y0 = 1.0;
+  // Two stops beyond the first step, the same horizon: the same first step, bit for bit.
+  double first[2];
+  for (int k = 0; k < 2; ++k) {
+    CvodeDriver d(1, opt, rhs);
+    d.reinit(0.0, &y0);
+    d.setHorizon(10.0);
+    first[k] = d.step(k == 0 ? 2.0 : 5.0);
+    CHECK_FALSE(d.reachedStop());
+  }
+  CHECK(first[0] == first[1]);
+  CHECK(first[0] > 1e-6);
+  // Without a horizon the stop bounds the first step (CVODE's estimate towards tstop).
+  {
+    CvodeDriver d(1, opt, rhs);
+    d.reinit(0.0, &y0);
+    const double t = d.step(first[0] / 2);
+    CHECK(t <= first[0] / 2);
+  }
+  // A stop within the first step: taken again from the start, to the stop in one step.
+  CvodeDriver d(1, opt, rhs);
+  d.reinit(0.0, &y0);
+  d.setHorizon(10.0);
+  const double ts = first[0] / 100;
+  const double t = d.step(ts);
+  CHECK(t == ts);
+  CHECK(d.reachedStop());
+  CHECK(std::abs(d.y()[0] - std::exp(-ts)) <= 1e-3 * std::exp(-ts));
+  // (Without the retake the step would have ended at first[0], past the stop.) It goes on as
+  // usual from there: the next steps end at the next stop.
+  double tt = t;
+  for (int i = 0; i < 1000 && tt < 1.0; ++i) tt = d.step(1.0);
+  CHECK(tt == 1.0);
+  CHECK(std::abs(d.y()[0] - std::exp(-1.0)) <= 1e-2 * std::exp(-1.0));
+}
