@@ -377,10 +377,10 @@ void Simulation::reduce(std::size_t g, double ts, const double* row, OutputSink&
 // that t_ has not reached (Simulation's reached(): events within the stop tolerance of t_ are
 // past). Events within the tolerance of one another are one stop, at the end if the end is
 // one of them, else at the earliest.
-double Simulation::nextStop() const {
-  double stop = std::min(nextStopBeforeEnd(), settings_.duration);
-  if (std::abs(stop - settings_.duration) <= stopTolerance(settings_.duration)) stop = settings_.duration;
-  return std::min(stop, settings_.duration);
+// `before_end` is nextStopBeforeEnd().
+double Simulation::nextStop(double before_end) const {
+  const double stop = std::min(before_end, settings_.duration);
+  return std::abs(stop - settings_.duration) <= stopTolerance(settings_.duration) ? settings_.duration : stop;
 }
 
 // The earliest checkpoint, breakpoint or update that t_ has not reached (+infinity if none):
@@ -432,7 +432,8 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
   double last_stop = t_;
   while (!reached(t_, settings_.duration)) {
     if (t_ >= abort_at) std::_Exit(137);  // testing aid: a kill after a checkpoint
-    const double stop = nextStop();
+    const double before_end = nextStopBeforeEnd();
+    const double stop = nextStop(before_end);
     // CVODE's mxstep counts steps per CVode call, and this loop calls it once per step: the
     // limit is enforced here, as the most steps between two stops.
     if (++steps_since_stop > settings_.solver.max_num_steps)
@@ -444,8 +445,7 @@ void Simulation::run(OutputSink& sink, const std::string& checkpoint_dir,
     const double t_before = t_;
     // Where the steps head beyond this stop, whatever the duration (Integrator::setHorizon):
     // the next checkpoint, breakpoint or update, or a second on without any.
-    const double beyond = nextStopBeforeEnd();
-    driver_->setHorizon(std::isfinite(beyond) ? beyond : t_ + kHorizonWithoutStops);
+    driver_->setHorizon(std::isfinite(before_end) ? before_end : t_ + kHorizonWithoutStops);
     try {
       t_ = driver_->step(stop);
     } catch (const SolverError& e) {

@@ -154,8 +154,8 @@ class Simulation {
   // last evaluation is elsewhere).
   void endStepRecord(bool exact);
   void senseRecord(std::vector<double>& out);
-  double nextStop() const;
   double nextStopBeforeEnd() const;
+  double nextStop(double before_end) const;
   /// Integrator::setHorizon where no checkpoint, breakpoint or update lies ahead (s).
   static constexpr double kHorizonWithoutStops = 1.0;
   bool atBreakpoint(double t) const;  // within the stop tolerance of a breakpoint
